@@ -1,0 +1,458 @@
+//! The four-joint arm: a base yaw joint and three parallel pitch joints.
+//!
+//! Geometry follows the project specification (`SPEC.md`, "Arm 2"). Joint 1's
+//! axis stands at x = −l1 in the base frame; t2, t3, t4 pitch about
+//! horizontal axes, positive raising the link. With
+//! `R = l2 cos t2 + l3 cos(t2+t3) + l4 cos(t2+t3+t4)`:
+//!
+//! ```text
+//! P = ( cos t1 · R − l1,  sin t1 · R,  d1 + l2 sin t2 + l3 sin(t2+t3) + l4 sin(t2+t3+t4) )
+//! ```
+//!
+//! and the tool pitch is `φ = t2 + t3 + t4`, measured in the arm's vertical
+//! plane from the direction t1 points. The inverse is the source report's
+//! algebraic method: t1 from the horizontal position (and t1 + π, reaching
+//! backwards over the top with t2 > 90°); subtracting the last link along φ
+//! leaves a planar two-link problem for t2, t3 (law of cosines, elbow up and
+//! down); t4 = φ − t2 − t3.
+
+use std::f64::consts::PI;
+
+use nalgebra::{
+    Isometry3, Matrix6xX, Point3, SMatrix, Translation3, Unit, UnitQuaternion, Vector3,
+};
+
+use crate::closed::{
+    ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
+    nearest_violation, positive_length, push_branch,
+};
+use crate::error::{KinError, Result};
+use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
+use crate::model::Kinematics;
+use crate::urdf_out::{BoxVisual, UrdfJoint, UrdfWriter};
+
+/// Dimensions of the four-joint arm, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arm4Dimensions {
+    /// Height of joint 2 above the base. Default 0.15 m.
+    pub d1: f64,
+    /// Offset of joint 1's axis: it stands at x = −l1. Default 0.05 m.
+    pub l1: f64,
+    /// Link 2 (joint 2 to joint 3). Default 0.20 m.
+    pub l2: f64,
+    /// Link 3 (joint 3 to joint 4). Default 0.30 m.
+    pub l3: f64,
+    /// Link 4 (joint 4 to the tool point). Default 0.0621 m.
+    pub l4: f64,
+}
+
+impl Default for Arm4Dimensions {
+    fn default() -> Self {
+        Arm4Dimensions {
+            d1: 0.15,
+            l1: 0.05,
+            l2: 0.20,
+            l3: 0.30,
+            l4: 0.0621,
+        }
+    }
+}
+
+/// The four-joint arm in closed form.
+///
+/// Joints `t1` (yaw about z, default [−180°, 180°]), `t2` ([0°, 180°]),
+/// `t3` ([−150°, 150°]), `t4` ([−120°, 120°]), all revolute, in radians.
+///
+/// ```
+/// use rprkin_kin::{Arm4, Kinematics};
+/// let arm = Arm4::default();
+/// let q = [0.4, 1.0, -0.6, 0.3];
+/// let p = arm.fk(&q)?;
+/// let all = arm.ik_all(&p, q[1] + q[2] + q[3])?;
+/// assert!(all.solutions.iter().any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9)));
+/// # Ok::<(), rprkin_kin::KinError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arm4 {
+    dims: Arm4Dimensions,
+    joints: Vec<Joint>,
+    links: Vec<String>,
+    tol: ClosedFormTolerances,
+}
+
+fn deg(lo: f64, hi: f64) -> JointLimits {
+    JointLimits {
+        lower: lo.to_radians(),
+        upper: hi.to_radians(),
+    }
+}
+
+fn default_joints() -> Vec<Joint> {
+    vec![
+        Joint::new("t1", JointKind::Revolute, deg(-180.0, 180.0)),
+        Joint::new("t2", JointKind::Revolute, deg(0.0, 180.0)),
+        Joint::new("t3", JointKind::Revolute, deg(-150.0, 150.0)),
+        Joint::new("t4", JointKind::Revolute, deg(-120.0, 120.0)),
+    ]
+}
+
+impl Default for Arm4 {
+    fn default() -> Self {
+        Arm4 {
+            dims: Arm4Dimensions::default(),
+            joints: default_joints(),
+            links: ["base_link", "link1", "link2", "link3", "link4", "tool"]
+                .map(String::from)
+                .to_vec(),
+            tol: ClosedFormTolerances::default(),
+        }
+    }
+}
+
+/// The pitch axis in a link frame: −y, so that a positive angle raises the link.
+fn pitch_axis() -> Unit<Vector3<f64>> {
+    -Vector3::y_axis()
+}
+
+/// # Construction
+impl Arm4 {
+    /// The arm with the given dimensions and the default limits.
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] when a length is not a finite number > 0.
+    pub fn new(dims: Arm4Dimensions) -> Result<Self> {
+        for (name, v) in [
+            ("d1", dims.d1),
+            ("l1", dims.l1),
+            ("l2", dims.l2),
+            ("l3", dims.l3),
+            ("l4", dims.l4),
+        ] {
+            positive_length(name, v)?;
+        }
+        Ok(Arm4 {
+            dims,
+            ..Arm4::default()
+        })
+    }
+
+    /// The same arm with other joint limits (radians, chain order).
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] when a bound is not finite, lower ≥ upper,
+    /// or a range spans more than 2π.
+    pub fn with_limits(mut self, limits: [JointLimits; 4]) -> Result<Self> {
+        for (joint, l) in self.joints.iter_mut().zip(limits) {
+            joint.limits = JointLimits::new(&joint.name, l.lower, l.upper)?;
+        }
+        check_closed_form_limits(&self.joints)?;
+        Ok(self)
+    }
+
+    /// The same arm with other IK tolerances.
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] for a negative or non-finite tolerance.
+    pub fn with_tolerances(mut self, tol: ClosedFormTolerances) -> Result<Self> {
+        self.tol = tol.validated()?;
+        Ok(self)
+    }
+
+    /// The dimensions, metres.
+    pub fn dimensions(&self) -> Arm4Dimensions {
+        self.dims
+    }
+
+    /// The IK tolerances.
+    pub fn tolerances(&self) -> ClosedFormTolerances {
+        self.tol
+    }
+}
+
+/// # Forward kinematics
+impl Arm4 {
+    /// Tool point P (metres) for `q` (radians), without validation.
+    #[inline]
+    pub fn tool_point(&self, q: &[f64; 4]) -> Point3<f64> {
+        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
+        let (s1, c1) = q[0].sin_cos();
+        let (s2, c2) = q[1].sin_cos();
+        let (s23, c23) = (q[1] + q[2]).sin_cos();
+        let (s234, c234) = (q[1] + q[2] + q[3]).sin_cos();
+        let r = l2 * c2 + l3 * c23 + l4 * c234;
+        Point3::new(c1 * r - l1, s1 * r, d1 + l2 * s2 + l3 * s23 + l4 * s234)
+    }
+
+    /// Tool pitch φ = t2 + t3 + t4 (radians).
+    pub fn pitch(q: &[f64; 4]) -> f64 {
+        q[1] + q[2] + q[3]
+    }
+
+    /// Tool pose: position P, orientation Rz(t1)·Ry(−φ) (the tool's x axis points along the last link).
+    pub fn tool_pose(&self, q: &[f64; 4]) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::from(self.tool_point(q).coords),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[0])
+                * UnitQuaternion::from_axis_angle(&pitch_axis(), Self::pitch(q)),
+        )
+    }
+
+    /// Link frames: `base_link`, `link1` (on joint 1's axis, turned by t1),
+    /// `link2`, `link3`, `link4` (each at its joint, pitched), `tool` (at P).
+    pub fn frames(&self, q: &[f64; 4]) -> [Isometry3<f64>; 6] {
+        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
+        let axis = pitch_axis();
+        let link1 = Isometry3::from_parts(
+            Translation3::new(-l1, 0.0, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[0]),
+        );
+        let link2 = link1
+            * Translation3::new(0.0, 0.0, d1)
+            * UnitQuaternion::from_axis_angle(&axis, q[1]);
+        let link3 =
+            link2 * Translation3::new(l2, 0.0, 0.0) * UnitQuaternion::from_axis_angle(&axis, q[2]);
+        let link4 =
+            link3 * Translation3::new(l3, 0.0, 0.0) * UnitQuaternion::from_axis_angle(&axis, q[3]);
+        let tool = link4 * Translation3::new(l4, 0.0, 0.0);
+        [Isometry3::identity(), link1, link2, link3, link4, tool]
+    }
+
+    /// Geometric Jacobian (6 × 4, rows: linear then angular velocity) in closed form.
+    pub fn jacobian_fixed(&self, q: &[f64; 4]) -> SMatrix<f64, 6, 4> {
+        let Arm4Dimensions { l2, l3, l4, .. } = self.dims;
+        let (s1, c1) = q[0].sin_cos();
+        let (s2, c2) = q[1].sin_cos();
+        let (s23, c23) = (q[1] + q[2]).sin_cos();
+        let (s234, c234) = (q[1] + q[2] + q[3]).sin_cos();
+        let r = l2 * c2 + l3 * c23 + l4 * c234;
+        // dR/dtj and dZ/dtj for the pitch joints.
+        let dr4 = -l4 * s234;
+        let dr3 = dr4 - l3 * s23;
+        let dr2 = dr3 - l2 * s2;
+        let dz4 = l4 * c234;
+        let dz3 = dz4 + l3 * c23;
+        let dz2 = dz3 + l2 * c2;
+        // Pitch axis in the world: −y turned by t1.
+        let (ax, ay) = (s1, -c1);
+        #[rustfmt::skip]
+        let j = SMatrix::<f64, 6, 4>::new(
+            -s1 * r, c1 * dr2, c1 * dr3, c1 * dr4,
+             c1 * r, s1 * dr2, s1 * dr3, s1 * dr4,
+             0.0,    dz2,      dz3,      dz4,
+             0.0,    ax,       ax,       ax,
+             0.0,    ay,       ay,       ay,
+             1.0,    0.0,      0.0,      0.0,
+        );
+        j
+    }
+}
+
+/// # Inverse kinematics
+impl Arm4 {
+    /// Every in-limit joint vector that puts the tool point at `target`
+    /// (metres) with pitch `pitch` = t2 + t3 + t4 (radians, any 2π shift).
+    ///
+    /// Up to four branches (t1 or t1 + π, elbow up or down), each in every
+    /// in-limit representation. With the wrist on joint 1's axis, t1 is free:
+    /// `free_joint` is `Some(0)` and t1 = 0. Empty when unreachable.
+    ///
+    /// # Errors
+    /// [`KinError::NonFiniteTarget`] for NaN or infinite input.
+    pub fn ik_all(&self, target: &Point3<f64>, pitch: f64) -> Result<IkSolutions<4>> {
+        self.ik_all_with_free(target, pitch, 0.0)
+    }
+
+    /// As [`ik_all`](Arm4::ik_all), with t1 = `free_t1` when it is free.
+    ///
+    /// # Errors
+    /// [`KinError::NonFiniteTarget`] for NaN or infinite input.
+    pub fn ik_all_with_free(
+        &self,
+        target: &Point3<f64>,
+        pitch: f64,
+        free_t1: f64,
+    ) -> Result<IkSolutions<4>> {
+        check_target(target)?;
+        for (what, value) in [("pitch", pitch), ("free t1", free_t1)] {
+            if !value.is_finite() {
+                return Err(KinError::NonFiniteTarget { what, value });
+            }
+        }
+        let mut out = IkSolutions {
+            solutions: Vec::with_capacity(4),
+            free_joint: None,
+        };
+        let (branches, n, _) = self.raw_branches(target, pitch, free_t1, &mut out.free_joint);
+        for raw in &branches[..n] {
+            push_branch(&self.joints, *raw, self.tol.limit, &mut out.solutions);
+        }
+        Ok(out)
+    }
+
+    /// The in-limit solution nearest `current`; a free t1 keeps its current value.
+    ///
+    /// # Errors
+    /// [`KinError::NonFiniteTarget`]; the errors of [`Kinematics::validate`]
+    /// for `current`; [`KinError::Unreachable`] with the distance outside the
+    /// workspace (for this pitch); [`KinError::UnreachableInLimits`] naming the
+    /// joint the nearest branch would break.
+    pub fn ik(&self, target: &Point3<f64>, pitch: f64, current: &[f64; 4]) -> Result<IkSolution<4>> {
+        validate_joints(&self.joints, current)?;
+        let all = self.ik_all_with_free(target, pitch, current[0])?;
+        if let Some(q) = all.nearest(current) {
+            return Ok(IkSolution {
+                q,
+                free_joint: all.free_joint,
+            });
+        }
+        let mut free = None;
+        let (branches, n, distance) = self.raw_branches(target, pitch, current[0], &mut free);
+        if n > 0 {
+            return Err(nearest_violation(&self.joints, target, &branches[..n]));
+        }
+        let Arm4Dimensions { l2, l3, l4, .. } = self.dims;
+        Err(KinError::Unreachable {
+            target: [target.x, target.y, target.z],
+            distance,
+            detail: format!(
+                "with pitch {:.3} rad the wrist, {l4} m back along the tool, must lie {:.3} to {:.3} m from joint 2",
+                pitch,
+                (l2 - l3).abs(),
+                l2 + l3
+            ),
+        })
+    }
+
+    /// Limit-free branches (count in the second field) and, when there are
+    /// none, the distance of the target outside the workspace.
+    fn raw_branches(
+        &self,
+        p: &Point3<f64>,
+        phi: f64,
+        free_t1: f64,
+        free: &mut Option<usize>,
+    ) -> ([[f64; 4]; 4], usize, f64) {
+        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
+        let px = p.x + l1;
+        let py = p.y;
+        let r = px.hypot(py);
+        let t1 = if r <= self.tol.axis {
+            *free = Some(0);
+            free_t1
+        } else {
+            py.atan2(px)
+        };
+        let (sphi, cphi) = phi.sin_cos();
+        let ny = p.z - d1 - l4 * sphi;
+        let mut out = [[0.0; 4]; 4];
+        let mut n = 0;
+        let mut distance = f64::INFINITY;
+        for (t1b, rho) in [(t1, r), (if t1 > 0.0 { t1 - PI } else { t1 + PI }, -r)] {
+            let nx = rho - l4 * cphi;
+            let dist = nx.hypot(ny);
+            let outside = (dist - (l2 + l3)).max((l2 - l3).abs() - dist);
+            if outside > self.tol.reach {
+                distance = distance.min(outside);
+                continue;
+            }
+            let c3 = ((nx * nx + ny * ny - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)).clamp(-1.0, 1.0);
+            let s3abs = (1.0 - c3 * c3).sqrt();
+            for s3 in [s3abs, -s3abs] {
+                let t3 = s3.atan2(c3);
+                let k1 = l2 + l3 * c3;
+                let k2 = l3 * s3;
+                let t2 = (ny * k1 - nx * k2).atan2(nx * k1 + ny * k2);
+                out[n] = [t1b, t2, t3, phi - t2 - t3];
+                n += 1;
+            }
+        }
+        (out, n, distance)
+    }
+}
+
+/// # URDF
+impl Arm4 {
+    /// URDF text of this arm, with box visuals (a column to joint 2 and one box per link).
+    pub fn to_urdf(&self) -> String {
+        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
+        let w = 0.03;
+        let mut u = UrdfWriter::new(
+            "arm4",
+            "Four-joint arm exported by rprkin: t1 about z at x = -l1, t2..t4 pitch about -y (positive raises)",
+        );
+        u.material("column_blue", [0.20, 0.45, 0.80, 1.0]);
+        u.material("link2_orange", [0.95, 0.55, 0.15, 1.0]);
+        u.material("link3_green", [0.25, 0.70, 0.35, 1.0]);
+        u.material("link4_purple", [0.60, 0.35, 0.75, 1.0]);
+        u.link("base_link", &[]);
+        let boxes = [
+            ([w, w, d1], [0.0, 0.0, 0.5 * d1], "column_blue"),
+            ([l2, w, w], [0.5 * l2, 0.0, 0.0], "link2_orange"),
+            ([l3, w, w], [0.5 * l3, 0.0, 0.0], "link3_green"),
+            ([l4, w, w], [0.5 * l4, 0.0, 0.0], "link4_purple"),
+        ];
+        for (name, (size, xyz, material)) in self.links[1..5].iter().zip(boxes) {
+            u.link(
+                name,
+                &[BoxVisual {
+                    size,
+                    xyz,
+                    material,
+                }],
+            );
+        }
+        u.link("tool", &[]);
+        let origins = [
+            [-l1, 0.0, 0.0],
+            [0.0, 0.0, d1],
+            [l2, 0.0, 0.0],
+            [l3, 0.0, 0.0],
+        ];
+        let axes = [[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [0.0, -1.0, 0.0], [0.0, -1.0, 0.0]];
+        for i in 0..4 {
+            let joint = &self.joints[i];
+            u.joint(&UrdfJoint {
+                name: &joint.name,
+                kind: joint.kind,
+                parent: &self.links[i],
+                child: &self.links[i + 1],
+                xyz: origins[i],
+                axis: axes[i],
+                limits: Some(joint.limits),
+            });
+        }
+        u.joint(&UrdfJoint {
+            name: "tool_joint",
+            kind: JointKind::Fixed,
+            parent: "link4",
+            child: "tool",
+            xyz: [l4, 0.0, 0.0],
+            axis: [1.0, 0.0, 0.0],
+            limits: None,
+        });
+        u.finish()
+    }
+}
+
+impl Kinematics for Arm4 {
+    fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    fn link_names(&self) -> &[String] {
+        &self.links
+    }
+
+    fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
+        self.tool_pose(&[q[0], q[1], q[2], q[3]])
+    }
+
+    fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        self.frames(&[q[0], q[1], q[2], q[3]]).to_vec()
+    }
+
+    fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {
+        let j = self.jacobian_fixed(&[q[0], q[1], q[2], q[3]]);
+        Matrix6xX::from_column_slice(j.as_slice())
+    }
+}

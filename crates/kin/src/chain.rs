@@ -1,0 +1,282 @@
+//! Any serial arm: a chain of revolute, continuous, prismatic and fixed joints.
+
+use std::f64::consts::PI;
+
+use nalgebra::{
+    Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
+};
+
+use crate::error::{KinError, Result};
+use crate::joint::{Joint, JointKind, JointLimits};
+use crate::model::Kinematics;
+
+/// One joint of a chain as it moves: its placement in the parent link and its motion.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Segment {
+    /// Joint frame in the parent link frame (URDF `<origin>`).
+    pub origin: Isometry3<f64>,
+    /// Kind of motion.
+    pub kind: JointKind,
+    /// Unit axis in the joint frame (unused for fixed joints).
+    pub axis: Unit<Vector3<f64>>,
+}
+
+/// A movable joint with the fixed transforms before it folded into its origin.
+#[derive(Debug, Clone, PartialEq)]
+struct Folded {
+    origin: Isometry3<f64>,
+    kind: JointKind,
+    axis: Unit<Vector3<f64>>,
+    /// The axis is ±x, ±y or ±z: rotation by a cheaper path.
+    principal: Option<(usize, f64)>,
+}
+
+/// A serial kinematic chain, base link to tip link.
+///
+/// Built from URDF ([`SerialChain::from_urdf_file`],
+/// [`SerialChain::from_urdf_str`]), from a DH table
+/// ([`SerialChain::from_dh`]), or from segments. Immutable: every method takes
+/// the joint vector as an argument and returns its answer.
+///
+/// ```
+/// use rprkin_kin::{Kinematics, Rpr, SerialChain};
+/// let arm = Rpr::default();
+/// let chain = SerialChain::from_urdf_str(&arm.to_urdf(), None)?;
+/// let q = [0.5, 1.0, 0.3];
+/// let d = (chain.fk(&q)? - arm.fk(&q)?).norm();
+/// assert!(d < 1e-12);
+/// # Ok::<(), rprkin_kin::KinError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct SerialChain {
+    name: String,
+    joints: Vec<Joint>,
+    /// Every joint, fixed ones included, base to tip; `links[i + 1]` is segment i's child.
+    segments: Vec<Segment>,
+    links: Vec<String>,
+    folded: Vec<Folded>,
+    tip: Isometry3<f64>,
+}
+
+fn principal_axis(axis: &Vector3<f64>) -> Option<(usize, f64)> {
+    for i in 0..3 {
+        let others_zero = (0..3).filter(|&k| k != i).all(|k| axis[k] == 0.0);
+        if others_zero && axis[i].abs() == 1.0 {
+            return Some((i, axis[i]));
+        }
+    }
+    None
+}
+
+/// The motion of a joint by `q` as an isometry of its frame.
+#[inline]
+fn motion(kind: JointKind, axis: &Unit<Vector3<f64>>, principal: Option<(usize, f64)>, q: f64) -> Isometry3<f64> {
+    match kind {
+        JointKind::Prismatic => Isometry3::from_parts(
+            Translation3::from(axis.into_inner() * q),
+            UnitQuaternion::identity(),
+        ),
+        JointKind::Fixed => Isometry3::identity(),
+        JointKind::Revolute | JointKind::Continuous => {
+            let rot = match principal {
+                Some((i, sign)) => {
+                    let (s, c) = (0.5 * q * sign).sin_cos();
+                    let mut v = Vector3::zeros();
+                    v[i] = s;
+                    UnitQuaternion::new_unchecked(nalgebra::Quaternion::from_parts(c, v))
+                }
+                None => UnitQuaternion::from_axis_angle(axis, q),
+            };
+            Isometry3::from_parts(Translation3::identity(), rot)
+        }
+    }
+}
+
+/// # Construction
+impl SerialChain {
+    /// A chain from its joints in base-to-tip order.
+    ///
+    /// `links` names the base link and then each segment's child link (one
+    /// more name than segments). `joint_names` and `limits` describe the
+    /// movable segments in order. Axes are normalised here.
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] for a zero or non-finite axis, a
+    /// non-finite origin, mismatched counts, or bad limits.
+    pub(crate) fn from_segments(
+        name: &str,
+        links: Vec<String>,
+        segments: Vec<(String, Segment, JointLimits)>,
+    ) -> Result<Self> {
+        if links.len() != segments.len() + 1 {
+            return Err(KinError::parameter(
+                "links",
+                links.len() as f64,
+                format!("a chain of {} joints needs {} link names", segments.len(), segments.len() + 1),
+            ));
+        }
+        let mut joints = Vec::new();
+        let mut segs = Vec::with_capacity(segments.len());
+        let mut folded = Vec::new();
+        let mut pending = Isometry3::identity();
+        for (jname, mut seg, limits) in segments {
+            let t = seg.origin.translation.vector;
+            let r = seg.origin.rotation.coords;
+            if !(t.iter().chain(r.iter()).all(|v| v.is_finite())) {
+                return Err(KinError::parameter(
+                    format!("{jname}.origin"),
+                    f64::NAN,
+                    "the joint origin must be finite",
+                ));
+            }
+            if seg.kind != JointKind::Fixed {
+                let a = seg.axis.into_inner();
+                let n = a.norm();
+                if !(n.is_finite() && n > 1e-12) {
+                    return Err(KinError::parameter(
+                        format!("{jname}.axis"),
+                        n,
+                        "the joint axis must be a finite, non-zero vector",
+                    ));
+                }
+                seg.axis = Unit::new_normalize(a);
+                let limits = match seg.kind {
+                    JointKind::Continuous => JointLimits::UNBOUNDED,
+                    _ => JointLimits::new(&jname, limits.lower, limits.upper)?,
+                };
+                joints.push(Joint::new(jname, seg.kind, limits));
+                folded.push(Folded {
+                    origin: pending * seg.origin,
+                    kind: seg.kind,
+                    axis: seg.axis,
+                    principal: principal_axis(&seg.axis),
+                });
+                pending = Isometry3::identity();
+            } else {
+                pending *= seg.origin;
+            }
+            segs.push(seg);
+        }
+        Ok(SerialChain {
+            name: name.to_owned(),
+            joints,
+            segments: segs,
+            links,
+            folded,
+            tip: pending,
+        })
+    }
+
+    /// The robot's name (URDF `<robot name>`, or the name given).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Names of all links, base to tip (the frames of [`Kinematics::fk_frames`]).
+    pub fn links(&self) -> &[String] {
+        &self.links
+    }
+}
+
+/// # Forward kinematics
+impl SerialChain {
+    /// Calls `f(i, joint_frame_in_world)` for every movable joint `i` and
+    /// returns the tool pose. The joint frame is where its axis is expressed.
+    #[inline]
+    fn walk(&self, q: &[f64], mut f: impl FnMut(usize, &Isometry3<f64>, &Folded)) -> Isometry3<f64> {
+        let mut t = Isometry3::identity();
+        for (i, (seg, &qi)) in self.folded.iter().zip(q).enumerate() {
+            t *= seg.origin;
+            f(i, &t, seg);
+            t *= motion(seg.kind, &seg.axis, seg.principal, qi);
+        }
+        t * self.tip
+    }
+
+    /// Random in-limit configuration (continuous joints in [−π, π]) from `rng`.
+    pub(crate) fn random_q(&self, rng: &mut impl rand::Rng) -> Vec<f64> {
+        use rand::RngExt as _;
+        self.joints
+            .iter()
+            .map(|j| {
+                let (lo, hi) = if j.kind == JointKind::Continuous {
+                    (-PI, PI)
+                } else {
+                    (j.limits.lower, j.limits.upper)
+                };
+                rng.random_range(lo..=hi)
+            })
+            .collect()
+    }
+
+    /// Jacobian into a preallocated 6 × dof matrix, returning the tool pose.
+    pub(crate) fn jacobian_into(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Isometry3<f64> {
+        // Pass 1: joint axes and origins in the world; pass 2 needs the tool point.
+        let mut axes = [Vector3::zeros(); 16];
+        let mut origins = [Vector3::zeros(); 16];
+        let mut heap_axes = Vec::new();
+        let small = self.folded.len() <= 16;
+        let tool = self.walk(q, |i, t, seg| {
+            let a = t.rotation * seg.axis.into_inner();
+            let o = t.translation.vector;
+            if small {
+                axes[i] = a;
+                origins[i] = o;
+            } else {
+                heap_axes.push((a, o));
+            }
+        });
+        let p = tool.translation.vector;
+        for (i, seg) in self.folded.iter().enumerate() {
+            let (a, o) = if small { (axes[i], origins[i]) } else { heap_axes[i] };
+            let col = match seg.kind {
+                JointKind::Prismatic => Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0),
+                _ => {
+                    let v = a.cross(&(p - o));
+                    Vector6::new(v.x, v.y, v.z, a.x, a.y, a.z)
+                }
+            };
+            j.set_column(i, &col);
+        }
+        tool
+    }
+}
+
+impl Kinematics for SerialChain {
+    fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    fn link_names(&self) -> &[String] {
+        &self.links
+    }
+
+    fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
+        assert_eq!(q.len(), self.joints.len(), "joint vector length");
+        self.walk(q, |_, _, _| {})
+    }
+
+    fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        assert_eq!(q.len(), self.joints.len(), "joint vector length");
+        let mut frames = Vec::with_capacity(self.links.len());
+        let mut t = Isometry3::identity();
+        frames.push(t);
+        let mut k = 0;
+        for seg in &self.segments {
+            t *= seg.origin;
+            if seg.kind != JointKind::Fixed {
+                t *= motion(seg.kind, &seg.axis, principal_axis(&seg.axis), q[k]);
+                k += 1;
+            }
+            frames.push(t);
+        }
+        frames
+    }
+
+    fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {
+        assert_eq!(q.len(), self.joints.len(), "joint vector length");
+        let mut j = Matrix6xX::zeros(self.joints.len());
+        self.jacobian_into(q, &mut j);
+        j
+    }
+}

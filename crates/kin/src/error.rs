@@ -1,0 +1,205 @@
+//! The one error type of `rprkin-kin`.
+
+use std::fmt;
+
+use crate::joint::{JointKind, Unit};
+
+/// Everything that can go wrong in `rprkin-kin`.
+///
+/// Each variant carries the data a caller needs to act on it (joint name and
+/// index, the value with its unit, the bound it broke), and its message says
+/// what failed, which item, the value and what was allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum KinError {
+    /// A joint vector had the wrong number of entries.
+    #[error("joint vector has {actual} values, expected {expected} (one per joint)")]
+    JointCount {
+        /// Joints of the arm.
+        expected: usize,
+        /// Values given.
+        actual: usize,
+    },
+
+    /// A joint value was NaN or infinite.
+    #[error("joint \"{joint}\" (index {index}) = {value} is not a finite number")]
+    NonFinite {
+        /// Joint name.
+        joint: String,
+        /// Joint index in chain order.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
+
+    /// A joint value lay outside its limits.
+    #[error(
+        "joint \"{joint}\" (index {index}) = {value:.3} {unit} outside [{lower:.3}, {upper:.3}] {unit}"
+    )]
+    JointLimit {
+        /// Joint name.
+        joint: String,
+        /// Joint index in chain order.
+        index: usize,
+        /// The offending value (radians or metres).
+        value: f64,
+        /// Lower limit (same unit).
+        lower: f64,
+        /// Upper limit (same unit).
+        upper: f64,
+        /// Unit of the three numbers.
+        unit: Unit,
+    },
+
+    /// A target (point, pose or pitch) contained NaN or infinity.
+    #[error("target {what} = {value} is not a finite number")]
+    NonFiniteTarget {
+        /// Which component (for example `"x"` or `"pitch"`).
+        what: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+
+    /// The target lies outside the arm's workspace, even with joint limits ignored.
+    #[error(
+        "target {} m is unreachable: {distance:.6} m outside the workspace ({detail})",
+        Pt(target)
+    )]
+    Unreachable {
+        /// The target point in metres.
+        target: [f64; 3],
+        /// Euclidean distance in metres from the target to the nearest point
+        /// the arm reaches (with the given tool pitch, for the four-joint arm)
+        /// when its joint limits are ignored.
+        distance: f64,
+        /// Which geometric condition failed, in words.
+        detail: String,
+    },
+
+    /// The target is reachable geometrically, but every IK branch breaks a joint limit.
+    #[error(
+        "target {} m has no solution inside the joint limits: the nearest branch needs joint \"{joint}\" (index {index}) = {value:.3} {unit}, outside [{lower:.3}, {upper:.3}] {unit}",
+        Pt(target)
+    )]
+    UnreachableInLimits {
+        /// The target point in metres.
+        target: [f64; 3],
+        /// The joint that the nearest branch violates.
+        joint: String,
+        /// Its index in chain order.
+        index: usize,
+        /// The value that branch needs (radians or metres).
+        value: f64,
+        /// Lower limit.
+        lower: f64,
+        /// Upper limit.
+        upper: f64,
+        /// Unit of the numbers.
+        unit: Unit,
+    },
+
+    /// Numeric IK did not reach the tolerances; the best iterate is attached.
+    #[error(
+        "numeric IK did not converge after {iterations} iterations in {attempts} attempts: best position error {position_error:.3e} m (tolerance {position_tolerance:.1e} m), orientation error {orientation_error:.3e} rad (tolerance {orientation_tolerance:.1e} rad)"
+    )]
+    NotConverged {
+        /// Best joint vector found (inside the limits).
+        best_q: Vec<f64>,
+        /// Its position error in metres.
+        position_error: f64,
+        /// Its orientation error in radians (0 for position-only targets).
+        orientation_error: f64,
+        /// Position tolerance that was asked for, in metres.
+        position_tolerance: f64,
+        /// Orientation tolerance that was asked for, in radians.
+        orientation_tolerance: f64,
+        /// Iterations spent over all attempts.
+        iterations: usize,
+        /// Attempts (first seed plus random restarts).
+        attempts: usize,
+    },
+
+    /// A model parameter (length, limit, tolerance, option) was invalid.
+    #[error("parameter \"{name}\" = {value} is invalid: {reason}")]
+    InvalidParameter {
+        /// Parameter name.
+        name: String,
+        /// The offending value.
+        value: f64,
+        /// What was allowed.
+        reason: String,
+    },
+
+    /// A URDF could not be read or does not describe a supported serial chain.
+    #[error("URDF {source_name}{}: {message}", line.map(|l| format!(" line {l}")).unwrap_or_default())]
+    Urdf {
+        /// The file path, or `"<string>"` for URDF text.
+        source_name: String,
+        /// 1-based line of the problem, when known.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
+
+    /// A joint type that a serial chain cannot hold.
+    #[error("joint \"{joint}\" has type {kind}, which a serial chain does not support ({reason})")]
+    UnsupportedJoint {
+        /// Joint name.
+        joint: String,
+        /// The type as written.
+        kind: String,
+        /// What is supported instead.
+        reason: &'static str,
+    },
+
+    /// A DH table row was invalid.
+    #[error("DH row {row}: {message}")]
+    Dh {
+        /// 0-based row index.
+        row: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Result alias for `rprkin-kin`.
+pub type Result<T, E = KinError> = std::result::Result<T, E>;
+
+/// Formats a point as `(x, y, z)` with three decimals.
+struct Pt<'a>(&'a [f64; 3]);
+
+impl fmt::Display for Pt<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "({:.3}, {:.3}, {:.3})", self.0[0], self.0[1], self.0[2])
+    }
+}
+
+impl KinError {
+    /// A limit violation for joint `index` of kind `kind`.
+    pub(crate) fn joint_limit(
+        joint: &str,
+        index: usize,
+        kind: JointKind,
+        value: f64,
+        lower: f64,
+        upper: f64,
+    ) -> Self {
+        KinError::JointLimit {
+            joint: joint.to_owned(),
+            index,
+            value,
+            lower,
+            upper,
+            unit: kind.unit(),
+        }
+    }
+
+    /// An invalid parameter.
+    pub(crate) fn parameter(name: impl Into<String>, value: f64, reason: impl Into<String>) -> Self {
+        KinError::InvalidParameter {
+            name: name.into(),
+            value,
+            reason: reason.into(),
+        }
+    }
+}

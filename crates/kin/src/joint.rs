@@ -1,0 +1,272 @@
+//! Joints: their kinds, limits, and validation of joint vectors.
+
+use std::f64::consts::{PI, TAU};
+use std::fmt;
+
+use crate::error::{KinError, Result};
+
+/// The kind of a joint, with URDF's names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum JointKind {
+    /// Rotation about an axis, within limits (radians).
+    Revolute,
+    /// Rotation about an axis without limits (radians).
+    Continuous,
+    /// Translation along an axis, within limits (metres).
+    Prismatic,
+    /// No motion; only appears in link frames, never in a joint vector.
+    Fixed,
+}
+
+impl JointKind {
+    /// The unit of this joint's value: radians for revolute and continuous joints, metres for prismatic.
+    pub fn unit(self) -> Unit {
+        match self {
+            JointKind::Prismatic => Unit::Metre,
+            _ => Unit::Radian,
+        }
+    }
+
+    /// Whether the joint rotates (revolute or continuous).
+    pub fn is_rotational(self) -> bool {
+        matches!(self, JointKind::Revolute | JointKind::Continuous)
+    }
+
+    /// The URDF spelling (`"revolute"`, `"continuous"`, `"prismatic"`, `"fixed"`).
+    pub fn urdf_name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+            JointKind::Fixed => "fixed",
+        }
+    }
+}
+
+/// The unit of a joint value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Unit {
+    /// Radians (revolute and continuous joints).
+    Radian,
+    /// Metres (prismatic joints).
+    Metre,
+}
+
+impl fmt::Display for Unit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Unit::Radian => "rad",
+            Unit::Metre => "m",
+        })
+    }
+}
+
+/// Closed interval `[lower, upper]` of allowed joint values, in the joint's unit.
+///
+/// Continuous joints have `[-inf, inf]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    /// Lower bound (radians or metres).
+    pub lower: f64,
+    /// Upper bound (radians or metres).
+    pub upper: f64,
+}
+
+impl JointLimits {
+    /// No limits: `[-inf, inf]`.
+    pub const UNBOUNDED: JointLimits = JointLimits {
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+    };
+
+    /// Checked limits for the joint `name`: both finite and `lower < upper`.
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] when a bound is not finite or `lower >= upper`.
+    ///
+    /// ```
+    /// use rprkin_kin::JointLimits;
+    /// assert!(JointLimits::new("j", -1.0, 1.0).is_ok());
+    /// assert!(JointLimits::new("j", 1.0, 1.0).is_err());
+    /// ```
+    pub fn new(name: &str, lower: f64, upper: f64) -> Result<Self> {
+        if !lower.is_finite() {
+            return Err(KinError::parameter(
+                format!("{name}.lower"),
+                lower,
+                "limits must be finite numbers",
+            ));
+        }
+        if !upper.is_finite() {
+            return Err(KinError::parameter(
+                format!("{name}.upper"),
+                upper,
+                "limits must be finite numbers",
+            ));
+        }
+        if lower >= upper {
+            return Err(KinError::parameter(
+                format!("{name}.lower"),
+                lower,
+                format!("the lower limit must be below the upper limit {upper}"),
+            ));
+        }
+        Ok(JointLimits { lower, upper })
+    }
+
+    /// Whether `value` lies in `[lower, upper]`.
+    pub fn contains(&self, value: f64) -> bool {
+        value >= self.lower && value <= self.upper
+    }
+
+    /// How far `value` lies outside the interval (0 inside).
+    pub fn violation(&self, value: f64) -> f64 {
+        if value < self.lower {
+            self.lower - value
+        } else if value > self.upper {
+            value - self.upper
+        } else {
+            0.0
+        }
+    }
+
+    /// `value` clamped into the interval.
+    pub fn clamp(&self, value: f64) -> f64 {
+        value.clamp(self.lower, self.upper)
+    }
+}
+
+/// One joint of an arm: its name, kind and limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Joint name (URDF name for loaded chains).
+    pub name: String,
+    /// Joint kind; never [`JointKind::Fixed`] in a joint vector's description.
+    pub kind: JointKind,
+    /// Allowed values (radians or metres).
+    pub limits: JointLimits,
+}
+
+impl Joint {
+    /// A joint description.
+    pub fn new(name: impl Into<String>, kind: JointKind, limits: JointLimits) -> Self {
+        Joint {
+            name: name.into(),
+            kind,
+            limits,
+        }
+    }
+}
+
+/// Checks a joint vector against `joints`: length, finiteness, limits.
+///
+/// # Errors
+/// [`KinError::JointCount`], [`KinError::NonFinite`] or [`KinError::JointLimit`]
+/// for the first problem found, in chain order.
+pub fn validate_joints(joints: &[Joint], q: &[f64]) -> Result<()> {
+    if q.len() != joints.len() {
+        return Err(KinError::JointCount {
+            expected: joints.len(),
+            actual: q.len(),
+        });
+    }
+    for (index, (joint, &value)) in joints.iter().zip(q).enumerate() {
+        if !value.is_finite() {
+            return Err(KinError::NonFinite {
+                joint: joint.name.clone(),
+                index,
+                value,
+            });
+        }
+        if !joint.limits.contains(value) {
+            return Err(KinError::joint_limit(
+                &joint.name,
+                index,
+                joint.kind,
+                value,
+                joint.limits.lower,
+                joint.limits.upper,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Wraps `angle` into `(-π, π]`.
+pub fn wrap_to_pi(angle: f64) -> f64 {
+    let mut a = angle.rem_euclid(TAU);
+    if a > PI {
+        a -= TAU;
+    }
+    a
+}
+
+/// Every representation `angle + 2πk` that lies in `limits` widened by `tol`,
+/// snapped onto the bound when it lies within `tol` outside.
+///
+/// Calls `push` with each, in increasing order. For limits up to 2π wide
+/// there are at most two (both exist only when the angle sits on a bound of a
+/// full-turn interval such as `[-π, π]`).
+pub(crate) fn angle_representations(
+    angle: f64,
+    limits: &JointLimits,
+    tol: f64,
+    mut push: impl FnMut(f64),
+) {
+    let lo = limits.lower - tol;
+    let hi = limits.upper + tol;
+    // Smallest k with angle + 2πk >= lo.
+    let mut a = angle + TAU * ((lo - angle) / TAU).ceil();
+    // Guard against rounding in the division putting `a` a hair below `lo`.
+    if a < lo {
+        a += TAU;
+    }
+    while a <= hi {
+        push(a.clamp(limits.lower, limits.upper));
+        a += TAU;
+    }
+}
+
+/// `value` snapped onto `limits` when it lies within `tol` outside them;
+/// `None` when it lies further out.
+pub(crate) fn within_tolerance(value: f64, limits: &JointLimits, tol: f64) -> Option<f64> {
+    if value >= limits.lower - tol && value <= limits.upper + tol {
+        Some(value.clamp(limits.lower, limits.upper))
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn representations_on_a_full_turn_bound_are_both_returned() {
+        let lim = JointLimits { lower: -PI, upper: PI };
+        let mut v = Vec::new();
+        angle_representations(PI, &lim, 1e-12, |a| v.push(a));
+        assert_eq!(v, vec![-PI, PI]);
+        v.clear();
+        angle_representations(0.5 + 4.0 * TAU, &lim, 1e-12, |a| v.push(a));
+        assert_eq!(v.len(), 1);
+        assert!((v[0] - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn representations_outside_limits_are_none() {
+        let lim = JointLimits { lower: 0.0, upper: 1.0 };
+        let mut v = Vec::new();
+        angle_representations(2.0, &lim, 1e-12, |a| v.push(a));
+        assert!(v.is_empty());
+    }
+
+    #[test]
+    fn wrap_to_pi_is_in_half_open_interval() {
+        for k in -5..=5 {
+            let a = wrap_to_pi(0.3 + k as f64 * TAU);
+            assert!((a - 0.3).abs() < 1e-12);
+        }
+        assert_eq!(wrap_to_pi(-PI), PI);
+    }
+}

@@ -1,0 +1,26 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+mod arm4;
+mod chain;
+mod closed;
+mod dh;
+mod error;
+mod joint;
+mod model;
+mod numeric;
+mod rpr;
+mod urdf_in;
+mod urdf_out;
+
+pub use arm4::{Arm4, Arm4Dimensions};
+pub use chain::SerialChain;
+pub use closed::{ClosedFormTolerances, IkSolution, IkSolutions};
+pub use dh::{DhConvention, DhParams};
+pub use error::{KinError, Result};
+pub use joint::{Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
+pub use model::Kinematics;
+pub use numeric::{IkTarget, NumericIkOptions, NumericIkSolution};
+pub use rpr::{Rpr, RprDimensions};
+
+pub use nalgebra;

@@ -1,0 +1,272 @@
+//! Numeric inverse kinematics for any [`SerialChain`]: damped least squares
+//! with Levenberg–Marquardt damping, iterates kept inside the joint limits,
+//! and seeded random restarts.
+//!
+//! Each iteration solves `(J Jᵀ + λ I) y = e`, `Δq = Jᵀ y` (the damped
+//! least-squares step, equal to `(JᵀJ + λ I)⁻¹ Jᵀ e`), projects `q + Δq` onto
+//! the limits, and accepts it only if the error shrinks; λ falls by 10 after
+//! an accepted step and rises by 10 after a rejected one. An attempt ends when
+//! the error is within tolerance, when λ passes `max_damping` (stalled), or
+//! after `max_iterations`; the next attempt starts from a uniformly random
+//! in-limit configuration drawn from an RNG seeded with `rng_seed`, so results
+//! are reproducible.
+
+use nalgebra::{Isometry3, Matrix3, Matrix6, Matrix6xX, Point3, Vector3, Vector6};
+use rand::SeedableRng as _;
+use rand::rngs::SmallRng;
+
+use crate::chain::SerialChain;
+use crate::error::{KinError, Result};
+use crate::joint::{JointKind, wrap_to_pi};
+use crate::model::Kinematics;
+
+/// What numeric IK should reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IkTarget {
+    /// A tool point, metres; orientation free.
+    Position(Point3<f64>),
+    /// A full tool pose.
+    Pose(Isometry3<f64>),
+}
+
+/// Stopping criteria and settings of numeric IK, with documented defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NumericIkOptions {
+    /// Success when the tool point is within this distance, metres. Default `1e-9`.
+    pub position_tolerance: f64,
+    /// Success when the tool orientation is within this angle, radians (pose targets). Default `1e-9`.
+    pub orientation_tolerance: f64,
+    /// Iterations per attempt. Default 100.
+    pub max_iterations: usize,
+    /// Attempts in all: the seed, then random restarts. Default 100.
+    pub max_attempts: usize,
+    /// Initial damping λ (m² / rad²). Default `1e-3`.
+    pub initial_damping: f64,
+    /// An attempt counts as stalled when λ grows past this. Default `1e6`.
+    pub max_damping: f64,
+    /// Seed of the restart RNG. Default 0.
+    pub rng_seed: u64,
+}
+
+impl Default for NumericIkOptions {
+    fn default() -> Self {
+        NumericIkOptions {
+            position_tolerance: 1e-9,
+            orientation_tolerance: 1e-9,
+            max_iterations: 100,
+            max_attempts: 100,
+            initial_damping: 1e-3,
+            max_damping: 1e6,
+            rng_seed: 0,
+        }
+    }
+}
+
+impl NumericIkOptions {
+    fn validated(&self) -> Result<()> {
+        for (name, v) in [
+            ("position_tolerance", self.position_tolerance),
+            ("orientation_tolerance", self.orientation_tolerance),
+            ("initial_damping", self.initial_damping),
+            ("max_damping", self.max_damping),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(KinError::parameter(name, v, "must be a finite number > 0"));
+            }
+        }
+        for (name, v) in [
+            ("max_iterations", self.max_iterations),
+            ("max_attempts", self.max_attempts),
+        ] {
+            if v == 0 {
+                return Err(KinError::parameter(name, 0.0, "must be at least 1"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A converged numeric IK answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NumericIkSolution {
+    /// The joint vector, inside the limits (continuous joints wrapped into (−π, π]).
+    pub q: Vec<f64>,
+    /// Remaining position error, metres.
+    pub position_error: f64,
+    /// Remaining orientation error, radians (0 for position targets).
+    pub orientation_error: f64,
+    /// Iterations over all attempts.
+    pub iterations: usize,
+    /// Attempts used (1 when the seed converged).
+    pub attempts: usize,
+}
+
+/// Error vector (position rows, then orientation rows) of pose `t` against `target`.
+fn error(target: &IkTarget, t: &Isometry3<f64>) -> (Vector6<f64>, f64, f64) {
+    match target {
+        IkTarget::Position(p) => {
+            let ep = p.coords - t.translation.vector;
+            (Vector6::new(ep.x, ep.y, ep.z, 0.0, 0.0, 0.0), ep.norm(), 0.0)
+        }
+        IkTarget::Pose(goal) => {
+            let ep = goal.translation.vector - t.translation.vector;
+            let er: Vector3<f64> = (goal.rotation * t.rotation.inverse()).scaled_axis();
+            (
+                Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z),
+                ep.norm(),
+                er.norm(),
+            )
+        }
+    }
+}
+
+/// The damped step `Jᵀ (J Jᵀ + λ I)⁻¹ e` into `dq`.
+fn damped_step(j: &Matrix6xX<f64>, e: &Vector6<f64>, lambda: f64, position_only: bool, dq: &mut [f64]) -> bool {
+    if position_only {
+        let mut a = Matrix3::identity() * lambda;
+        for c in j.column_iter() {
+            let v = Vector3::new(c[0], c[1], c[2]);
+            a += v * v.transpose();
+        }
+        let Some(ch) = a.cholesky() else { return false };
+        let y = ch.solve(&Vector3::new(e[0], e[1], e[2]));
+        for (d, c) in dq.iter_mut().zip(j.column_iter()) {
+            *d = c[0] * y[0] + c[1] * y[1] + c[2] * y[2];
+        }
+    } else {
+        let mut a = Matrix6::identity() * lambda;
+        for c in j.column_iter() {
+            a += c * c.transpose();
+        }
+        let Some(ch) = a.cholesky() else { return false };
+        let y = ch.solve(e);
+        for (d, c) in dq.iter_mut().zip(j.column_iter()) {
+            *d = c.dot(&y);
+        }
+    }
+    true
+}
+
+/// # Numeric inverse kinematics
+impl SerialChain {
+    /// Solves for a joint vector that puts the tool at `target`, starting
+    /// from `seed` (or the middle of the limits), with random restarts.
+    ///
+    /// Every iterate, and so the answer, lies inside the joint limits.
+    ///
+    /// # Errors
+    /// [`KinError::NonFiniteTarget`] for a NaN or infinite target; the
+    /// errors of [`Kinematics::validate`] for the seed;
+    /// [`KinError::InvalidParameter`] for bad options; and
+    /// [`KinError::NotConverged`] with the best joint vector and its residuals
+    /// when no attempt reached the tolerances.
+    ///
+    /// ```
+    /// use rprkin_kin::{IkTarget, Kinematics, NumericIkOptions, Rpr, SerialChain};
+    /// let chain = SerialChain::from_urdf_str(&Rpr::default().to_urdf(), None)?;
+    /// let goal = chain.fk(&[0.4, 1.1, 0.3])?;
+    /// let sol = chain.ik(&IkTarget::Position(goal), None, &NumericIkOptions::default())?;
+    /// assert!((chain.fk(&sol.q)? - goal).norm() < 1e-9);
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    pub fn ik(&self, target: &IkTarget, seed: Option<&[f64]>, opts: &NumericIkOptions) -> Result<NumericIkSolution> {
+        opts.validated()?;
+        let (position_only, finite) = match target {
+            IkTarget::Position(p) => (true, p.coords.iter().all(|v| v.is_finite())),
+            IkTarget::Pose(t) => (
+                false,
+                t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite()),
+            ),
+        };
+        if !finite {
+            return Err(KinError::NonFiniteTarget {
+                what: "pose",
+                value: f64::NAN,
+            });
+        }
+        let n = self.dof();
+        let mut q: Vec<f64> = match seed {
+            Some(s) => {
+                self.validate(s)?;
+                s.to_vec()
+            }
+            None => self
+                .joints()
+                .iter()
+                .map(|j| if j.kind == JointKind::Continuous { 0.0 } else { 0.5 * (j.limits.lower + j.limits.upper) })
+                .collect(),
+        };
+        let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
+        let mut jac = Matrix6xX::zeros(n);
+        let mut dq = vec![0.0; n];
+        let mut trial = vec![0.0; n];
+        let mut best: (f64, Vec<f64>, f64, f64) = (f64::INFINITY, q.clone(), f64::INFINITY, f64::INFINITY);
+        let mut iterations = 0;
+        let converged = |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
+
+        for attempt in 1..=opts.max_attempts {
+            if attempt > 1 {
+                q = self.random_q(&mut rng);
+            }
+            let mut lambda = opts.initial_damping;
+            let pose = self.jacobian_into(&q, &mut jac);
+            let (mut e, mut pe, mut oe) = error(target, &pose);
+            let mut cost = e.norm_squared();
+            for _ in 0..opts.max_iterations {
+                if converged(pe, oe) {
+                    break;
+                }
+                iterations += 1;
+                if !damped_step(&jac, &e, lambda, position_only, &mut dq) {
+                    lambda *= 10.0;
+                    continue;
+                }
+                for ((t, qi), (d, joint)) in trial.iter_mut().zip(&q).zip(dq.iter().zip(self.joints())) {
+                    *t = joint.limits.clamp(qi + d);
+                }
+                let tpose = self.fk_pose_unchecked(&trial);
+                let (te, tpe, toe) = error(target, &tpose);
+                let tcost = te.norm_squared();
+                if tcost < cost {
+                    std::mem::swap(&mut q, &mut trial);
+                    (e, pe, oe, cost) = (te, tpe, toe, tcost);
+                    lambda = (lambda * 0.1).max(1e-12);
+                    self.jacobian_into(&q, &mut jac);
+                } else {
+                    lambda *= 10.0;
+                    if lambda > opts.max_damping {
+                        break;
+                    }
+                }
+            }
+            let score = pe / opts.position_tolerance + oe / opts.orientation_tolerance;
+            if score < best.0 {
+                best = (score, q.clone(), pe, oe);
+            }
+            if converged(pe, oe) {
+                let mut q = q;
+                for (v, j) in q.iter_mut().zip(self.joints()) {
+                    if j.kind == JointKind::Continuous {
+                        *v = wrap_to_pi(*v);
+                    }
+                }
+                return Ok(NumericIkSolution {
+                    q,
+                    position_error: pe,
+                    orientation_error: oe,
+                    iterations,
+                    attempts: attempt,
+                });
+            }
+        }
+        Err(KinError::NotConverged {
+            best_q: best.1,
+            position_error: best.2,
+            orientation_error: best.3,
+            position_tolerance: opts.position_tolerance,
+            orientation_tolerance: opts.orientation_tolerance,
+            iterations,
+            attempts: opts.max_attempts,
+        })
+    }
+}

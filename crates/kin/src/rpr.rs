@@ -1,0 +1,484 @@
+//! The RPR arm: revolute column, prismatic slider, revolute link.
+//!
+//! Geometry and sign conventions follow the project specification
+//! (`SPEC.md`, "Arm 1"), which corrects the source lab report's printed
+//! forward formula (`+ l2 sin θB`) to the sign its own drawing code and
+//! inverse formula use. The tool point C is
+//!
+//! ```text
+//! C = ( cos θA (S_A + l2 cos θB),  sin θA (S_A + l2 cos θB),  l1 − l2 sin θB )
+//! ```
+//!
+//! Inverse kinematics is derived directly from that formula: `z` fixes
+//! `sin θB = (l1 − z)/l2` (two branches, θB and π − θB); the horizontal radius
+//! `r = √(x² + y²)` then fixes the slider, `S_A = r − l2 cos θB` with
+//! `θA = atan2(y, x)`, or `S_A = −r − l2 cos θB` with `θA + π`. No step
+//! divides by `cos θA` (the report's `S_A = (x − l2 cos θB cos θA)/cos θA`
+//! fails at θA = ±π/2).
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use nalgebra::{Isometry3, Matrix6x3, Matrix6xX, Point3, Translation3, UnitQuaternion, Vector3};
+
+use crate::closed::{
+    ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
+    nearest_violation, positive_length, push_branch,
+};
+use crate::error::{KinError, Result};
+use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
+use crate::model::Kinematics;
+use crate::urdf_out::{BoxVisual, UrdfJoint, UrdfWriter};
+
+/// Dimensions of the RPR arm, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RprDimensions {
+    /// Column height: the slider runs at this height. Default 1.5 m.
+    pub l1: f64,
+    /// Length of the last link, slider tip to tool point C. Default 0.5 m.
+    pub l2: f64,
+    /// Maximum slider extension (and the slider bar's drawn length). Default 2.5 m.
+    pub s_max: f64,
+}
+
+impl Default for RprDimensions {
+    fn default() -> Self {
+        RprDimensions {
+            l1: 1.5,
+            l2: 0.5,
+            s_max: 2.5,
+        }
+    }
+}
+
+/// The three-joint RPR arm in closed form.
+///
+/// Joints, in chain order: `theta_a` (revolute about world z, default limits
+/// [−π, π] rad), `s_a` (prismatic along the rotated x axis at height l1,
+/// [0, s_max] m), `theta_b` (revolute about the slider frame's +y axis at the
+/// slider tip, [−π/2, π/2] rad; positive tilts the link down).
+///
+/// ```
+/// use rprkin_kin::{Kinematics, Rpr};
+/// use nalgebra::Point3;
+///
+/// let arm = Rpr::default();
+/// let c = arm.fk(&[0.3, 1.2, -0.2])?;
+/// let all = arm.ik_all(&c)?;
+/// assert!(all.solutions.iter().any(|q| (q[1] - 1.2).abs() < 1e-9));
+/// let near = arm.ik(&c, &[0.0, 1.0, 0.0])?;
+/// assert!((arm.tool_point(&near.q) - c).norm() < 1e-9);
+/// # Ok::<(), rprkin_kin::KinError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rpr {
+    dims: RprDimensions,
+    joints: Vec<Joint>,
+    links: Vec<String>,
+    tol: ClosedFormTolerances,
+}
+
+impl Default for Rpr {
+    fn default() -> Self {
+        let dims = RprDimensions::default();
+        Rpr {
+            joints: default_joints(&dims),
+            links: link_names(),
+            dims,
+            tol: ClosedFormTolerances::default(),
+        }
+    }
+}
+
+fn default_joints(d: &RprDimensions) -> Vec<Joint> {
+    vec![
+        Joint::new(
+            "theta_a",
+            JointKind::Revolute,
+            JointLimits {
+                lower: -PI,
+                upper: PI,
+            },
+        ),
+        Joint::new(
+            "s_a",
+            JointKind::Prismatic,
+            JointLimits {
+                lower: 0.0,
+                upper: d.s_max,
+            },
+        ),
+        Joint::new(
+            "theta_b",
+            JointKind::Revolute,
+            JointLimits {
+                lower: -FRAC_PI_2,
+                upper: FRAC_PI_2,
+            },
+        ),
+    ]
+}
+
+fn link_names() -> Vec<String> {
+    ["base_link", "column", "slider", "arm", "tool"]
+        .map(String::from)
+        .to_vec()
+}
+
+/// # Construction
+impl Rpr {
+    /// The arm with the given dimensions and the default limits
+    /// (θA [−π, π] rad, S_A [0, s_max] m, θB [−π/2, π/2] rad).
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] when a length is not a finite number > 0.
+    ///
+    /// ```
+    /// use rprkin_kin::{Rpr, RprDimensions};
+    /// let arm = Rpr::new(RprDimensions { l2: 0.6, ..Default::default() })?;
+    /// assert_eq!(arm.dimensions().l2, 0.6);
+    /// assert!(Rpr::new(RprDimensions { l1: -1.0, ..Default::default() }).is_err());
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    pub fn new(dims: RprDimensions) -> Result<Self> {
+        positive_length("l1", dims.l1)?;
+        positive_length("l2", dims.l2)?;
+        positive_length("s_max", dims.s_max)?;
+        Ok(Rpr {
+            joints: default_joints(&dims),
+            links: link_names(),
+            dims,
+            tol: ClosedFormTolerances::default(),
+        })
+    }
+
+    /// The same arm with other joint limits, in chain order (rad, m, rad).
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] when a bound is not finite, a lower
+    /// bound is not below its upper bound, or a revolute range spans more than 2π.
+    ///
+    /// ```
+    /// use rprkin_kin::{JointLimits, Rpr};
+    /// let lim = [(-1.0, 1.0), (0.0, 2.0), (-0.5, 0.5)];
+    /// let limits = lim.map(|(l, u)| JointLimits { lower: l, upper: u });
+    /// let arm = Rpr::default().with_limits(limits)?;
+    /// assert_eq!(arm.joints_limits()[1].upper, 2.0);
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    pub fn with_limits(mut self, limits: [JointLimits; 3]) -> Result<Self> {
+        for (joint, l) in self.joints.iter_mut().zip(limits) {
+            joint.limits = JointLimits::new(&joint.name, l.lower, l.upper)?;
+        }
+        check_closed_form_limits(&self.joints)?;
+        Ok(self)
+    }
+
+    /// The same arm with other IK tolerances.
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] for a negative or non-finite tolerance.
+    pub fn with_tolerances(mut self, tol: ClosedFormTolerances) -> Result<Self> {
+        self.tol = tol.validated()?;
+        Ok(self)
+    }
+
+    /// The dimensions, metres.
+    pub fn dimensions(&self) -> RprDimensions {
+        self.dims
+    }
+
+    /// The joint limits in chain order.
+    pub fn joints_limits(&self) -> [JointLimits; 3] {
+        [
+            self.joints[0].limits,
+            self.joints[1].limits,
+            self.joints[2].limits,
+        ]
+    }
+
+    /// The IK tolerances.
+    pub fn tolerances(&self) -> ClosedFormTolerances {
+        self.tol
+    }
+}
+
+/// # Forward kinematics
+impl Rpr {
+    /// Tool point C (metres) for `q = [θA rad, S_A m, θB rad]`, without validation.
+    ///
+    /// The fastest path; use [`Kinematics::fk`] for untrusted input.
+    ///
+    /// ```
+    /// use rprkin_kin::Rpr;
+    /// let c = Rpr::default().tool_point(&[std::f64::consts::FRAC_PI_2, 1.0, 0.0]);
+    /// assert!(c.x.abs() < 1e-12 && (c.y - 1.5).abs() < 1e-12 && (c.z - 1.5).abs() < 1e-12);
+    /// ```
+    #[inline]
+    pub fn tool_point(&self, q: &[f64; 3]) -> Point3<f64> {
+        let (sa, ca) = q[0].sin_cos();
+        let (sb, cb) = q[2].sin_cos();
+        let reach = q[1] + self.dims.l2 * cb;
+        Point3::new(ca * reach, sa * reach, self.dims.l1 - self.dims.l2 * sb)
+    }
+
+    /// Tool pose: position C, orientation Rz(θA)·Ry(θB) (the link's x axis points from the slider tip to C).
+    pub fn tool_pose(&self, q: &[f64; 3]) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::from(self.tool_point(q).coords),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[0])
+                * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), q[2]),
+        )
+    }
+
+    /// Link frames: `base_link`, `column` (turns with θA), `slider` (at the
+    /// slider tip, height l1), `arm` (tilted by θB), `tool` (at C).
+    pub fn frames(&self, q: &[f64; 3]) -> [Isometry3<f64>; 5] {
+        let column = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[0]),
+        );
+        let slider = column * Translation3::new(q[1], 0.0, self.dims.l1);
+        let arm = slider * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), q[2]);
+        let tool = arm * Translation3::new(self.dims.l2, 0.0, 0.0);
+        [Isometry3::identity(), column, slider, arm, tool]
+    }
+
+    /// Geometric Jacobian (6 × 3, rows: linear then angular velocity) in closed form.
+    pub fn jacobian_fixed(&self, q: &[f64; 3]) -> Matrix6x3<f64> {
+        let (sa, ca) = q[0].sin_cos();
+        let (sb, cb) = q[2].sin_cos();
+        let l2 = self.dims.l2;
+        let reach = q[1] + l2 * cb;
+        #[rustfmt::skip]
+        let j = Matrix6x3::new(
+            -sa * reach, ca,  -l2 * ca * sb,
+             ca * reach, sa,  -l2 * sa * sb,
+             0.0,        0.0, -l2 * cb,
+             0.0,        0.0, -sa,
+             0.0,        0.0,  ca,
+             1.0,        0.0,  0.0,
+        );
+        j
+    }
+}
+
+/// # Inverse kinematics
+impl Rpr {
+    /// Every in-limit joint vector that puts C at `target` (metres).
+    ///
+    /// Up to four branches (two θB, each with θA or θA + π), each in every
+    /// representation inside the limits (θA = ±π both, when it sits on the
+    /// bound). On the z axis θA is free: `free_joint` is `Some(0)` and θA is 0
+    /// (see [`ik_all_with_free`](Rpr::ik_all_with_free)). Empty when the target
+    /// cannot be reached; [`ik`](Rpr::ik) says why.
+    ///
+    /// # Errors
+    /// [`KinError::NonFiniteTarget`] for NaN or infinite coordinates.
+    pub fn ik_all(&self, target: &Point3<f64>) -> Result<IkSolutions<3>> {
+        self.ik_all_with_free(target, 0.0)
+    }
+
+    /// As [`ik_all`](Rpr::ik_all), with θA = `free_theta_a` (radians) when the target is on the z axis.
+    ///
+    /// # Errors
+    /// [`KinError::NonFiniteTarget`] for NaN or infinite coordinates or a non-finite `free_theta_a`.
+    pub fn ik_all_with_free(
+        &self,
+        target: &Point3<f64>,
+        free_theta_a: f64,
+    ) -> Result<IkSolutions<3>> {
+        check_target(target)?;
+        if !free_theta_a.is_finite() {
+            return Err(KinError::NonFiniteTarget {
+                what: "free theta_a",
+                value: free_theta_a,
+            });
+        }
+        let mut out = IkSolutions {
+            solutions: Vec::with_capacity(4),
+            free_joint: None,
+        };
+        let Some(branches) = self.raw_branches(target, free_theta_a, &mut out.free_joint) else {
+            return Ok(out);
+        };
+        for raw in branches {
+            push_branch(&self.joints, raw, self.tol.limit, &mut out.solutions);
+        }
+        Ok(out)
+    }
+
+    /// The in-limit solution nearest `current` (joint-space distance); a free
+    /// θA keeps its current value.
+    ///
+    /// # Errors
+    /// [`KinError::NonFiniteTarget`]; the errors of [`Kinematics::validate`]
+    /// for `current`; [`KinError::Unreachable`] with the distance outside the
+    /// workspace when the target's height is out of reach; and
+    /// [`KinError::UnreachableInLimits`] naming the joint the nearest branch
+    /// would break.
+    ///
+    /// ```
+    /// use rprkin_kin::{KinError, Rpr};
+    /// use nalgebra::Point3;
+    /// let err = Rpr::default().ik(&Point3::new(1.0, 0.0, 2.5), &[0.0; 3]).unwrap_err();
+    /// assert!(matches!(err, KinError::Unreachable { distance, .. } if (distance - 0.5).abs() < 1e-12));
+    /// ```
+    pub fn ik(&self, target: &Point3<f64>, current: &[f64; 3]) -> Result<IkSolution<3>> {
+        validate_joints(&self.joints, current)?;
+        let all = self.ik_all_with_free(target, current[0])?;
+        match all.nearest(current) {
+            Some(q) => Ok(IkSolution {
+                q,
+                free_joint: all.free_joint,
+            }),
+            None => Err(self.why_unreachable(target)),
+        }
+    }
+
+    /// The four limit-free branches, or `None` when the height is out of reach.
+    fn raw_branches(
+        &self,
+        p: &Point3<f64>,
+        free_theta_a: f64,
+        free: &mut Option<usize>,
+    ) -> Option<[[f64; 3]; 4]> {
+        let RprDimensions { l1, l2, .. } = self.dims;
+        let dz = l1 - p.z;
+        if dz.abs() > l2 + self.tol.reach {
+            return None;
+        }
+        let sb = (dz / l2).clamp(-1.0, 1.0);
+        let b1 = sb.asin();
+        let b2 = PI - b1;
+        let cb1 = (1.0 - sb * sb).sqrt();
+        let r = p.x.hypot(p.y);
+        let theta = if r <= self.tol.axis {
+            *free = Some(0);
+            free_theta_a
+        } else {
+            p.y.atan2(p.x)
+        };
+        let back = if theta > 0.0 { theta - PI } else { theta + PI };
+        // cos(b2) = -cos(b1).
+        Some([
+            [theta, r - l2 * cb1, b1],
+            [back, -r - l2 * cb1, b1],
+            [theta, r + l2 * cb1, b2],
+            [back, -r + l2 * cb1, b2],
+        ])
+    }
+
+    fn why_unreachable(&self, p: &Point3<f64>) -> KinError {
+        let mut free = None;
+        match self.raw_branches(p, 0.0, &mut free) {
+            Some(branches) => nearest_violation(&self.joints, p, &branches),
+            None => {
+                let RprDimensions { l1, l2, .. } = self.dims;
+                KinError::Unreachable {
+                    target: [p.x, p.y, p.z],
+                    distance: (l1 - p.z).abs() - l2,
+                    detail: format!(
+                        "C can only reach heights z in [{:.3}, {:.3}] m (l1 ± l2)",
+                        l1 - l2,
+                        l1 + l2
+                    ),
+                }
+            }
+        }
+    }
+}
+
+/// # URDF
+impl Rpr {
+    /// URDF text of this arm, with box visuals as drawn (column 0.1 × 0.1 × l1,
+    /// slider bar s_max long ending at the slider tip, link 0.1 × 0.1 × l2).
+    ///
+    /// A [`SerialChain`](crate::SerialChain) loaded from it has the same joints,
+    /// limits and link frames.
+    pub fn to_urdf(&self) -> String {
+        let RprDimensions { l1, l2, s_max } = self.dims;
+        let w = 0.1;
+        let mut u = UrdfWriter::new(
+            "rpr",
+            "RPR arm exported by rprkin: theta_a about z, s_a along x at height l1, theta_b about y",
+        );
+        u.material("column_blue", [0.20, 0.45, 0.80, 1.0]);
+        u.material("slider_orange", [0.95, 0.55, 0.15, 1.0]);
+        u.material("link_green", [0.25, 0.70, 0.35, 1.0]);
+        u.link("base_link", &[]);
+        u.link(
+            "column",
+            &[BoxVisual {
+                size: [w, w, l1],
+                xyz: [0.0, 0.0, 0.5 * l1],
+                material: "column_blue",
+            }],
+        );
+        u.link(
+            "slider",
+            &[BoxVisual {
+                size: [s_max, w, w],
+                xyz: [-0.5 * s_max, 0.0, 0.0],
+                material: "slider_orange",
+            }],
+        );
+        u.link(
+            "arm",
+            &[BoxVisual {
+                size: [l2, w, w],
+                xyz: [0.5 * l2, 0.0, 0.0],
+                material: "link_green",
+            }],
+        );
+        u.link("tool", &[]);
+        let specs = [
+            ("base_link", "column", [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+            ("column", "slider", [0.0, 0.0, l1], [1.0, 0.0, 0.0]),
+            ("slider", "arm", [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        ];
+        for (joint, (parent, child, xyz, axis)) in self.joints.iter().zip(specs) {
+            u.joint(&UrdfJoint {
+                name: &joint.name,
+                kind: joint.kind,
+                parent,
+                child,
+                xyz,
+                axis,
+                limits: Some(joint.limits),
+            });
+        }
+        u.joint(&UrdfJoint {
+            name: "tool_joint",
+            kind: JointKind::Fixed,
+            parent: "arm",
+            child: "tool",
+            xyz: [l2, 0.0, 0.0],
+            axis: [1.0, 0.0, 0.0],
+            limits: None,
+        });
+        u.finish()
+    }
+}
+
+impl Kinematics for Rpr {
+    fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    fn link_names(&self) -> &[String] {
+        &self.links
+    }
+
+    fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
+        self.tool_pose(&[q[0], q[1], q[2]])
+    }
+
+    fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        self.frames(&[q[0], q[1], q[2]]).to_vec()
+    }
+
+    fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {
+        let j = self.jacobian_fixed(&[q[0], q[1], q[2]]);
+        Matrix6xX::from_column_slice(j.as_slice())
+    }
+}

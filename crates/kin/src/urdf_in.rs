@@ -1,0 +1,272 @@
+//! Reading a serial chain from URDF (with urdf-rs, plus a scan for line numbers).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use quick_xml::events::Event;
+
+use crate::chain::{Segment, SerialChain};
+use crate::error::{KinError, Result};
+use crate::joint::{JointKind, JointLimits};
+
+/// What the XML scan learns about each `<joint>`: its line and whether it has a `<limit>`.
+struct JointScan {
+    line: usize,
+    has_limit: bool,
+}
+
+fn line_of(xml: &str, byte: u64) -> usize {
+    let end = (byte as usize).min(xml.len());
+    xml.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+/// Scans the XML: reports malformed XML with its line, and finds each joint's line and `<limit>`.
+fn scan(xml: &str, source: &str) -> Result<HashMap<String, JointScan>> {
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut joints = HashMap::new();
+    let mut current: Option<String> = None;
+    let mut depth_in_joint = 0usize;
+    loop {
+        let pos = reader.buffer_position();
+        let event = reader.read_event().map_err(|e| KinError::Urdf {
+            source_name: source.to_owned(),
+            line: Some(line_of(xml, reader.error_position())),
+            message: format!("malformed XML: {e}"),
+        })?;
+        match event {
+            Event::Start(ref e) | Event::Empty(ref e) => {
+                let is_empty = matches!(event, Event::Empty(_));
+                let name = e.name();
+                if name.as_ref() == b"joint" && current.is_none() {
+                    let jname = e
+                        .try_get_attribute("name")
+                        .ok()
+                        .flatten()
+                        .and_then(|a| a.unescape_value().ok().map(|v| v.into_owned()))
+                        .unwrap_or_default();
+                    joints.insert(
+                        jname.clone(),
+                        JointScan {
+                            line: line_of(xml, pos),
+                            has_limit: false,
+                        },
+                    );
+                    if !is_empty {
+                        current = Some(jname);
+                        depth_in_joint = 0;
+                    }
+                } else if let Some(j) = &current {
+                    if name.as_ref() == b"limit" && depth_in_joint == 0 {
+                        if let Some(s) = joints.get_mut(j) {
+                            s.has_limit = true;
+                        }
+                    }
+                    if !is_empty {
+                        depth_in_joint += 1;
+                    }
+                }
+            }
+            Event::End(_) => {
+                if current.is_some() {
+                    if depth_in_joint == 0 {
+                        current = None;
+                    } else {
+                        depth_in_joint -= 1;
+                    }
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    Ok(joints)
+}
+
+fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = p.xyz.0;
+    let [r, pi, yaw] = p.rpy.0;
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, pi, yaw),
+    )
+}
+
+/// # URDF
+impl SerialChain {
+    /// Reads a URDF file and builds the chain from its root link to `tip`
+    /// (or to its only leaf link when `tip` is `None`).
+    ///
+    /// # Errors
+    /// [`KinError::Urdf`] naming the file (and line, where known) for an
+    /// unreadable or malformed file, an unknown link, a revolute or prismatic
+    /// joint without `<limit>`, or a tree with no single root or leaf;
+    /// [`KinError::UnsupportedJoint`] for floating, planar or spherical joints.
+    pub fn from_urdf_file(path: impl AsRef<Path>, tip: Option<&str>) -> Result<Self> {
+        let path = path.as_ref();
+        let source = path.display().to_string();
+        let xml = std::fs::read_to_string(path).map_err(|e| KinError::Urdf {
+            source_name: source.clone(),
+            line: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Self::parse_urdf(&xml, &source, tip)
+    }
+
+    /// As [`from_urdf_file`](SerialChain::from_urdf_file), from URDF text.
+    ///
+    /// # Errors
+    /// As [`from_urdf_file`](SerialChain::from_urdf_file), with `<string>` as the source.
+    ///
+    /// ```
+    /// use rprkin_kin::{Arm4, Kinematics, SerialChain};
+    /// let chain = SerialChain::from_urdf_str(&Arm4::default().to_urdf(), Some("tool"))?;
+    /// assert_eq!(chain.dof(), 4);
+    /// let err = SerialChain::from_urdf_str("<robot name='r'><link name='a'/>", None).unwrap_err();
+    /// assert!(err.to_string().starts_with("URDF <string>"));
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    pub fn from_urdf_str(xml: &str, tip: Option<&str>) -> Result<Self> {
+        Self::parse_urdf(xml, "<string>", tip)
+    }
+
+    fn parse_urdf(xml: &str, source: &str, tip: Option<&str>) -> Result<Self> {
+        let err = |line: Option<usize>, message: String| KinError::Urdf {
+            source_name: source.to_owned(),
+            line,
+            message,
+        };
+        let scanned = scan(xml, source)?;
+        let robot = urdf_rs::read_from_string(xml).map_err(|e| err(None, e.to_string()))?;
+        if robot.links.is_empty() {
+            return Err(err(None, "the robot has no <link>".into()));
+        }
+        let line_of_joint = |name: &str| scanned.get(name).map(|s| s.line);
+
+        let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
+        let mut has_children: HashMap<&str, bool> = HashMap::new();
+        let link_names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+        for j in &robot.joints {
+            for l in [&j.parent.link, &j.child.link] {
+                if !link_names.contains(&l.as_str()) {
+                    return Err(err(
+                        line_of_joint(&j.name),
+                        format!("joint \"{}\" names unknown link \"{l}\"", j.name),
+                    ));
+                }
+            }
+            if parent_joint.insert(j.child.link.as_str(), j).is_some() {
+                return Err(err(
+                    line_of_joint(&j.name),
+                    format!("link \"{}\" is the child of two joints", j.child.link),
+                ));
+            }
+            has_children.insert(j.parent.link.as_str(), true);
+        }
+        let roots: Vec<&str> = link_names
+            .iter()
+            .copied()
+            .filter(|l| !parent_joint.contains_key(l))
+            .collect();
+        if roots.len() != 1 {
+            return Err(err(
+                None,
+                format!("expected one root link (a link that is no joint's child), found {}: {}", roots.len(), roots.join(", ")),
+            ));
+        }
+        let root = roots[0];
+        let tip = match tip {
+            Some(t) => {
+                if !link_names.contains(&t) {
+                    return Err(err(
+                        None,
+                        format!("unknown tip link \"{t}\" (links: {})", link_names.join(", ")),
+                    ));
+                }
+                t
+            }
+            None => {
+                let leaves: Vec<&str> = link_names
+                    .iter()
+                    .copied()
+                    .filter(|l| !has_children.contains_key(l))
+                    .collect();
+                if leaves.len() != 1 {
+                    return Err(err(
+                        None,
+                        format!(
+                            "the tree has {} leaf links ({}): choose the tip link",
+                            leaves.len(),
+                            leaves.join(", ")
+                        ),
+                    ));
+                }
+                leaves[0]
+            }
+        };
+        // Walk from the tip up to the root.
+        let mut chain: Vec<&urdf_rs::Joint> = Vec::new();
+        let mut link = tip;
+        while link != root {
+            let Some(j) = parent_joint.get(link) else { break };
+            if chain.len() > robot.joints.len() {
+                return Err(err(None, "the joints form a cycle".into()));
+            }
+            chain.push(j);
+            link = j.parent.link.as_str();
+        }
+        chain.reverse();
+
+        let mut links = vec![root.to_owned()];
+        let mut segments = Vec::with_capacity(chain.len());
+        for j in chain {
+            let line = line_of_joint(&j.name);
+            let kind = match j.joint_type {
+                urdf_rs::JointType::Revolute => JointKind::Revolute,
+                urdf_rs::JointType::Continuous => JointKind::Continuous,
+                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+                urdf_rs::JointType::Fixed => JointKind::Fixed,
+                ref other => {
+                    return Err(KinError::UnsupportedJoint {
+                        joint: j.name.clone(),
+                        kind: format!("{other:?}").to_lowercase(),
+                        reason: "supported: revolute, continuous, prismatic, fixed",
+                    });
+                }
+            };
+            let limits = match kind {
+                JointKind::Revolute | JointKind::Prismatic => {
+                    if !scanned.get(&j.name).is_some_and(|s| s.has_limit) {
+                        return Err(err(
+                            line,
+                            format!(
+                                "{} joint \"{}\" has no <limit lower=.. upper=..> element",
+                                kind.urdf_name(),
+                                j.name
+                            ),
+                        ));
+                    }
+                    JointLimits::new(&j.name, j.limit.lower, j.limit.upper).map_err(|e| {
+                        err(line, format!("joint \"{}\": {e}", j.name))
+                    })?
+                }
+                _ => JointLimits::UNBOUNDED,
+            };
+            let [ax, ay, az] = j.axis.xyz.0;
+            segments.push((
+                j.name.clone(),
+                Segment {
+                    origin: pose(&j.origin),
+                    kind,
+                    axis: Unit::new_unchecked(Vector3::new(ax, ay, az)),
+                },
+                limits,
+            ));
+            links.push(j.child.link.clone());
+        }
+        SerialChain::from_segments(&robot.name, links, segments).map_err(|e| match e {
+            KinError::InvalidParameter { .. } => err(None, e.to_string()),
+            other => other,
+        })
+    }
+}
