@@ -1,1 +1,91 @@
-fn main(){}
+//! Criterion benchmarks of the kinematics core (`cargo bench -p rprkin-kin`).
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Point3;
+use rand::rngs::SmallRng;
+use rand::{RngExt, SeedableRng};
+use rprkin_kin::{Arm4, IkTarget, Kinematics, NumericIkOptions, Rpr, SerialChain};
+
+fn iiwa() -> SerialChain {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/iiwa14.urdf");
+    SerialChain::from_urdf_file(p, None).expect("iiwa14.urdf")
+}
+
+fn closed_form(c: &mut Criterion) {
+    let rpr = Rpr::default();
+    let q3 = [0.4, 1.2, -0.3];
+    let p3 = rpr.tool_point(&q3);
+    c.bench_function("rpr/fk tool_point", |b| {
+        b.iter(|| rpr.tool_point(black_box(&q3)))
+    });
+    c.bench_function("rpr/fk checked", |b| b.iter(|| rpr.fk(black_box(&q3))));
+    c.bench_function("rpr/ik_all", |b| b.iter(|| rpr.ik_all(black_box(&p3))));
+    c.bench_function("rpr/ik nearest", |b| {
+        b.iter(|| rpr.ik(black_box(&p3), black_box(&q3)))
+    });
+
+    let arm4 = Arm4::default();
+    let q4 = [0.4, 1.0, -0.6, 0.3];
+    let p4 = arm4.tool_point(&q4);
+    let phi = Arm4::pitch(&q4);
+    c.bench_function("arm4/fk tool_point", |b| {
+        b.iter(|| arm4.tool_point(black_box(&q4)))
+    });
+    c.bench_function("arm4/ik_all", |b| {
+        b.iter(|| arm4.ik_all(black_box(&p4), black_box(phi)))
+    });
+    c.bench_function("arm4/jacobian_fixed", |b| {
+        b.iter(|| arm4.jacobian_fixed(black_box(&q4)))
+    });
+}
+
+fn chain(c: &mut Criterion) {
+    let arm = iiwa();
+    let q = [0.3, -0.5, 0.8, 1.1, -0.4, 0.6, 0.2];
+    c.bench_function("iiwa/fk_pose_unchecked", |b| {
+        b.iter(|| arm.fk_pose_unchecked(black_box(&q)))
+    });
+    c.bench_function("iiwa/fk_pose checked", |b| {
+        b.iter(|| arm.fk_pose(black_box(&q)))
+    });
+    c.bench_function("iiwa/jacobian", |b| {
+        b.iter(|| arm.jacobian_unchecked(black_box(&q)))
+    });
+    c.bench_function("iiwa/fk_frames", |b| {
+        b.iter(|| arm.fk_frames_unchecked(black_box(&q)))
+    });
+
+    // Numeric full-pose IK: random reachable targets, random starts.
+    let mut rng = SmallRng::seed_from_u64(7);
+    let mut random_q = || -> Vec<f64> {
+        arm.joints()
+            .iter()
+            .map(|jt| rng.random_range(jt.limits.lower..=jt.limits.upper))
+            .collect()
+    };
+    let cases: Vec<_> = (0..256)
+        .map(|_| (arm.fk_pose_unchecked(&random_q()), random_q()))
+        .collect();
+    let opts = NumericIkOptions::default();
+    let mut k = 0;
+    c.bench_function(
+        "iiwa/numeric ik full pose (random target, random start)",
+        |b| {
+            b.iter(|| {
+                let (goal, start) = &cases[k % cases.len()];
+                k += 1;
+                arm.ik(&IkTarget::Pose(*goal), Some(start), &opts)
+            })
+        },
+    );
+    let p = Point3::new(0.4, -0.2, 0.7);
+    c.bench_function("iiwa/numeric ik position only (from mid-range)", |b| {
+        b.iter(|| arm.ik(&IkTarget::Position(black_box(p)), None, &opts))
+    });
+}
+
+criterion_group!(benches, closed_form, chain);
+criterion_main!(benches);

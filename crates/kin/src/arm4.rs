@@ -14,7 +14,9 @@
 //! algebraic method: t1 from the horizontal position (and t1 + π, reaching
 //! backwards over the top with t2 > 90°); subtracting the last link along φ
 //! leaves a planar two-link problem for t2, t3 (law of cosines, elbow up and
-//! down); t4 = φ − t2 − t3.
+//! down); t4 = φ − t2 − t3. The report's single `atan2` for t2 is split into
+//! `atan2(ny, nx) ∓ atan2(l3 s3, l2 + l3 c3)`, the same angle up to 2π, so
+//! that both elbows share their two `atan2` calls.
 
 use std::f64::consts::PI;
 
@@ -29,6 +31,7 @@ use crate::closed::{
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::Kinematics;
+use crate::trig::{atan2_n, sin_cos, sin_cos_n};
 use crate::urdf_out::{BoxVisual, UrdfJoint, UrdfWriter};
 
 /// Dimensions of the four-joint arm, metres.
@@ -175,10 +178,8 @@ impl Arm4 {
     #[inline]
     pub fn tool_point(&self, q: &[f64; 4]) -> Point3<f64> {
         let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s23, c23) = (q[1] + q[2]).sin_cos();
-        let (s234, c234) = (q[1] + q[2] + q[3]).sin_cos();
+        let ([s1, s2, s23, s234], [c1, c2, c23, c234]) =
+            sin_cos_n([q[0], q[1], q[1] + q[2], q[1] + q[2] + q[3]]);
         let r = l2 * c2 + l3 * c23 + l4 * c234;
         Point3::new(c1 * r - l1, s1 * r, d1 + l2 * s2 + l3 * s23 + l4 * s234)
     }
@@ -206,9 +207,8 @@ impl Arm4 {
             Translation3::new(-l1, 0.0, 0.0),
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[0]),
         );
-        let link2 = link1
-            * Translation3::new(0.0, 0.0, d1)
-            * UnitQuaternion::from_axis_angle(&axis, q[1]);
+        let link2 =
+            link1 * Translation3::new(0.0, 0.0, d1) * UnitQuaternion::from_axis_angle(&axis, q[1]);
         let link3 =
             link2 * Translation3::new(l2, 0.0, 0.0) * UnitQuaternion::from_axis_angle(&axis, q[2]);
         let link4 =
@@ -220,10 +220,8 @@ impl Arm4 {
     /// Geometric Jacobian (6 × 4, rows: linear then angular velocity) in closed form.
     pub fn jacobian_fixed(&self, q: &[f64; 4]) -> SMatrix<f64, 6, 4> {
         let Arm4Dimensions { l2, l3, l4, .. } = self.dims;
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s23, c23) = (q[1] + q[2]).sin_cos();
-        let (s234, c234) = (q[1] + q[2] + q[3]).sin_cos();
+        let ([s1, s2, s23, s234], [c1, c2, c23, c234]) =
+            sin_cos_n([q[0], q[1], q[1] + q[2], q[1] + q[2] + q[3]]);
         let r = l2 * c2 + l3 * c23 + l4 * c234;
         // dR/dtj and dZ/dtj for the pitch joints.
         let dr4 = -l4 * s234;
@@ -296,7 +294,12 @@ impl Arm4 {
     /// for `current`; [`KinError::Unreachable`] with the distance outside the
     /// workspace (for this pitch); [`KinError::UnreachableInLimits`] naming the
     /// joint the nearest branch would break.
-    pub fn ik(&self, target: &Point3<f64>, pitch: f64, current: &[f64; 4]) -> Result<IkSolution<4>> {
+    pub fn ik(
+        &self,
+        target: &Point3<f64>,
+        pitch: f64,
+        current: &[f64; 4],
+    ) -> Result<IkSolution<4>> {
         validate_joints(&self.joints, current)?;
         let all = self.ik_all_with_free(target, pitch, current[0])?;
         if let Some(q) = all.nearest(current) {
@@ -335,36 +338,53 @@ impl Arm4 {
         let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
         let px = p.x + l1;
         let py = p.y;
-        let r = px.hypot(py);
-        let t1 = if r <= self.tol.axis {
-            *free = Some(0);
-            free_t1
-        } else {
-            py.atan2(px)
-        };
-        let (sphi, cphi) = phi.sin_cos();
+        let r = (px * px + py * py).sqrt();
+        let (sphi, cphi) = sin_cos(phi);
         let ny = p.z - d1 - l4 * sphi;
-        let mut out = [[0.0; 4]; 4];
-        let mut n = 0;
+        // Both t1 branches' planar problems first, then every atan2 in one batch:
+        // t1, and per branch t3 = atan2(s3, c3), γ = atan2(ny, nx), β = atan2(l3 s3, l2 + l3 c3).
+        let mut ys = [0.0; 8];
+        let mut xs = [1.0; 8];
+        (ys[0], xs[0]) = (py, px);
+        let mut reached = [false; 2];
         let mut distance = f64::INFINITY;
-        for (t1b, rho) in [(t1, r), (if t1 > 0.0 { t1 - PI } else { t1 + PI }, -r)] {
+        for (b, rho) in [r, -r].into_iter().enumerate() {
             let nx = rho - l4 * cphi;
-            let dist = nx.hypot(ny);
+            let d2 = nx * nx + ny * ny;
+            let dist = d2.sqrt();
             let outside = (dist - (l2 + l3)).max((l2 - l3).abs() - dist);
             if outside > self.tol.reach {
                 distance = distance.min(outside);
                 continue;
             }
-            let c3 = ((nx * nx + ny * ny - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)).clamp(-1.0, 1.0);
-            let s3abs = (1.0 - c3 * c3).sqrt();
-            for s3 in [s3abs, -s3abs] {
-                let t3 = s3.atan2(c3);
-                let k1 = l2 + l3 * c3;
-                let k2 = l3 * s3;
-                let t2 = (ny * k1 - nx * k2).atan2(nx * k1 + ny * k2);
-                out[n] = [t1b, t2, t3, phi - t2 - t3];
-                n += 1;
+            reached[b] = true;
+            let c3 = ((d2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)).clamp(-1.0, 1.0);
+            let s3 = (1.0 - c3 * c3).sqrt();
+            let k = 1 + 3 * b;
+            (ys[k], xs[k]) = (s3, c3);
+            (ys[k + 1], xs[k + 1]) = (ny, nx);
+            (ys[k + 2], xs[k + 2]) = (l3 * s3, l2 + l3 * c3);
+        }
+        let angles = atan2_n(ys, xs);
+        let t1 = if r <= self.tol.axis {
+            *free = Some(0);
+            free_t1
+        } else {
+            angles[0]
+        };
+        let t1_back = if t1 > 0.0 { t1 - PI } else { t1 + PI };
+        let mut out = [[0.0; 4]; 4];
+        let mut n = 0;
+        for (b, t1b) in [t1, t1_back].into_iter().enumerate() {
+            if !reached[b] {
+                continue;
             }
+            let k = 1 + 3 * b;
+            let (t3, gamma, beta) = (angles[k], angles[k + 1], angles[k + 2]);
+            // t2 = γ ∓ β for the elbow with t3 = ±|t3|.
+            out[n] = [t1b, gamma - beta, t3, phi - (gamma - beta) - t3];
+            out[n + 1] = [t1b, gamma + beta, -t3, phi - (gamma + beta) + t3];
+            n += 2;
         }
         (out, n, distance)
     }
@@ -408,7 +428,12 @@ impl Arm4 {
             [l2, 0.0, 0.0],
             [l3, 0.0, 0.0],
         ];
-        let axes = [[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [0.0, -1.0, 0.0], [0.0, -1.0, 0.0]];
+        let axes = [
+            [0.0, 0.0, 1.0],
+            [0.0, -1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, -1.0, 0.0],
+        ];
         for i in 0..4 {
             let joint = &self.joints[i];
             u.joint(&UrdfJoint {
@@ -445,6 +470,10 @@ impl Kinematics for Arm4 {
 
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
         self.tool_pose(&[q[0], q[1], q[2], q[3]])
+    }
+
+    fn fk_point_unchecked(&self, q: &[f64]) -> Point3<f64> {
+        self.tool_point(&[q[0], q[1], q[2], q[3]])
     }
 
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {

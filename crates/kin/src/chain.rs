@@ -3,12 +3,13 @@
 use std::f64::consts::PI;
 
 use nalgebra::{
-    Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
+    Isometry3, Matrix6xX, Quaternion, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
 };
 
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits};
 use crate::model::Kinematics;
+use crate::trig::sin_cos_n;
 
 /// One joint of a chain as it moves: its placement in the parent link and its motion.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,14 +22,35 @@ pub(crate) struct Segment {
     pub axis: Unit<Vector3<f64>>,
 }
 
-/// A movable joint with the fixed transforms before it folded into its origin.
+/// A movable joint with the fixed transforms before it folded into its origin,
+/// prepared for the hot loop.
+///
+/// For a revolute joint the joint's local rotation `R_o ⊗ R_axis(q)` equals
+/// `cos(q/2)·a + sin(q/2)·b` with `a = R_o` and `b = R_o ⊗ (0, axis)`, so
+/// FK needs one quaternion product per joint on its dependency chain.
 #[derive(Debug, Clone, PartialEq)]
 struct Folded {
-    origin: Isometry3<f64>,
+    /// Origin translation in the parent frame.
+    offset: Vector3<f64>,
+    /// `R_o`, the origin's rotation.
+    a: Quaternion<f64>,
+    /// `R_o ⊗ (0, axis)`.
+    b: Quaternion<f64>,
     kind: JointKind,
     axis: Unit<Vector3<f64>>,
-    /// The axis is ±x, ±y or ±z: rotation by a cheaper path.
-    principal: Option<(usize, f64)>,
+}
+
+impl Folded {
+    fn new(origin: Isometry3<f64>, kind: JointKind, axis: Unit<Vector3<f64>>) -> Self {
+        let a = *origin.rotation.quaternion();
+        Folded {
+            offset: origin.translation.vector,
+            a,
+            b: a * Quaternion::from_parts(0.0, axis.into_inner()),
+            kind,
+            axis,
+        }
+    }
 }
 
 /// A serial kinematic chain, base link to tip link.
@@ -58,37 +80,33 @@ pub struct SerialChain {
     tip: Isometry3<f64>,
 }
 
-fn principal_axis(axis: &Vector3<f64>) -> Option<(usize, f64)> {
-    for i in 0..3 {
-        let others_zero = (0..3).filter(|&k| k != i).all(|k| axis[k] == 0.0);
-        if others_zero && axis[i].abs() == 1.0 {
-            return Some((i, axis[i]));
+/// Sines and cosines of half of each joint value, four at a time.
+#[inline(always)]
+fn half_angles(q: &[f64], s: &mut [f64], c: &mut [f64]) {
+    for ((qc, sc), cc) in q.chunks(4).zip(s.chunks_mut(4)).zip(c.chunks_mut(4)) {
+        let mut h = [0.0; 4];
+        for (hi, qi) in h.iter_mut().zip(qc) {
+            *hi = 0.5 * qi;
         }
+        let (hs, hc) = sin_cos_n(h);
+        let n = qc.len();
+        sc.copy_from_slice(&hs[..n]);
+        cc.copy_from_slice(&hc[..n]);
     }
-    None
 }
 
 /// The motion of a joint by `q` as an isometry of its frame.
-#[inline]
-fn motion(kind: JointKind, axis: &Unit<Vector3<f64>>, principal: Option<(usize, f64)>, q: f64) -> Isometry3<f64> {
+fn motion(kind: JointKind, axis: &Unit<Vector3<f64>>, q: f64) -> Isometry3<f64> {
     match kind {
         JointKind::Prismatic => Isometry3::from_parts(
             Translation3::from(axis.into_inner() * q),
             UnitQuaternion::identity(),
         ),
         JointKind::Fixed => Isometry3::identity(),
-        JointKind::Revolute | JointKind::Continuous => {
-            let rot = match principal {
-                Some((i, sign)) => {
-                    let (s, c) = (0.5 * q * sign).sin_cos();
-                    let mut v = Vector3::zeros();
-                    v[i] = s;
-                    UnitQuaternion::new_unchecked(nalgebra::Quaternion::from_parts(c, v))
-                }
-                None => UnitQuaternion::from_axis_angle(axis, q),
-            };
-            Isometry3::from_parts(Translation3::identity(), rot)
-        }
+        JointKind::Revolute | JointKind::Continuous => Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(axis, q),
+        ),
     }
 }
 
@@ -112,7 +130,11 @@ impl SerialChain {
             return Err(KinError::parameter(
                 "links",
                 links.len() as f64,
-                format!("a chain of {} joints needs {} link names", segments.len(), segments.len() + 1),
+                format!(
+                    "a chain of {} joints needs {} link names",
+                    segments.len(),
+                    segments.len() + 1
+                ),
             ));
         }
         let mut joints = Vec::new();
@@ -145,12 +167,7 @@ impl SerialChain {
                     _ => JointLimits::new(&jname, limits.lower, limits.upper)?,
                 };
                 joints.push(Joint::new(jname, seg.kind, limits));
-                folded.push(Folded {
-                    origin: pending * seg.origin,
-                    kind: seg.kind,
-                    axis: seg.axis,
-                    principal: principal_axis(&seg.axis),
-                });
+                folded.push(Folded::new(pending * seg.origin, seg.kind, seg.axis));
                 pending = Isometry3::identity();
             } else {
                 pending *= seg.origin;
@@ -180,17 +197,46 @@ impl SerialChain {
 
 /// # Forward kinematics
 impl SerialChain {
-    /// Calls `f(i, joint_frame_in_world)` for every movable joint `i` and
-    /// returns the tool pose. The joint frame is where its axis is expressed.
-    #[inline]
-    fn walk(&self, q: &[f64], mut f: impl FnMut(usize, &Isometry3<f64>, &Folded)) -> Isometry3<f64> {
-        let mut t = Isometry3::identity();
+    /// Calls `f(i, rotation, origin)` for every movable joint, with a rotation
+    /// that maps the joint's axis into the world and the joint's origin in the
+    /// world, and returns the tool pose.
+    #[inline(always)]
+    fn walk(
+        &self,
+        q: &[f64],
+        mut f: impl FnMut(usize, &UnitQuaternion<f64>, &Vector3<f64>, &Folded),
+    ) -> Isometry3<f64> {
+        const STACK: usize = 16;
+        let n = self.folded.len();
+        let (mut s_stack, mut c_stack) = ([0.0; STACK], [0.0; STACK]);
+        let (mut s_heap, mut c_heap) = (Vec::new(), Vec::new());
+        let (hs, hc): (&mut [f64], &mut [f64]) = if n <= STACK {
+            (&mut s_stack[..n], &mut c_stack[..n])
+        } else {
+            s_heap.resize(n, 0.0);
+            c_heap.resize(n, 0.0);
+            (&mut s_heap, &mut c_heap)
+        };
+        half_angles(&q[..n], hs, hc);
+        let mut rot = UnitQuaternion::identity();
+        let mut pos = Vector3::zeros();
         for (i, (seg, &qi)) in self.folded.iter().zip(q).enumerate() {
-            t *= seg.origin;
-            f(i, &t, seg);
-            t *= motion(seg.kind, &seg.axis, seg.principal, qi);
+            pos += rot * seg.offset;
+            match seg.kind {
+                JointKind::Prismatic => {
+                    rot = UnitQuaternion::new_unchecked(rot.quaternion() * seg.a);
+                    f(i, &rot, &pos, seg);
+                    pos += rot * (seg.axis.into_inner() * qi);
+                }
+                _ => {
+                    let local = seg.a * hc[i] + seg.b * hs[i];
+                    rot = UnitQuaternion::new_unchecked(rot.quaternion() * local);
+                    // The axis is unchanged by turning about it: `rot * axis` is the joint's world axis.
+                    f(i, &rot, &pos, seg);
+                }
+            }
         }
-        t * self.tip
+        Isometry3::from_parts(Translation3::from(pos), rot) * self.tip
     }
 
     /// Random in-limit configuration (continuous joints in [−π, π]) from `rng`.
@@ -216,9 +262,9 @@ impl SerialChain {
         let mut origins = [Vector3::zeros(); 16];
         let mut heap_axes = Vec::new();
         let small = self.folded.len() <= 16;
-        let tool = self.walk(q, |i, t, seg| {
-            let a = t.rotation * seg.axis.into_inner();
-            let o = t.translation.vector;
+        let tool = self.walk(q, |i, rot, pos, seg| {
+            let a = rot * seg.axis.into_inner();
+            let o = *pos;
             if small {
                 axes[i] = a;
                 origins[i] = o;
@@ -228,7 +274,11 @@ impl SerialChain {
         });
         let p = tool.translation.vector;
         for (i, seg) in self.folded.iter().enumerate() {
-            let (a, o) = if small { (axes[i], origins[i]) } else { heap_axes[i] };
+            let (a, o) = if small {
+                (axes[i], origins[i])
+            } else {
+                heap_axes[i]
+            };
             let col = match seg.kind {
                 JointKind::Prismatic => Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0),
                 _ => {
@@ -253,7 +303,7 @@ impl Kinematics for SerialChain {
 
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
         assert_eq!(q.len(), self.joints.len(), "joint vector length");
-        self.walk(q, |_, _, _| {})
+        self.walk(q, |_, _, _, _| {})
     }
 
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
@@ -265,7 +315,7 @@ impl Kinematics for SerialChain {
         for seg in &self.segments {
             t *= seg.origin;
             if seg.kind != JointKind::Fixed {
-                t *= motion(seg.kind, &seg.axis, principal_axis(&seg.axis), q[k]);
+                t *= motion(seg.kind, &seg.axis, q[k]);
                 k += 1;
             }
             frames.push(t);

@@ -118,6 +118,7 @@ pub(crate) const DUPLICATE_EPS: f64 = 1e-12;
 
 /// Adds every in-limit representation of `raw` (one value per joint, before
 /// 2π shifts) to `out`, skipping duplicates.
+#[inline]
 pub(crate) fn push_branch<const N: usize>(
     joints: &[Joint],
     raw: [f64; N],
@@ -129,18 +130,21 @@ pub(crate) fn push_branch<const N: usize>(
     let mut counts = [0usize; N];
     for i in 0..N {
         let joint = &joints[i];
-        let mut n = 0;
-        if joint.kind.is_rotational() {
+        let n = if joint.kind.is_rotational() {
+            let mut n = 0;
             angle_representations(raw[i], &joint.limits, tol, |a| {
                 if n < 2 {
                     cands[i][n] = a;
                     n += 1;
                 }
             });
+            n
         } else if let Some(v) = within_tolerance(raw[i], &joint.limits, tol) {
             cands[i][0] = v;
-            n = 1;
-        }
+            1
+        } else {
+            0
+        };
         if n == 0 {
             return;
         }
@@ -154,9 +158,11 @@ pub(crate) fn push_branch<const N: usize>(
             q[i] = cands[i][code % counts[i]];
             code /= counts[i];
         }
-        let dup = out
-            .iter()
-            .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() <= DUPLICATE_EPS));
+        let dup = out.iter().any(|s| {
+            s.iter()
+                .zip(&q)
+                .all(|(a, b)| (a - b).abs() <= DUPLICATE_EPS)
+        });
         if !dup {
             out.push(q);
         }

@@ -39,7 +39,14 @@ pub struct DhParams {
 
 impl DhParams {
     /// A revolute row with the given limits (radians).
-    pub fn revolute(name: &str, a: f64, alpha: f64, d: f64, theta_offset: f64, limits: JointLimits) -> Self {
+    pub fn revolute(
+        name: &str,
+        a: f64,
+        alpha: f64,
+        d: f64,
+        theta_offset: f64,
+        limits: JointLimits,
+    ) -> Self {
         DhParams {
             name: name.to_owned(),
             kind: JointKind::Revolute,
@@ -98,7 +105,12 @@ impl SerialChain {
         let mut links = vec!["link0".to_owned()];
         let mut post = Isometry3::identity();
         for (row, p) in rows.iter().enumerate() {
-            for (what, v) in [("a", p.a), ("alpha", p.alpha), ("d", p.d), ("theta", p.theta)] {
+            for (what, v) in [
+                ("a", p.a),
+                ("alpha", p.alpha),
+                ("d", p.d),
+                ("theta", p.theta),
+            ] {
                 if !v.is_finite() {
                     return Err(KinError::Dh {
                         row,
@@ -109,13 +121,20 @@ impl SerialChain {
             if !matches!(p.kind, JointKind::Revolute | JointKind::Prismatic) {
                 return Err(KinError::Dh {
                     row,
-                    message: format!("joint \"{}\" must be revolute or prismatic, not {}", p.name, p.kind.urdf_name()),
+                    message: format!(
+                        "joint \"{}\" must be revolute or prismatic, not {}",
+                        p.name,
+                        p.kind.urdf_name()
+                    ),
                 });
             }
-            let limits = JointLimits::new(&p.name, p.limits.lower, p.limits.upper).map_err(|e| KinError::Dh {
-                row,
-                message: e.to_string(),
-            })?;
+            let limits =
+                JointLimits::new(&p.name, p.limits.lower, p.limits.upper).map_err(|e| {
+                    KinError::Dh {
+                        row,
+                        message: e.to_string(),
+                    }
+                })?;
             let origin = match convention {
                 DhConvention::Standard => {
                     let o = post * rz_tz(p.theta, p.d);

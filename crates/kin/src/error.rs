@@ -195,7 +195,11 @@ impl KinError {
     }
 
     /// An invalid parameter.
-    pub(crate) fn parameter(name: impl Into<String>, value: f64, reason: impl Into<String>) -> Self {
+    pub(crate) fn parameter(
+        name: impl Into<String>,
+        value: f64,
+        reason: impl Into<String>,
+    ) -> Self {
         KinError::InvalidParameter {
             name: name.into(),
             value,

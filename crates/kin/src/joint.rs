@@ -207,6 +207,7 @@ pub fn wrap_to_pi(angle: f64) -> f64 {
 /// Calls `push` with each, in increasing order. For limits up to 2π wide
 /// there are at most two (both exist only when the angle sits on a bound of a
 /// full-turn interval such as `[-π, π]`).
+#[inline]
 pub(crate) fn angle_representations(
     angle: f64,
     limits: &JointLimits,
@@ -215,11 +216,14 @@ pub(crate) fn angle_representations(
 ) {
     let lo = limits.lower - tol;
     let hi = limits.upper + tol;
-    // Smallest k with angle + 2πk >= lo.
-    let mut a = angle + TAU * ((lo - angle) / TAU).ceil();
-    // Guard against rounding in the division putting `a` a hair below `lo`.
-    if a < lo {
-        a += TAU;
+    let mut a = angle;
+    if !(a >= lo && a < lo + TAU) {
+        // Smallest k with angle + 2πk >= lo.
+        a = angle + TAU * ((lo - angle) / TAU).ceil();
+        // Guard against rounding in the division putting `a` a hair below `lo`.
+        if a < lo {
+            a += TAU;
+        }
     }
     while a <= hi {
         push(a.clamp(limits.lower, limits.upper));
@@ -229,6 +233,7 @@ pub(crate) fn angle_representations(
 
 /// `value` snapped onto `limits` when it lies within `tol` outside them;
 /// `None` when it lies further out.
+#[inline]
 pub(crate) fn within_tolerance(value: f64, limits: &JointLimits, tol: f64) -> Option<f64> {
     if value >= limits.lower - tol && value <= limits.upper + tol {
         Some(value.clamp(limits.lower, limits.upper))
@@ -243,7 +248,10 @@ mod tests {
 
     #[test]
     fn representations_on_a_full_turn_bound_are_both_returned() {
-        let lim = JointLimits { lower: -PI, upper: PI };
+        let lim = JointLimits {
+            lower: -PI,
+            upper: PI,
+        };
         let mut v = Vec::new();
         angle_representations(PI, &lim, 1e-12, |a| v.push(a));
         assert_eq!(v, vec![-PI, PI]);
@@ -255,7 +263,10 @@ mod tests {
 
     #[test]
     fn representations_outside_limits_are_none() {
-        let lim = JointLimits { lower: 0.0, upper: 1.0 };
+        let lim = JointLimits {
+            lower: 0.0,
+            upper: 1.0,
+        };
         let mut v = Vec::new();
         angle_representations(2.0, &lim, 1e-12, |a| v.push(a));
         assert!(v.is_empty());

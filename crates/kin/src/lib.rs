@@ -10,6 +10,7 @@ mod joint;
 mod model;
 mod numeric;
 mod rpr;
+mod trig;
 mod urdf_in;
 mod urdf_out;
 
@@ -20,7 +21,7 @@ pub use dh::{DhConvention, DhParams};
 pub use error::{KinError, Result};
 pub use joint::{Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
 pub use model::Kinematics;
-pub use numeric::{IkTarget, NumericIkOptions, NumericIkSolution};
+pub use numeric::{ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution};
 pub use rpr::{Rpr, RprDimensions};
 
 pub use nalgebra;

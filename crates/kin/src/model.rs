@@ -44,6 +44,14 @@ pub trait Kinematics {
     /// When `q.len()` differs from [`dof`](Kinematics::dof).
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64>;
 
+    /// Tool point in the base frame, metres, without validating `q`.
+    ///
+    /// # Panics
+    /// When `q.len()` differs from [`dof`](Kinematics::dof).
+    fn fk_point_unchecked(&self, q: &[f64]) -> Point3<f64> {
+        self.fk_pose_unchecked(q).translation.vector.into()
+    }
+
     /// Number of joints (degrees of freedom).
     fn dof(&self) -> usize {
         self.joints().len()
@@ -88,7 +96,7 @@ pub trait Kinematics {
     /// ```
     fn fk(&self, q: &[f64]) -> Result<Point3<f64>> {
         self.validate(q)?;
-        Ok(self.fk_pose_unchecked(q).translation.vector.into())
+        Ok(self.fk_point_unchecked(q))
     }
 
     /// Tool pose in the base frame.

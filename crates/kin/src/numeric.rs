@@ -3,13 +3,20 @@
 //! and seeded random restarts.
 //!
 //! Each iteration solves `(J Jᵀ + λ I) y = e`, `Δq = Jᵀ y` (the damped
-//! least-squares step, equal to `(JᵀJ + λ I)⁻¹ Jᵀ e`), projects `q + Δq` onto
-//! the limits, and accepts it only if the error shrinks; λ falls by 10 after
-//! an accepted step and rises by 10 after a rejected one. An attempt ends when
-//! the error is within tolerance, when λ passes `max_damping` (stalled), or
-//! after `max_iterations`; the next attempt starts from a uniformly random
-//! in-limit configuration drawn from an RNG seeded with `rng_seed`, so results
-//! are reproducible.
+//! least-squares step, equal to `(JᵀJ + λ I)⁻¹ Jᵀ e`, with a 6 × 6 or 3 × 3
+//! Cholesky solve whatever the number of joints), projects `q + Δq` onto the
+//! limits, and accepts it only if the error shrinks. The damping follows
+//! Sugihara (2011, "Solvability-unconcerned inverse kinematics by the
+//! Levenberg–Marquardt method"): `λ = b · (κ‖e‖² + w)` with `κ` =
+//! [`ERROR_DAMPING`], the floor `w` = `damping`, and a multiplier `b` that
+//! grows by 10 after a rejected step and falls back by 10 after an accepted
+//! one. Position errors are in metres and orientation errors in radians,
+//! weighted alike. An attempt ends when the error is within tolerance, when
+//! λ passes `max_damping` (stalled), or after `max_iterations`; the next
+//! attempt starts from a uniformly random in-limit configuration drawn from an
+//! RNG seeded with `rng_seed`, so results are reproducible. Short attempts
+//! with many restarts beat long ones: measured on the 7-joint iiwa, 20
+//! iterations an attempt gave the lowest median time at the same success rate.
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, Matrix6xX, Point3, Vector3, Vector6};
 use rand::SeedableRng as _;
@@ -19,6 +26,9 @@ use crate::chain::SerialChain;
 use crate::error::{KinError, Result};
 use crate::joint::{JointKind, wrap_to_pi};
 use crate::model::Kinematics;
+
+/// Weight `κ` of the squared error in the damping `λ = b · (κ‖e‖² + w)` of numeric IK.
+pub const ERROR_DAMPING: f64 = 0.1;
 
 /// What numeric IK should reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,12 +46,12 @@ pub struct NumericIkOptions {
     pub position_tolerance: f64,
     /// Success when the tool orientation is within this angle, radians (pose targets). Default `1e-9`.
     pub orientation_tolerance: f64,
-    /// Iterations per attempt. Default 100.
+    /// Iterations per attempt. Default 20.
     pub max_iterations: usize,
     /// Attempts in all: the seed, then random restarts. Default 100.
     pub max_attempts: usize,
-    /// Initial damping λ (m² / rad²). Default `1e-3`.
-    pub initial_damping: f64,
+    /// Damping floor `w` (m² or rad²), the damping that remains as the error vanishes. Default `1e-6`.
+    pub damping: f64,
     /// An attempt counts as stalled when λ grows past this. Default `1e6`.
     pub max_damping: f64,
     /// Seed of the restart RNG. Default 0.
@@ -53,9 +63,9 @@ impl Default for NumericIkOptions {
         NumericIkOptions {
             position_tolerance: 1e-9,
             orientation_tolerance: 1e-9,
-            max_iterations: 100,
+            max_iterations: 20,
             max_attempts: 100,
-            initial_damping: 1e-3,
+            damping: 1e-6,
             max_damping: 1e6,
             rng_seed: 0,
         }
@@ -67,7 +77,7 @@ impl NumericIkOptions {
         for (name, v) in [
             ("position_tolerance", self.position_tolerance),
             ("orientation_tolerance", self.orientation_tolerance),
-            ("initial_damping", self.initial_damping),
+            ("damping", self.damping),
             ("max_damping", self.max_damping),
         ] {
             if !(v.is_finite() && v > 0.0) {
@@ -106,7 +116,11 @@ fn error(target: &IkTarget, t: &Isometry3<f64>) -> (Vector6<f64>, f64, f64) {
     match target {
         IkTarget::Position(p) => {
             let ep = p.coords - t.translation.vector;
-            (Vector6::new(ep.x, ep.y, ep.z, 0.0, 0.0, 0.0), ep.norm(), 0.0)
+            (
+                Vector6::new(ep.x, ep.y, ep.z, 0.0, 0.0, 0.0),
+                ep.norm(),
+                0.0,
+            )
         }
         IkTarget::Pose(goal) => {
             let ep = goal.translation.vector - t.translation.vector;
@@ -120,31 +134,79 @@ fn error(target: &IkTarget, t: &Isometry3<f64>) -> (Vector6<f64>, f64, f64) {
     }
 }
 
-/// The damped step `Jᵀ (J Jᵀ + λ I)⁻¹ e` into `dq`.
-fn damped_step(j: &Matrix6xX<f64>, e: &Vector6<f64>, lambda: f64, position_only: bool, dq: &mut [f64]) -> bool {
+/// The damped step `Jᵀ (J Jᵀ + λ I)⁻¹ e` into `dq`, over the joints marked
+/// `active` (the others get 0).
+fn damped_step(
+    j: &Matrix6xX<f64>,
+    e: &Vector6<f64>,
+    lambda: f64,
+    position_only: bool,
+    active: &[bool],
+    dq: &mut [f64],
+) -> bool {
+    let columns = j
+        .column_iter()
+        .zip(active)
+        .filter(|(_, a)| **a)
+        .map(|(c, _)| c);
     if position_only {
         let mut a = Matrix3::identity() * lambda;
-        for c in j.column_iter() {
+        for c in columns {
             let v = Vector3::new(c[0], c[1], c[2]);
             a += v * v.transpose();
         }
         let Some(ch) = a.cholesky() else { return false };
         let y = ch.solve(&Vector3::new(e[0], e[1], e[2]));
-        for (d, c) in dq.iter_mut().zip(j.column_iter()) {
-            *d = c[0] * y[0] + c[1] * y[1] + c[2] * y[2];
+        for ((d, c), act) in dq.iter_mut().zip(j.column_iter()).zip(active) {
+            *d = if *act {
+                c[0] * y[0] + c[1] * y[1] + c[2] * y[2]
+            } else {
+                0.0
+            };
         }
     } else {
         let mut a = Matrix6::identity() * lambda;
-        for c in j.column_iter() {
+        for c in columns {
             a += c * c.transpose();
         }
         let Some(ch) = a.cholesky() else { return false };
         let y = ch.solve(e);
-        for (d, c) in dq.iter_mut().zip(j.column_iter()) {
-            *d = c.dot(&y);
+        for ((d, c), act) in dq.iter_mut().zip(j.column_iter()).zip(active) {
+            *d = if *act { c.dot(&y) } else { 0.0 };
         }
     }
     true
+}
+
+/// The step over the joints that can move: a joint on a limit whose step
+/// pushes it further out is taken out and the step solved again without it,
+/// so the others make up for it instead of the step being clipped.
+fn limited_step(
+    joints: &[crate::joint::Joint],
+    q: &[f64],
+    system: (&Matrix6xX<f64>, &Vector6<f64>, f64, bool),
+    active: &mut [bool],
+    dq: &mut [f64],
+) -> bool {
+    let (j, e, lambda, position_only) = system;
+    active.fill(true);
+    loop {
+        if !damped_step(j, e, lambda, position_only, active, dq) {
+            return false;
+        }
+        let mut changed = false;
+        for (((act, d), qi), joint) in active.iter_mut().zip(dq.iter()).zip(q).zip(joints) {
+            let blocked =
+                (*qi >= joint.limits.upper && *d > 0.0) || (*qi <= joint.limits.lower && *d < 0.0);
+            if *act && blocked {
+                *act = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            return true;
+        }
+    }
 }
 
 /// # Numeric inverse kinematics
@@ -169,13 +231,22 @@ impl SerialChain {
     /// assert!((chain.fk(&sol.q)? - goal).norm() < 1e-9);
     /// # Ok::<(), rprkin_kin::KinError>(())
     /// ```
-    pub fn ik(&self, target: &IkTarget, seed: Option<&[f64]>, opts: &NumericIkOptions) -> Result<NumericIkSolution> {
+    pub fn ik(
+        &self,
+        target: &IkTarget,
+        seed: Option<&[f64]>,
+        opts: &NumericIkOptions,
+    ) -> Result<NumericIkSolution> {
         opts.validated()?;
         let (position_only, finite) = match target {
             IkTarget::Position(p) => (true, p.coords.iter().all(|v| v.is_finite())),
             IkTarget::Pose(t) => (
                 false,
-                t.translation.vector.iter().chain(t.rotation.coords.iter()).all(|v| v.is_finite()),
+                t.translation
+                    .vector
+                    .iter()
+                    .chain(t.rotation.coords.iter())
+                    .all(|v| v.is_finite()),
             ),
         };
         if !finite {
@@ -193,22 +264,31 @@ impl SerialChain {
             None => self
                 .joints()
                 .iter()
-                .map(|j| if j.kind == JointKind::Continuous { 0.0 } else { 0.5 * (j.limits.lower + j.limits.upper) })
+                .map(|j| {
+                    if j.kind == JointKind::Continuous {
+                        0.0
+                    } else {
+                        0.5 * (j.limits.lower + j.limits.upper)
+                    }
+                })
                 .collect(),
         };
         let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
         let mut jac = Matrix6xX::zeros(n);
         let mut dq = vec![0.0; n];
         let mut trial = vec![0.0; n];
-        let mut best: (f64, Vec<f64>, f64, f64) = (f64::INFINITY, q.clone(), f64::INFINITY, f64::INFINITY);
+        let mut active = vec![true; n];
+        let mut best: (f64, Vec<f64>, f64, f64) =
+            (f64::INFINITY, q.clone(), f64::INFINITY, f64::INFINITY);
         let mut iterations = 0;
-        let converged = |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
+        let converged =
+            |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
 
         for attempt in 1..=opts.max_attempts {
             if attempt > 1 {
                 q = self.random_q(&mut rng);
             }
-            let mut lambda = opts.initial_damping;
+            let mut boost = 1.0;
             let pose = self.jacobian_into(&q, &mut jac);
             let (mut e, mut pe, mut oe) = error(target, &pose);
             let mut cost = e.norm_squared();
@@ -217,11 +297,20 @@ impl SerialChain {
                     break;
                 }
                 iterations += 1;
-                if !damped_step(&jac, &e, lambda, position_only, &mut dq) {
-                    lambda *= 10.0;
+                let lambda = boost * (ERROR_DAMPING * cost + opts.damping);
+                if !limited_step(
+                    self.joints(),
+                    &q,
+                    (&jac, &e, lambda, position_only),
+                    &mut active,
+                    &mut dq,
+                ) {
+                    boost *= 10.0;
                     continue;
                 }
-                for ((t, qi), (d, joint)) in trial.iter_mut().zip(&q).zip(dq.iter().zip(self.joints())) {
+                for ((t, qi), (d, joint)) in
+                    trial.iter_mut().zip(&q).zip(dq.iter().zip(self.joints()))
+                {
                     *t = joint.limits.clamp(qi + d);
                 }
                 let tpose = self.fk_pose_unchecked(&trial);
@@ -230,10 +319,10 @@ impl SerialChain {
                 if tcost < cost {
                     std::mem::swap(&mut q, &mut trial);
                     (e, pe, oe, cost) = (te, tpe, toe, tcost);
-                    lambda = (lambda * 0.1).max(1e-12);
+                    boost = (boost * 0.1).max(1.0);
                     self.jacobian_into(&q, &mut jac);
                 } else {
-                    lambda *= 10.0;
+                    boost *= 10.0;
                     if lambda > opts.max_damping {
                         break;
                     }

@@ -27,6 +27,7 @@ use crate::closed::{
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::Kinematics;
+use crate::trig::sin_cos_n;
 use crate::urdf_out::{BoxVisual, UrdfJoint, UrdfWriter};
 
 /// Dimensions of the RPR arm, metres.
@@ -215,8 +216,7 @@ impl Rpr {
     /// ```
     #[inline]
     pub fn tool_point(&self, q: &[f64; 3]) -> Point3<f64> {
-        let (sa, ca) = q[0].sin_cos();
-        let (sb, cb) = q[2].sin_cos();
+        let ([sa, sb], [ca, cb]) = sin_cos_n([q[0], q[2]]);
         let reach = q[1] + self.dims.l2 * cb;
         Point3::new(ca * reach, sa * reach, self.dims.l1 - self.dims.l2 * sb)
     }
@@ -245,8 +245,7 @@ impl Rpr {
 
     /// Geometric Jacobian (6 × 3, rows: linear then angular velocity) in closed form.
     pub fn jacobian_fixed(&self, q: &[f64; 3]) -> Matrix6x3<f64> {
-        let (sa, ca) = q[0].sin_cos();
-        let (sb, cb) = q[2].sin_cos();
+        let ([sa, sb], [ca, cb]) = sin_cos_n([q[0], q[2]]);
         let l2 = self.dims.l2;
         let reach = q[1] + l2 * cb;
         #[rustfmt::skip]
@@ -351,7 +350,7 @@ impl Rpr {
         let b1 = sb.asin();
         let b2 = PI - b1;
         let cb1 = (1.0 - sb * sb).sqrt();
-        let r = p.x.hypot(p.y);
+        let r = (p.x * p.x + p.y * p.y).sqrt();
         let theta = if r <= self.tol.axis {
             *free = Some(0);
             free_theta_a
@@ -471,6 +470,10 @@ impl Kinematics for Rpr {
 
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
         self.tool_pose(&[q[0], q[1], q[2]])
+    }
+
+    fn fk_point_unchecked(&self, q: &[f64]) -> Point3<f64> {
+        self.tool_point(&[q[0], q[1], q[2]])
     }
 
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {

@@ -18,7 +18,11 @@ struct JointScan {
 
 fn line_of(xml: &str, byte: u64) -> usize {
     let end = (byte as usize).min(xml.len());
-    xml.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() + 1
+    xml.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 /// Scans the XML: reports malformed XML with its line, and finds each joint's line and `<limit>`.
@@ -57,23 +61,22 @@ fn scan(xml: &str, source: &str) -> Result<HashMap<String, JointScan>> {
                         depth_in_joint = 0;
                     }
                 } else if let Some(j) = &current {
-                    if name.as_ref() == b"limit" && depth_in_joint == 0 {
-                        if let Some(s) = joints.get_mut(j) {
-                            s.has_limit = true;
-                        }
+                    if name.as_ref() == b"limit"
+                        && depth_in_joint == 0
+                        && let Some(s) = joints.get_mut(j)
+                    {
+                        s.has_limit = true;
                     }
                     if !is_empty {
                         depth_in_joint += 1;
                     }
                 }
             }
-            Event::End(_) => {
-                if current.is_some() {
-                    if depth_in_joint == 0 {
-                        current = None;
-                    } else {
-                        depth_in_joint -= 1;
-                    }
+            Event::End(_) if current.is_some() => {
+                if depth_in_joint == 0 {
+                    current = None;
+                } else {
+                    depth_in_joint -= 1;
                 }
             }
             Event::Eof => break,
@@ -171,7 +174,11 @@ impl SerialChain {
         if roots.len() != 1 {
             return Err(err(
                 None,
-                format!("expected one root link (a link that is no joint's child), found {}: {}", roots.len(), roots.join(", ")),
+                format!(
+                    "expected one root link (a link that is no joint's child), found {}: {}",
+                    roots.len(),
+                    roots.join(", ")
+                ),
             ));
         }
         let root = roots[0];
@@ -180,7 +187,10 @@ impl SerialChain {
                 if !link_names.contains(&t) {
                     return Err(err(
                         None,
-                        format!("unknown tip link \"{t}\" (links: {})", link_names.join(", ")),
+                        format!(
+                            "unknown tip link \"{t}\" (links: {})",
+                            link_names.join(", ")
+                        ),
                     ));
                 }
                 t
@@ -208,7 +218,9 @@ impl SerialChain {
         let mut chain: Vec<&urdf_rs::Joint> = Vec::new();
         let mut link = tip;
         while link != root {
-            let Some(j) = parent_joint.get(link) else { break };
+            let Some(j) = parent_joint.get(link) else {
+                break;
+            };
             if chain.len() > robot.joints.len() {
                 return Err(err(None, "the joints form a cycle".into()));
             }
@@ -246,9 +258,8 @@ impl SerialChain {
                             ),
                         ));
                     }
-                    JointLimits::new(&j.name, j.limit.lower, j.limit.upper).map_err(|e| {
-                        err(line, format!("joint \"{}\": {e}", j.name))
-                    })?
+                    JointLimits::new(&j.name, j.limit.lower, j.limit.upper)
+                        .map_err(|e| err(line, format!("joint \"{}\": {e}", j.name)))?
                 }
                 _ => JointLimits::UNBOUNDED,
             };

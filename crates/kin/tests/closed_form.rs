@@ -179,21 +179,35 @@ fn rpr_no_division_at_theta_a_half_pi() {
 fn rpr_workspace_boundary_on_and_just_outside() {
     let arm = Rpr::default();
     // Top of the band: z = l1 + l2 (θB = -π/2), and at full slider extension.
-    for q in [[0.3, 1.0, -FRAC_PI_2], [0.3, 2.5, 0.0], [0.3, 0.0, FRAC_PI_2], [-PI, 2.5, FRAC_PI_2]] {
+    for q in [
+        [0.3, 1.0, -FRAC_PI_2],
+        [0.3, 2.5, 0.0],
+        [0.3, 0.0, FRAC_PI_2],
+        [-PI, 2.5, FRAC_PI_2],
+    ] {
         let c = arm.tool_point(&q);
         let sol = arm.ik(&c, &q).unwrap();
         assert!((arm.tool_point(&sol.q) - c).norm() < ROUND_TRIP_M, "{q:?}");
     }
     // Just above the band.
-    let err = arm.ik(&Point3::new(1.0, 0.0, 2.0 + 1e-6), &[0.0; 3]).unwrap_err();
+    let err = arm
+        .ik(&Point3::new(1.0, 0.0, 2.0 + 1e-6), &[0.0; 3])
+        .unwrap_err();
     match err {
         KinError::Unreachable { distance, .. } => assert!((distance - 1e-6).abs() < 1e-12),
         other => panic!("{other}"),
     }
     // Just beyond the slider's reach: r = s_max + l2 + 1 mm at the slider's height.
-    let err = arm.ik(&Point3::new(3.001, 0.0, 1.5), &[0.0; 3]).unwrap_err();
+    let err = arm
+        .ik(&Point3::new(3.001, 0.0, 1.5), &[0.0; 3])
+        .unwrap_err();
     match err {
-        KinError::UnreachableInLimits { joint, value, upper, .. } => {
+        KinError::UnreachableInLimits {
+            joint,
+            value,
+            upper,
+            ..
+        } => {
             assert_eq!(joint, "s_a");
             assert!((value - upper - 0.001).abs() < 1e-9, "{value}");
         }
@@ -208,7 +222,13 @@ fn arm4_reaches_backwards_over_the_top() {
     let q = [0.3, 2.4, 0.2, -0.5];
     let p = arm.tool_point(&q);
     let all = arm.ik_all(&p, Arm4::pitch(&q)).unwrap();
-    assert!(all.solutions.iter().any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9)), "{:?}", all.solutions);
+    assert!(
+        all.solutions
+            .iter()
+            .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9)),
+        "{:?}",
+        all.solutions
+    );
     // A point behind joint 1, whose forward branch would need t2 < 0.
     let p = Point3::new(-0.35, 0.0, 0.2);
     let sol = arm.ik(&p, 0.0, &[0.0, 1.0, 0.0, 0.0]).unwrap();
@@ -224,7 +244,9 @@ fn arm4_unreachable_says_by_how_much() {
     let p = Point3::new(reach - 0.05 + 0.01, 0.0, 0.15);
     let err = arm.ik(&p, 0.0, &[0.0, 0.5, 0.0, 0.0]).unwrap_err();
     match err {
-        KinError::Unreachable { distance, .. } => assert!((distance - 0.01).abs() < 1e-12, "{distance}"),
+        KinError::Unreachable { distance, .. } => {
+            assert!((distance - 0.01).abs() < 1e-12, "{distance}")
+        }
         other => panic!("{other}"),
     }
     // Exactly at full stretch: solvable, t2 = t3 = t4 = 0.
@@ -241,7 +263,13 @@ fn joint_values_exactly_at_limits_are_valid_and_solved() {
     arm.validate(&q).unwrap();
     let p = arm.tool_point(&q);
     let all = arm.ik_all(&p, Arm4::pitch(&q)).unwrap();
-    assert!(all.solutions.iter().any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < JOINT_MATCH)), "{:?}", all.solutions);
+    assert!(
+        all.solutions
+            .iter()
+            .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < JOINT_MATCH)),
+        "{:?}",
+        all.solutions
+    );
     // t1 = π is also t1 = -π: both are returned.
     assert!(all.solutions.iter().any(|s| (s[0] + PI).abs() < 1e-9));
 }
@@ -251,11 +279,26 @@ fn nan_and_infinity_are_errors_everywhere() {
     let rpr = Rpr::default();
     let arm4 = Arm4::default();
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        assert!(matches!(rpr.fk(&[0.0, bad, 0.0]), Err(KinError::NonFinite { index: 1, .. })));
-        assert!(matches!(arm4.jacobian(&[0.0, 0.1, bad, 0.0]), Err(KinError::NonFinite { index: 2, .. })));
-        assert!(matches!(rpr.ik_all(&Point3::new(bad, 0.0, 1.0)), Err(KinError::NonFiniteTarget { what: "x", .. })));
-        assert!(matches!(arm4.ik_all(&Point3::new(0.1, 0.0, 0.2), bad), Err(KinError::NonFiniteTarget { what: "pitch", .. })));
-        assert!(rpr.ik(&Point3::new(1.0, 0.0, 1.5), &[bad, 0.0, 0.0]).is_err());
+        assert!(matches!(
+            rpr.fk(&[0.0, bad, 0.0]),
+            Err(KinError::NonFinite { index: 1, .. })
+        ));
+        assert!(matches!(
+            arm4.jacobian(&[0.0, 0.1, bad, 0.0]),
+            Err(KinError::NonFinite { index: 2, .. })
+        ));
+        assert!(matches!(
+            rpr.ik_all(&Point3::new(bad, 0.0, 1.0)),
+            Err(KinError::NonFiniteTarget { what: "x", .. })
+        ));
+        assert!(matches!(
+            arm4.ik_all(&Point3::new(0.1, 0.0, 0.2), bad),
+            Err(KinError::NonFiniteTarget { what: "pitch", .. })
+        ));
+        assert!(
+            rpr.ik(&Point3::new(1.0, 0.0, 1.5), &[bad, 0.0, 0.0])
+                .is_err()
+        );
     }
 }
 
@@ -263,20 +306,54 @@ fn nan_and_infinity_are_errors_everywhere() {
 fn bad_dimensions_and_limits_are_rejected() {
     use rprkin_kin::{Arm4Dimensions, JointLimits, RprDimensions};
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        assert!(Rpr::new(RprDimensions { l2: bad, ..Default::default() }).is_err());
-        assert!(Arm4::new(Arm4Dimensions { l3: bad, ..Default::default() }).is_err());
+        assert!(
+            Rpr::new(RprDimensions {
+                l2: bad,
+                ..Default::default()
+            })
+            .is_err()
+        );
+        assert!(
+            Arm4::new(Arm4Dimensions {
+                l3: bad,
+                ..Default::default()
+            })
+            .is_err()
+        );
     }
     let l = |a, b| JointLimits { lower: a, upper: b };
-    assert!(Rpr::default().with_limits([l(1.0, 1.0), l(0.0, 1.0), l(-1.0, 1.0)]).is_err());
-    assert!(Rpr::default().with_limits([l(-1.0, 1.0), l(0.0, f64::NAN), l(-1.0, 1.0)]).is_err());
-    assert!(Arm4::default().with_limits([l(-4.0, 4.0), l(0.0, 1.0), l(-1.0, 1.0), l(-1.0, 1.0)]).is_err());
+    assert!(
+        Rpr::default()
+            .with_limits([l(1.0, 1.0), l(0.0, 1.0), l(-1.0, 1.0)])
+            .is_err()
+    );
+    assert!(
+        Rpr::default()
+            .with_limits([l(-1.0, 1.0), l(0.0, f64::NAN), l(-1.0, 1.0)])
+            .is_err()
+    );
+    assert!(
+        Arm4::default()
+            .with_limits([l(-4.0, 4.0), l(0.0, 1.0), l(-1.0, 1.0), l(-1.0, 1.0)])
+            .is_err()
+    );
 }
 
 #[test]
 fn custom_limits_change_what_is_returned() {
     use rprkin_kin::JointLimits;
     let l = |a, b| JointLimits { lower: a, upper: b };
-    let arm = Rpr::default().with_limits([l(-PI, PI), l(0.0, 2.5), l(-0.1, 0.1)]).unwrap();
-    let err = arm.ik(&Rpr::default().tool_point(&[0.0, 1.0, 0.5]), &[0.0, 1.0, 0.0]).unwrap_err();
-    assert!(matches!(err, KinError::UnreachableInLimits { ref joint, .. } if joint == "theta_b"), "{err}");
+    let arm = Rpr::default()
+        .with_limits([l(-PI, PI), l(0.0, 2.5), l(-0.1, 0.1)])
+        .unwrap();
+    let err = arm
+        .ik(
+            &Rpr::default().tool_point(&[0.0, 1.0, 0.5]),
+            &[0.0, 1.0, 0.0],
+        )
+        .unwrap_err();
+    assert!(
+        matches!(err, KinError::UnreachableInLimits { ref joint, .. } if joint == "theta_b"),
+        "{err}"
+    );
 }

@@ -30,7 +30,9 @@ pub fn config() -> ProptestConfig {
 }
 
 pub fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 pub fn iiwa() -> SerialChain {
@@ -39,8 +41,7 @@ pub fn iiwa() -> SerialChain {
 
 /// A strategy for joint vectors uniformly inside an arm's limits (continuous joints in [-π, π]).
 pub fn in_limits<K: Kinematics>(arm: &K) -> Vec<std::ops::RangeInclusive<f64>> {
-    arm
-        .joints()
+    arm.joints()
         .iter()
         .map(|j| {
             let lo = j.limits.lower.max(-std::f64::consts::PI);
@@ -53,7 +54,8 @@ pub fn in_limits<K: Kinematics>(arm: &K) -> Vec<std::ops::RangeInclusive<f64>> {
 /// Largest absolute difference of two poses' translations and rotation matrices.
 pub fn pose_diff(a: &Isometry3<f64>, b: &Isometry3<f64>) -> f64 {
     let dt = (a.translation.vector - b.translation.vector).amax();
-    let dr = (a.rotation.to_rotation_matrix().matrix() - b.rotation.to_rotation_matrix().matrix()).amax();
+    let dr = (a.rotation.to_rotation_matrix().matrix() - b.rotation.to_rotation_matrix().matrix())
+        .amax();
     dt.max(dr)
 }
 
