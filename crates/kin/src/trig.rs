@@ -96,9 +96,9 @@ const AT: [f64; 11] = [
 ];
 const ATAN_HALF_HI: f64 = 4.636_476_090_008_060_935_15e-01;
 const ATAN_HALF_LO: f64 = 2.269_877_745_296_168_709_24e-17;
-const ATAN_ONE_HI: f64 = 7.853_981_633_974_482_789_99e-01;
+const ATAN_ONE_HI: f64 = std::f64::consts::FRAC_PI_4;
 const ATAN_ONE_LO: f64 = 3.061_616_997_868_383_017_93e-17;
-const PIO2_HI: f64 = 1.570_796_326_794_896_558_00e+00;
+const PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
 const PIO2_LO: f64 = 6.123_233_995_736_766_035_87e-17;
 const PI_HI: f64 = std::f64::consts::PI;
 const PI_LO: f64 = 1.224_646_799_147_353_177_2e-16;
