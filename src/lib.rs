@@ -4,6 +4,8 @@
 //! program runs the default demo of the RPR arm in inverse mode and prints
 //! its poses and IK solutions.
 
+pub mod scene;
+
 use std::fmt::Write as _;
 
 use rprkin_kin::nalgebra::Point3;

@@ -32,7 +32,8 @@ use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::Kinematics;
 use crate::trig::{atan2_n, sin_cos, sin_cos_n};
-use crate::urdf_out::{BoxVisual, UrdfJoint, UrdfWriter};
+use crate::urdf_out::{UrdfJoint, UrdfWriter};
+use crate::visual::{LinkBox, PALETTE};
 
 /// Dimensions of the four-joint arm, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,7 +81,19 @@ pub struct Arm4 {
     dims: Arm4Dimensions,
     joints: Vec<Joint>,
     links: Vec<String>,
+    boxes: Vec<LinkBox>,
     tol: ClosedFormTolerances,
+}
+
+/// A 0.03 m square column from the base to joint 2, then one box per link.
+fn boxes(d: &Arm4Dimensions) -> Vec<LinkBox> {
+    let w = 0.03;
+    vec![
+        LinkBox::new(1, [0.0, 0.0, 0.5 * d.d1], [w, w, d.d1], PALETTE[0]),
+        LinkBox::new(2, [0.5 * d.l2, 0.0, 0.0], [d.l2, w, w], PALETTE[1]),
+        LinkBox::new(3, [0.5 * d.l3, 0.0, 0.0], [d.l3, w, w], PALETTE[2]),
+        LinkBox::new(4, [0.5 * d.l4, 0.0, 0.0], [d.l4, w, w], PALETTE[3]),
+    ]
 }
 
 fn deg(lo: f64, hi: f64) -> JointLimits {
@@ -101,8 +114,10 @@ fn default_joints() -> Vec<Joint> {
 
 impl Default for Arm4 {
     fn default() -> Self {
+        let dims = Arm4Dimensions::default();
         Arm4 {
-            dims: Arm4Dimensions::default(),
+            boxes: boxes(&dims),
+            dims,
             joints: default_joints(),
             links: ["base_link", "link1", "link2", "link3", "link4", "tool"]
                 .map(String::from)
@@ -134,6 +149,7 @@ impl Arm4 {
             positive_length(name, v)?;
         }
         Ok(Arm4 {
+            boxes: boxes(&dims),
             dims,
             ..Arm4::default()
         })
@@ -395,33 +411,11 @@ impl Arm4 {
     /// URDF text of this arm, with box visuals (a column to joint 2 and one box per link).
     pub fn to_urdf(&self) -> String {
         let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
-        let w = 0.03;
         let mut u = UrdfWriter::new(
             "arm4",
             "Four-joint arm exported by rprkin: t1 about z at x = -l1, t2..t4 pitch about -y (positive raises)",
         );
-        u.material("column_blue", [0.20, 0.45, 0.80, 1.0]);
-        u.material("link2_orange", [0.95, 0.55, 0.15, 1.0]);
-        u.material("link3_green", [0.25, 0.70, 0.35, 1.0]);
-        u.material("link4_purple", [0.60, 0.35, 0.75, 1.0]);
-        u.link("base_link", &[]);
-        let boxes = [
-            ([w, w, d1], [0.0, 0.0, 0.5 * d1], "column_blue"),
-            ([l2, w, w], [0.5 * l2, 0.0, 0.0], "link2_orange"),
-            ([l3, w, w], [0.5 * l3, 0.0, 0.0], "link3_green"),
-            ([l4, w, w], [0.5 * l4, 0.0, 0.0], "link4_purple"),
-        ];
-        for (name, (size, xyz, material)) in self.links[1..5].iter().zip(boxes) {
-            u.link(
-                name,
-                &[BoxVisual {
-                    size,
-                    xyz,
-                    material,
-                }],
-            );
-        }
-        u.link("tool", &[]);
+        u.links(&self.links, &self.boxes);
         let origins = [
             [-l1, 0.0, 0.0],
             [0.0, 0.0, d1],
@@ -466,6 +460,10 @@ impl Kinematics for Arm4 {
 
     fn link_names(&self) -> &[String] {
         &self.links
+    }
+
+    fn link_boxes(&self) -> &[LinkBox] {
+        &self.boxes
     }
 
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {

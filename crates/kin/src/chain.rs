@@ -10,6 +10,7 @@ use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits};
 use crate::model::Kinematics;
 use crate::trig::sin_cos_n;
+use crate::visual::LinkBox;
 
 /// One joint of a chain as it moves: its placement in the parent link and its motion.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,6 +77,7 @@ pub struct SerialChain {
     /// Every joint, fixed ones included, base to tip; `links[i + 1]` is segment i's child.
     segments: Vec<Segment>,
     links: Vec<String>,
+    boxes: Vec<LinkBox>,
     folded: Vec<Folded>,
     tip: Isometry3<f64>,
 }
@@ -181,7 +183,14 @@ impl SerialChain {
             links,
             folded,
             tip: pending,
+            boxes: Vec::new(),
         })
+    }
+
+    /// The same chain with these link visuals.
+    pub(crate) fn with_boxes(mut self, boxes: Vec<LinkBox>) -> Self {
+        self.boxes = boxes;
+        self
     }
 
     /// The robot's name (URDF `<robot name>`, or the name given).
@@ -299,6 +308,10 @@ impl Kinematics for SerialChain {
 
     fn link_names(&self) -> &[String] {
         &self.links
+    }
+
+    fn link_boxes(&self) -> &[LinkBox] {
+        &self.boxes
     }
 
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {

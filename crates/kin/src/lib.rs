@@ -13,6 +13,7 @@ mod rpr;
 mod trig;
 mod urdf_in;
 mod urdf_out;
+mod visual;
 
 pub use arm4::{Arm4, Arm4Dimensions};
 pub use chain::SerialChain;
@@ -23,5 +24,6 @@ pub use joint::{Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi
 pub use model::Kinematics;
 pub use numeric::{ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution};
 pub use rpr::{Rpr, RprDimensions};
+pub use visual::LinkBox;
 
 pub use nalgebra;

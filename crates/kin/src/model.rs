@@ -4,6 +4,7 @@ use nalgebra::{Isometry3, Matrix6xX, Point3};
 
 use crate::error::Result;
 use crate::joint::{Joint, validate_joints};
+use crate::visual::LinkBox;
 
 /// Forward kinematics of a serial arm, in SI units.
 ///
@@ -21,6 +22,9 @@ pub trait Kinematics {
 
     /// Names of the frames that [`fk_frames`](Kinematics::fk_frames) returns, base first, tool last.
     fn link_names(&self) -> &[String];
+
+    /// Box visuals of the links (empty when the arm has none, as a DH chain).
+    fn link_boxes(&self) -> &[LinkBox];
 
     /// Tool pose in the base frame, without validating `q`.
     ///

@@ -28,7 +28,8 @@ use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::Kinematics;
 use crate::trig::sin_cos_n;
-use crate::urdf_out::{BoxVisual, UrdfJoint, UrdfWriter};
+use crate::urdf_out::{UrdfJoint, UrdfWriter};
+use crate::visual::{LinkBox, PALETTE};
 
 /// Dimensions of the RPR arm, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,19 +76,25 @@ pub struct Rpr {
     dims: RprDimensions,
     joints: Vec<Joint>,
     links: Vec<String>,
+    boxes: Vec<LinkBox>,
     tol: ClosedFormTolerances,
 }
 
 impl Default for Rpr {
     fn default() -> Self {
-        let dims = RprDimensions::default();
-        Rpr {
-            joints: default_joints(&dims),
-            links: link_names(),
-            dims,
-            tol: ClosedFormTolerances::default(),
-        }
+        Rpr::from_valid(RprDimensions::default())
     }
+}
+
+/// The drawing of the report's `static_model`: a 0.1 × 0.1 × l1 column, a
+/// slider bar s_max long whose tip is at S_A, a 0.1 × 0.1 × l2 link.
+fn boxes(d: &RprDimensions) -> Vec<LinkBox> {
+    let w = 0.1;
+    vec![
+        LinkBox::new(1, [0.0, 0.0, 0.5 * d.l1], [w, w, d.l1], PALETTE[0]),
+        LinkBox::new(2, [-0.5 * d.s_max, 0.0, 0.0], [d.s_max, w, w], PALETTE[1]),
+        LinkBox::new(3, [0.5 * d.l2, 0.0, 0.0], [d.l2, w, w], PALETTE[2]),
+    ]
 }
 
 fn default_joints(d: &RprDimensions) -> Vec<Joint> {
@@ -144,12 +151,17 @@ impl Rpr {
         positive_length("l1", dims.l1)?;
         positive_length("l2", dims.l2)?;
         positive_length("s_max", dims.s_max)?;
-        Ok(Rpr {
+        Ok(Rpr::from_valid(dims))
+    }
+
+    fn from_valid(dims: RprDimensions) -> Self {
+        Rpr {
             joints: default_joints(&dims),
             links: link_names(),
+            boxes: boxes(&dims),
             dims,
             tol: ClosedFormTolerances::default(),
-        })
+        }
     }
 
     /// The same arm with other joint limits, in chain order (rad, m, rad).
@@ -395,41 +407,12 @@ impl Rpr {
     /// A [`SerialChain`](crate::SerialChain) loaded from it has the same joints,
     /// limits and link frames.
     pub fn to_urdf(&self) -> String {
-        let RprDimensions { l1, l2, s_max } = self.dims;
-        let w = 0.1;
+        let RprDimensions { l1, l2, .. } = self.dims;
         let mut u = UrdfWriter::new(
             "rpr",
             "RPR arm exported by rprkin: theta_a about z, s_a along x at height l1, theta_b about y",
         );
-        u.material("column_blue", [0.20, 0.45, 0.80, 1.0]);
-        u.material("slider_orange", [0.95, 0.55, 0.15, 1.0]);
-        u.material("link_green", [0.25, 0.70, 0.35, 1.0]);
-        u.link("base_link", &[]);
-        u.link(
-            "column",
-            &[BoxVisual {
-                size: [w, w, l1],
-                xyz: [0.0, 0.0, 0.5 * l1],
-                material: "column_blue",
-            }],
-        );
-        u.link(
-            "slider",
-            &[BoxVisual {
-                size: [s_max, w, w],
-                xyz: [-0.5 * s_max, 0.0, 0.0],
-                material: "slider_orange",
-            }],
-        );
-        u.link(
-            "arm",
-            &[BoxVisual {
-                size: [l2, w, w],
-                xyz: [0.5 * l2, 0.0, 0.0],
-                material: "link_green",
-            }],
-        );
-        u.link("tool", &[]);
+        u.links(&self.links, &self.boxes);
         let specs = [
             ("base_link", "column", [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
             ("column", "slider", [0.0, 0.0, l1], [1.0, 0.0, 0.0]),
@@ -466,6 +449,10 @@ impl Kinematics for Rpr {
 
     fn link_names(&self) -> &[String] {
         &self.links
+    }
+
+    fn link_boxes(&self) -> &[LinkBox] {
+        &self.boxes
     }
 
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {

@@ -9,6 +9,7 @@ use quick_xml::events::Event;
 use crate::chain::{Segment, SerialChain};
 use crate::error::{KinError, Result};
 use crate::joint::{JointKind, JointLimits};
+use crate::visual::LinkBox;
 
 /// What the XML scan learns about each `<joint>`: its line and whether it has a `<limit>`.
 struct JointScan {
@@ -93,6 +94,58 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
         Translation3::new(x, y, z),
         UnitQuaternion::from_euler_angles(r, pi, yaw),
     )
+}
+
+/// Box visuals of the chain's links. Cylinders, capsules and spheres become
+/// their bounding boxes; meshes are left out (no mesh loading here).
+fn link_boxes(robot: &urdf_rs::Robot, links: &[String]) -> Vec<LinkBox> {
+    let named = |name: &str| {
+        robot
+            .materials
+            .iter()
+            .find(|m| m.name == name)
+            .and_then(|m| m.color.as_ref())
+            .map(|c| c.rgba.0)
+    };
+    let mut out = Vec::new();
+    for (index, name) in links.iter().enumerate() {
+        let Some(link) = robot.links.iter().find(|l| &l.name == name) else {
+            continue;
+        };
+        for v in &link.visual {
+            let size = match &v.geometry {
+                urdf_rs::Geometry::Box { size } => size.0,
+                urdf_rs::Geometry::Cylinder { radius, length } => {
+                    [2.0 * radius, 2.0 * radius, *length]
+                }
+                urdf_rs::Geometry::Capsule { radius, length } => {
+                    [2.0 * radius, 2.0 * radius, length + 2.0 * radius]
+                }
+                urdf_rs::Geometry::Sphere { radius } => [2.0 * radius; 3],
+                urdf_rs::Geometry::Mesh { .. } => continue,
+            };
+            if !size.iter().all(|s| s.is_finite() && *s > 0.0) {
+                continue;
+            }
+            let rgba = v
+                .material
+                .as_ref()
+                .and_then(|m| {
+                    m.color
+                        .as_ref()
+                        .map(|c| c.rgba.0)
+                        .or_else(|| named(&m.name))
+                })
+                .unwrap_or([0.6, 0.6, 0.65, 1.0]);
+            out.push(LinkBox {
+                link: index,
+                origin: pose(&v.origin),
+                size,
+                rgba,
+            });
+        }
+    }
+    out
 }
 
 /// # URDF
@@ -275,9 +328,12 @@ impl SerialChain {
             ));
             links.push(j.child.link.clone());
         }
-        SerialChain::from_segments(&robot.name, links, segments).map_err(|e| match e {
-            KinError::InvalidParameter { .. } => err(None, e.to_string()),
-            other => other,
-        })
+        let boxes = link_boxes(&robot, &links);
+        let chain =
+            SerialChain::from_segments(&robot.name, links, segments).map_err(|e| match e {
+                KinError::InvalidParameter { .. } => err(None, e.to_string()),
+                other => other,
+            })?;
+        Ok(chain.with_boxes(boxes))
     }
 }

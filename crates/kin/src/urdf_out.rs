@@ -4,12 +4,7 @@ use std::fmt::Write as _;
 
 use crate::joint::{JointKind, JointLimits};
 
-/// A box visual of a link: size and centre in the link frame (metres) and a material name.
-pub(crate) struct BoxVisual<'a> {
-    pub size: [f64; 3],
-    pub xyz: [f64; 3],
-    pub material: &'a str,
-}
+use crate::visual::LinkBox;
 
 /// One joint of the URDF.
 pub(crate) struct UrdfJoint<'a> {
@@ -41,30 +36,38 @@ impl UrdfWriter {
         UrdfWriter { s }
     }
 
-    pub fn material(&mut self, name: &str, rgba: [f64; 4]) {
-        let _ = writeln!(
-            self.s,
-            "  <material name=\"{name}\"><color rgba=\"{} {} {} {}\"/></material>",
-            rgba[0], rgba[1], rgba[2], rgba[3]
-        );
-    }
-
-    pub fn link(&mut self, name: &str, visuals: &[BoxVisual<'_>]) {
+    /// A link with its box visuals (each with its own colour).
+    pub fn link(&mut self, name: &str, visuals: &[&LinkBox]) {
         if visuals.is_empty() {
             let _ = writeln!(self.s, "  <link name=\"{name}\"/>");
             return;
         }
         let _ = writeln!(self.s, "  <link name=\"{name}\">");
-        for v in visuals {
+        for (k, v) in visuals.iter().enumerate() {
+            let t = v.origin.translation.vector;
+            let (r, p, y) = v.origin.rotation.euler_angles();
+            let c = v.rgba;
             let _ = writeln!(
                 self.s,
-                "    <visual>\n      <origin xyz=\"{}\" rpy=\"0 0 0\"/>\n      <geometry><box size=\"{}\"/></geometry>\n      <material name=\"{}\"/>\n    </visual>",
-                v3(v.xyz),
+                "    <visual>\n      <origin xyz=\"{}\" rpy=\"{}\"/>\n      <geometry><box size=\"{}\"/></geometry>\n      <material name=\"{name}_{k}\"><color rgba=\"{} {} {} {}\"/></material>\n    </visual>",
+                v3([t.x, t.y, t.z]),
+                v3([r, p, y]),
                 v3(v.size),
-                v.material
+                c[0],
+                c[1],
+                c[2],
+                c[3]
             );
         }
         let _ = writeln!(self.s, "  </link>");
+    }
+
+    /// Every link of `links` with the boxes of `boxes` that belong to it.
+    pub fn links(&mut self, links: &[String], boxes: &[LinkBox]) {
+        for (i, name) in links.iter().enumerate() {
+            let mine: Vec<&LinkBox> = boxes.iter().filter(|b| b.link == i).collect();
+            self.link(name, &mine);
+        }
     }
 
     pub fn joint(&mut self, j: &UrdfJoint<'_>) {

@@ -115,10 +115,12 @@ fn urdf_round_trip_keeps_joints_and_limits() {
     let chain = SerialChain::from_urdf_str(&rpr.to_urdf(), None).unwrap();
     assert_eq!(chain.joints(), rpr.joints());
     assert_eq!(chain.link_names(), rpr.link_names());
+    assert_eq!(chain.link_boxes(), rpr.link_boxes());
     let arm4 = Arm4::default();
     let chain = SerialChain::from_urdf_str(&arm4.to_urdf(), None).unwrap();
     assert_eq!(chain.joints(), arm4.joints());
     assert_eq!(chain.link_names(), arm4.link_names());
+    assert_eq!(chain.link_boxes(), arm4.link_boxes());
 }
 
 #[test]

@@ -1,4 +1,244 @@
-//! Off-screen renderer for rprkin.
+//! Off-screen rendering of posed boxes with wgpu: lit boxes, a floor grid,
+//! labelled world axes and a line of text, into PNG frames and animated GIFs,
+//! with no window and no display server.
 //!
-//! Not yet implemented: the wgpu renderer is tracked as issue 3. This crate is
-//! a workspace member so that the layout is in place.
+//! It knows nothing of joints: give it boxes (pose, size, colour) and a
+//! camera. It works on Mesa's CPU drivers (llvmpipe through EGL/GL, lavapipe
+//! through Vulkan) and on real GPUs; `WGPU_BACKEND=vulkan|gl` picks a backend.
+//! Every wgpu call lives in one private module.
+//!
+//! ```no_run
+//! use nalgebra::Isometry3;
+//! use rprkin_render::{BoxInstance, Camera, RenderOptions, Renderer, Scene};
+//!
+//! let mut renderer = Renderer::new(RenderOptions::default())?;
+//! let scene = Scene {
+//!     boxes: vec![BoxInstance { pose: Isometry3::translation(0.0, 0.0, 0.75), size: [0.1, 0.1, 1.5], color: [0.2, 0.45, 0.8, 1.0] }],
+//!     grid: Some(Default::default()),
+//!     axes: Some(Default::default()),
+//!     overlay: Some("frame 1/1".into()),
+//! };
+//! let image = renderer.render(&scene, &Camera::report_view(640.0 / 480.0))?;
+//! image.save_png("frame.png", Default::default())?;
+//! # Ok::<(), rprkin_render::RenderError>(())
+//! ```
+#![warn(missing_docs)]
+
+mod atomic;
+mod error;
+mod gpu;
+mod image;
+mod mesh;
+mod scene;
+mod sequence;
+mod text;
+
+pub use error::{RenderError, Result};
+pub use gpu::AdapterSummary;
+pub use image::{Image, PngCompression};
+pub use scene::{Axes, BoxInstance, Camera, Grid, Rgba, Scene};
+pub use sequence::{SequenceOptions, SequenceOutput};
+
+use nalgebra::Vector3;
+
+/// Largest image side accepted before asking the adapter (which may allow less), pixels.
+pub const MAX_SIDE: u32 = 16_384;
+
+/// Image size, anti-aliasing and lighting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderOptions {
+    /// Width, pixels. Default 640.
+    pub width: u32,
+    /// Height, pixels. Default 480.
+    pub height: u32,
+    /// MSAA samples: 4 (default; 1 where the adapter lacks 4×) or 1.
+    pub msaa: u32,
+    /// Background, sRGB. Default a light grey.
+    pub background: Rgba,
+    /// Direction the light travels, world frame. Default from above, front left.
+    pub light_dir: [f64; 3],
+    /// Ambient fraction of the light, 0–1. Default 0.35.
+    pub ambient: f32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            width: 640,
+            height: 480,
+            msaa: 4,
+            background: [0.96, 0.965, 0.975, 1.0],
+            light_dir: [-0.35, -0.55, -1.0],
+            ambient: 0.35,
+        }
+    }
+}
+
+impl RenderOptions {
+    fn validate(&self) -> Result<Vector3<f64>> {
+        if self.width == 0 || self.height == 0 || self.width > MAX_SIDE || self.height > MAX_SIDE {
+            return Err(RenderError::InvalidSize {
+                width: self.width,
+                height: self.height,
+                max: MAX_SIDE,
+            });
+        }
+        let bad = |what: &str, value: f64, allowed: &'static str| RenderError::InvalidScene {
+            what: what.into(),
+            value,
+            allowed,
+        };
+        if self.msaa != 1 && self.msaa != 4 {
+            return Err(bad("msaa", f64::from(self.msaa), "1 or 4"));
+        }
+        if !(0.0..=1.0).contains(&self.ambient) {
+            return Err(bad("ambient", f64::from(self.ambient), "a value in [0, 1]"));
+        }
+        for c in self.background {
+            if !(0.0..=1.0).contains(&c) {
+                return Err(bad("background", f64::from(c), "values in [0, 1]"));
+            }
+        }
+        let l = Vector3::from(self.light_dir);
+        if !(l.iter().all(|v| v.is_finite()) && l.norm() > 1e-9) {
+            return Err(bad("light_dir", l.norm(), "a finite, non-zero direction"));
+        }
+        Ok(l.normalize())
+    }
+}
+
+/// An off-screen renderer for one image size.
+pub struct Renderer {
+    gpu: gpu::Gpu,
+    opts: RenderOptions,
+    light: Vector3<f64>,
+    scratch: Vec<u8>,
+}
+
+impl Renderer {
+    /// Opens a GPU adapter (honouring `WGPU_BACKEND`) and prepares targets for the given size.
+    ///
+    /// # Errors
+    /// [`RenderError::NoAdapter`] with the backends tried and the remedy;
+    /// [`RenderError::InvalidSize`] for a zero or too large size;
+    /// [`RenderError::InvalidScene`] for bad options; [`RenderError::Device`].
+    pub fn new(opts: RenderOptions) -> Result<Self> {
+        let light = opts.validate()?;
+        let gpu = gpu::Gpu::new(opts.width, opts.height, opts.msaa)?;
+        Ok(Renderer {
+            gpu,
+            opts,
+            light,
+            scratch: Vec::new(),
+        })
+    }
+
+    /// The adapter and driver in use.
+    pub fn adapter(&self) -> &AdapterSummary {
+        self.gpu.summary()
+    }
+
+    /// MSAA samples in use (4, or 1 where the adapter lacks 4×).
+    pub fn samples(&self) -> u32 {
+        self.gpu.samples()
+    }
+
+    /// The options this renderer was made with.
+    pub fn options(&self) -> &RenderOptions {
+        &self.opts
+    }
+
+    /// Renders one frame, text included.
+    ///
+    /// # Errors
+    /// [`RenderError::InvalidScene`] for NaN poses, non-positive sizes, bad
+    /// colours or a bad camera; [`RenderError::Device`].
+    pub fn render(&mut self, scene: &Scene, camera: &Camera) -> Result<Image> {
+        let mut img = self.render_raw(scene, camera)?;
+        annotate(&mut img, scene, camera);
+        Ok(img)
+    }
+
+    /// Renders the 3-D part of a frame (no text).
+    fn render_raw(&mut self, scene: &Scene, camera: &Camera) -> Result<Image> {
+        scene.validate()?;
+        camera.validate()?;
+        let (w, h) = (self.opts.width, self.opts.height);
+        let vp = camera.view_proj(f64::from(w) / f64::from(h));
+        let mut view_proj = [[0.0f32; 4]; 4];
+        for (c, col) in view_proj.iter_mut().enumerate() {
+            for (r, v) in col.iter_mut().enumerate() {
+                *v = vp[(r, c)] as f32;
+            }
+        }
+        let globals = gpu::Globals {
+            view_proj,
+            light_dir: [
+                self.light.x as f32,
+                self.light.y as f32,
+                self.light.z as f32,
+                0.0,
+            ],
+            ambient: [self.opts.ambient, 0.0, 0.0, 0.0],
+        };
+        let instances = mesh::instances(scene);
+        let lines = scene
+            .grid
+            .as_ref()
+            .map(mesh::grid_lines)
+            .unwrap_or_default();
+        let bg = self.opts.background;
+        let background = [
+            f64::from(mesh::srgb_to_linear(bg[0])),
+            f64::from(mesh::srgb_to_linear(bg[1])),
+            f64::from(mesh::srgb_to_linear(bg[2])),
+            f64::from(bg[3]),
+        ];
+        self.gpu
+            .render(&globals, &instances, &lines, background, &mut self.scratch)?;
+        Ok(Image {
+            width: w,
+            height: h,
+            rgba: std::mem::take(&mut self.scratch),
+        })
+    }
+}
+
+/// Draws the axis labels and the overlay line onto a rendered frame.
+fn annotate(img: &mut Image, scene: &Scene, camera: &Camera) {
+    let Some(text) = text::Text::shared() else {
+        return;
+    };
+    let px = text::size_for_width(img.width);
+    if let Some(axes) = &scene.axes {
+        for (label, p) in mesh::axis_label_points(axes) {
+            if let Some((x, y)) = camera.project(&p, img.width, img.height) {
+                let s = label.to_string();
+                let w = text.width(&s, px);
+                let h = text.line_height(px);
+                text.draw(
+                    img,
+                    x as f32 - 0.5 * w,
+                    y as f32 - 0.5 * h,
+                    &s,
+                    px,
+                    [20, 20, 30],
+                );
+            }
+        }
+    }
+    if let Some(line) = &scene.overlay {
+        let pad = (0.4 * px).round();
+        let w = text.width(line, px);
+        let h = text.line_height(px);
+        img.fill_rect(
+            4,
+            4,
+            (w + 2.0 * pad) as i64,
+            (h + pad) as i64,
+            [255, 255, 255],
+            200,
+        );
+        text.draw(img, 4.0 + pad, 4.0 + 0.5 * pad, line, px, [15, 15, 25]);
+    }
+}

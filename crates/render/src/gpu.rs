@@ -1,0 +1,597 @@
+//! Every wgpu call of the crate: device set-up, pipelines, one frame's render and readback.
+
+use std::sync::mpsc;
+
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt as _;
+
+use crate::error::{RenderError, Result};
+use crate::mesh::{CubeVertex, Instance, LineVertex, cube};
+
+/// The colour format: sRGB, so the bytes read back are PNG-ready.
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+const SHADER: &str = r#"
+struct Globals {
+    view_proj: mat4x4<f32>,
+    // xyz: direction the light travels (world, unit); w unused.
+    light_dir: vec4<f32>,
+    // x: ambient fraction.
+    ambient: vec4<f32>,
+};
+@group(0) @binding(0) var<uniform> g: Globals;
+
+struct BoxOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal: vec3<f32>,
+    @location(1) color: vec4<f32>,
+    @location(2) lit: f32,
+};
+
+@vertex
+fn vs_box(
+    @location(0) pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) m0: vec4<f32>,
+    @location(3) m1: vec4<f32>,
+    @location(4) m2: vec4<f32>,
+    @location(5) m3: vec4<f32>,
+    @location(6) color: vec4<f32>,
+    @location(7) lit: f32,
+) -> BoxOut {
+    let model = mat4x4<f32>(m0, m1, m2, m3);
+    var out: BoxOut;
+    out.clip = g.view_proj * model * vec4<f32>(pos, 1.0);
+    // Boxes scale along their own axes, so the model matrix keeps face normals' directions.
+    out.normal = normalize((model * vec4<f32>(normal, 0.0)).xyz);
+    out.color = color;
+    out.lit = lit;
+    return out;
+}
+
+@fragment
+fn fs_box(in: BoxOut) -> @location(0) vec4<f32> {
+    let diffuse = max(dot(normalize(in.normal), -g.light_dir.xyz), 0.0);
+    let shade = g.ambient.x + (1.0 - g.ambient.x) * diffuse;
+    let k = mix(1.0, shade, in.lit);
+    return vec4<f32>(in.color.rgb * k, 1.0);
+}
+
+struct LineOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) color: vec4<f32>,
+};
+
+@vertex
+fn vs_line(@location(0) pos: vec3<f32>, @location(1) color: vec4<f32>) -> LineOut {
+    var out: LineOut;
+    out.clip = g.view_proj * vec4<f32>(pos, 1.0);
+    out.color = color;
+    return out;
+}
+
+@fragment
+fn fs_line(in: LineOut) -> @location(0) vec4<f32> {
+    return in.color;
+}
+"#;
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub(crate) struct Globals {
+    pub view_proj: [[f32; 4]; 4],
+    pub light_dir: [f32; 4],
+    pub ambient: [f32; 4],
+}
+
+/// Which adapter and driver rendered: recorded next to golden images.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AdapterSummary {
+    /// Adapter name (for example `llvmpipe (LLVM 15.0.6, 256 bits)`).
+    pub name: String,
+    /// Backend (`Vulkan`, `Gl`, …).
+    pub backend: String,
+    /// Driver name and version, as the driver reports them.
+    pub driver: String,
+    /// Device type (`Cpu`, `DiscreteGpu`, …).
+    pub device_type: String,
+}
+
+/// Bytes per row of a readback buffer: `width × 4` rounded up to wgpu's copy alignment.
+pub(crate) fn padded_bytes_per_row(width: u32) -> u32 {
+    let unpadded = width * 4;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    unpadded.div_ceil(align) * align
+}
+
+/// Copies the image rows out of a padded readback into a tight RGBA buffer.
+pub(crate) fn unpad_rows(padded: &[u8], width: u32, height: u32, out: &mut Vec<u8>) {
+    let row = (width * 4) as usize;
+    let stride = padded_bytes_per_row(width) as usize;
+    out.clear();
+    out.reserve(row * height as usize);
+    for r in 0..height as usize {
+        out.extend_from_slice(&padded[r * stride..r * stride + row]);
+    }
+}
+
+/// The device, its pipelines and the render targets of one image size.
+pub(crate) struct Gpu {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    summary: AdapterSummary,
+    width: u32,
+    height: u32,
+    samples: u32,
+    msaa_view: Option<wgpu::TextureView>,
+    resolve: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    globals: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    box_pipeline: wgpu::RenderPipeline,
+    line_pipeline: wgpu::RenderPipeline,
+    cube: wgpu::Buffer,
+    cube_len: u32,
+    instances: wgpu::Buffer,
+    instance_capacity: usize,
+    lines: wgpu::Buffer,
+    line_capacity: usize,
+}
+
+fn remedy() -> &'static str {
+    "install Mesa's software drivers (Debian/Ubuntu: `apt-get install mesa-vulkan-drivers libegl-mesa0 libgl1-mesa-dri`), or pick a backend with WGPU_BACKEND=vulkan|gl"
+}
+
+impl Gpu {
+    /// Finds an adapter (honouring `WGPU_BACKEND`), opens a device and builds
+    /// the pipelines and targets for `width` × `height` with `samples` MSAA
+    /// (4 where the adapter supports it, else 1).
+    pub fn new(width: u32, height: u32, samples: u32) -> Result<Self> {
+        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        let backends = desc.backends;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| RenderError::NoAdapter {
+            backends: format!("{backends:?}"),
+            cause: e.to_string(),
+            remedy: remedy(),
+        })?;
+        let info = adapter.get_info();
+        let summary = AdapterSummary {
+            name: info.name.clone(),
+            backend: format!("{:?}", info.backend),
+            driver: format!("{} {}", info.driver, info.driver_info)
+                .trim()
+                .to_owned(),
+            device_type: format!("{:?}", info.device_type),
+        };
+        let limits = adapter.limits();
+        let max = limits.max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::InvalidSize { width, height, max });
+        }
+        let samples = if samples > 1
+            && adapter
+                .get_texture_format_features(COLOR_FORMAT)
+                .flags
+                .sample_count_supported(samples)
+            && adapter
+                .get_texture_format_features(DEPTH_FORMAT)
+                .flags
+                .sample_count_supported(samples)
+        {
+            samples
+        } else {
+            1
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("rprkin"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits,
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| RenderError::Device(format!("{} ({}): {e}", summary.name, summary.backend)))?;
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("rprkin shader"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("globals layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals.as_entire_binding(),
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("rprkin layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let depth_stencil = Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        });
+        let multisample = wgpu::MultisampleState {
+            count: samples,
+            mask: !0,
+            alpha_to_coverage_enabled: false,
+        };
+        let target = [Some(wgpu::ColorTargetState {
+            format: COLOR_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let cube_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let inst_attrs = wgpu::vertex_attr_array![
+            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32
+        ];
+        let box_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("boxes"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_box"),
+                compilation_options: Default::default(),
+                buffers: &[
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<CubeVertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &cube_attrs,
+                    }),
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Instance>() as u64,
+                        step_mode: wgpu::VertexStepMode::Instance,
+                        attributes: &inst_attrs,
+                    }),
+                ],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: Some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth_stencil: depth_stencil.clone(),
+            multisample,
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_box"),
+                compilation_options: Default::default(),
+                targets: &target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("lines"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_line"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<LineVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &line_attrs,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..Default::default()
+            },
+            depth_stencil,
+            multisample,
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_line"),
+                compilation_options: Default::default(),
+                targets: &target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let cube_vertices = cube();
+        let cube = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("cube"),
+            contents: bytemuck::cast_slice(&cube_vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let extent = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let msaa_view = (samples > 1).then(|| {
+            texture(
+                "msaa colour",
+                COLOR_FORMAT,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
+        });
+        let resolve = texture(
+            "colour",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let resolve_view = resolve.create_view(&Default::default());
+        let depth_view = texture(
+            "depth",
+            DEPTH_FORMAT,
+            samples,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_bytes_per_row(width)) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let instances = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("instances"),
+            size: 64 * std::mem::size_of::<Instance>() as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let lines = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("lines"),
+            size: 256 * std::mem::size_of::<LineVertex>() as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Gpu {
+            device,
+            queue,
+            summary,
+            width,
+            height,
+            samples,
+            msaa_view,
+            resolve,
+            resolve_view,
+            depth_view,
+            readback,
+            globals,
+            bind_group,
+            box_pipeline,
+            line_pipeline,
+            cube,
+            cube_len: cube_vertices.len() as u32,
+            instances,
+            instance_capacity: 64,
+            lines,
+            line_capacity: 256,
+        })
+    }
+
+    pub fn summary(&self) -> &AdapterSummary {
+        &self.summary
+    }
+
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    fn ensure_capacity(&mut self, instances: usize, lines: usize) {
+        if instances > self.instance_capacity {
+            self.instance_capacity = instances.next_power_of_two();
+            self.instances = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("instances"),
+                size: (self.instance_capacity * std::mem::size_of::<Instance>()) as u64,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+        }
+        if lines > self.line_capacity {
+            self.line_capacity = lines.next_power_of_two();
+            self.lines = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("lines"),
+                size: (self.line_capacity * std::mem::size_of::<LineVertex>()) as u64,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+        }
+    }
+
+    /// Renders one frame and reads it back into `out` as tight sRGB RGBA rows, top row first.
+    pub fn render(
+        &mut self,
+        globals: &Globals,
+        instances: &[Instance],
+        lines: &[LineVertex],
+        background: [f64; 4],
+        out: &mut Vec<u8>,
+    ) -> Result<()> {
+        self.ensure_capacity(instances.len(), lines.len());
+        self.queue
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
+        if !instances.is_empty() {
+            self.queue
+                .write_buffer(&self.instances, 0, bytemuck::cast_slice(instances));
+        }
+        if !lines.is_empty() {
+            self.queue
+                .write_buffer(&self.lines, 0, bytemuck::cast_slice(lines));
+        }
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        {
+            let (view, resolve_target) = match &self.msaa_view {
+                Some(msaa) => (msaa, Some(&self.resolve_view)),
+                None => (&self.resolve_view, None),
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: background[0],
+                            g: background[1],
+                            b: background[2],
+                            a: background[3],
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            if !lines.is_empty() {
+                pass.set_pipeline(&self.line_pipeline);
+                pass.set_vertex_buffer(0, self.lines.slice(..));
+                pass.draw(0..lines.len() as u32, 0..1);
+            }
+            if !instances.is_empty() {
+                pass.set_pipeline(&self.box_pipeline);
+                pass.set_vertex_buffer(0, self.cube.slice(..));
+                pass.set_vertex_buffer(1, self.instances.slice(..));
+                pass.draw(0..self.cube_len, 0..instances.len() as u32);
+            }
+        }
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.resolve,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded_bytes_per_row(self.width)),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([encoder.finish()]);
+        let (tx, rx) = mpsc::channel();
+        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(format!("waiting for the frame: {e}")))?;
+        rx.recv()
+            .map_err(|_| RenderError::Device("the readback callback never ran".into()))?
+            .map_err(|e| RenderError::Device(format!("mapping the readback buffer: {e}")))?;
+        {
+            let view = self
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| RenderError::Device(format!("reading the readback buffer: {e}")))?;
+            unpad_rows(&view, self.width, self.height, out);
+        }
+        self.readback.unmap();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_padded_to_the_copy_alignment() {
+        assert_eq!(padded_bytes_per_row(1), 256);
+        assert_eq!(padded_bytes_per_row(64), 256);
+        assert_eq!(padded_bytes_per_row(65), 512);
+        assert_eq!(padded_bytes_per_row(333), 1536);
+        assert_eq!(padded_bytes_per_row(640), 2560);
+    }
+
+    #[test]
+    fn unpadding_keeps_each_row_and_drops_the_padding() {
+        let (w, h) = (3u32, 2u32);
+        let stride = padded_bytes_per_row(w) as usize;
+        let mut padded = vec![0xEEu8; stride * h as usize];
+        for r in 0..h as usize {
+            for b in 0..(w * 4) as usize {
+                padded[r * stride + b] = (r * 100 + b) as u8;
+            }
+        }
+        let mut out = Vec::new();
+        unpad_rows(&padded, w, h, &mut out);
+        assert_eq!(out.len(), 24);
+        assert_eq!(
+            &out[..12],
+            &(0..12).map(|b| b as u8).collect::<Vec<_>>()[..]
+        );
+        assert_eq!(
+            &out[12..],
+            &(0..12).map(|b| (100 + b) as u8).collect::<Vec<_>>()[..]
+        );
+        assert!(!out.contains(&0xEE));
+    }
+}

@@ -1,0 +1,143 @@
+//! An RGBA image in memory and its PNG encoding.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::error::{RenderError, Result};
+
+/// PNG compression level: `Fast` is the default for frame sequences (about
+/// 0.5 ms a 640 × 480 frame here, against 2.9 ms at the default level).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PngCompression {
+    /// Fastest encoding, largest files.
+    Fastest,
+    /// Fast encoding, a little larger files than `Balanced`.
+    #[default]
+    Fast,
+    /// The png crate's default level.
+    Balanced,
+    /// Smallest files, slowest.
+    High,
+}
+
+impl PngCompression {
+    fn to_png(self) -> png::Compression {
+        match self {
+            PngCompression::Fastest => png::Compression::Fastest,
+            PngCompression::Fast => png::Compression::Fast,
+            PngCompression::Balanced => png::Compression::Balanced,
+            PngCompression::High => png::Compression::High,
+        }
+    }
+}
+
+/// An 8-bit sRGB RGBA image, rows top to bottom.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Image {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// `width × height × 4` bytes.
+    pub rgba: Vec<u8>,
+}
+
+impl Image {
+    /// The RGBA bytes of pixel (`x`, `y`).
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
+        let i = ((y * self.width + x) * 4) as usize;
+        [
+            self.rgba[i],
+            self.rgba[i + 1],
+            self.rgba[i + 2],
+            self.rgba[i + 3],
+        ]
+    }
+
+    /// Blends `color` over pixel (`x`, `y`) with coverage `alpha` (0–255); outside pixels are skipped.
+    pub(crate) fn blend(&mut self, x: i64, y: i64, color: [u8; 3], alpha: u8) {
+        if x < 0 || y < 0 || x >= i64::from(self.width) || y >= i64::from(self.height) {
+            return;
+        }
+        let i = ((y as u64 * u64::from(self.width) + x as u64) * 4) as usize;
+        let a = u32::from(alpha);
+        for (dst, c) in self.rgba[i..i + 3].iter_mut().zip(color) {
+            *dst = ((u32::from(c) * a + u32::from(*dst) * (255 - a) + 127) / 255) as u8;
+        }
+    }
+
+    /// Fills a rectangle with `color` at coverage `alpha`.
+    pub(crate) fn fill_rect(&mut self, x: i64, y: i64, w: i64, h: i64, color: [u8; 3], alpha: u8) {
+        for yy in y..y + h {
+            for xx in x..x + w {
+                self.blend(xx, yy, color, alpha);
+            }
+        }
+    }
+
+    /// Encodes the image as PNG into `w`.
+    ///
+    /// # Errors
+    /// [`RenderError::Encode`] when the encoder fails (for example on a write error).
+    pub fn write_png(&self, w: impl Write, compression: PngCompression) -> Result<()> {
+        let enc_err = |e: png::EncodingError| RenderError::Encode {
+            what: "PNG",
+            message: e.to_string(),
+        };
+        let mut enc = png::Encoder::new(w, self.width, self.height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(compression.to_png());
+        enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut writer = enc.write_header().map_err(enc_err)?;
+        writer.write_image_data(&self.rgba).map_err(enc_err)?;
+        writer.finish().map_err(enc_err)
+    }
+
+    /// Writes the image as a PNG file, atomically: into a temporary file beside it, then renamed.
+    ///
+    /// # Errors
+    /// [`RenderError::Io`] or [`RenderError::Encode`]; no partial file is left.
+    pub fn save_png(&self, path: impl AsRef<Path>, compression: PngCompression) -> Result<()> {
+        let path = path.as_ref();
+        crate::atomic::write_file(path, |f| {
+            self.write_png(std::io::BufWriter::new(f), compression)
+        })
+    }
+
+    /// Reads a PNG file into an RGBA image (for golden-image tests and tools).
+    ///
+    /// # Errors
+    /// [`RenderError::Io`] or [`RenderError::Encode`] for unreadable or non-RGBA-convertible files.
+    pub fn load_png(path: impl AsRef<Path>) -> Result<Image> {
+        let path = path.as_ref();
+        let file = std::fs::File::open(path).map_err(|e| RenderError::io(path, e))?;
+        let dec_err = |e: png::DecodingError| RenderError::Encode {
+            what: "PNG",
+            message: format!("{}: {e}", path.display()),
+        };
+        let mut dec = png::Decoder::new(std::io::BufReader::new(file));
+        dec.set_transformations(png::Transformations::EXPAND | png::Transformations::ALPHA);
+        let mut reader = dec.read_info().map_err(dec_err)?;
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| RenderError::Encode {
+                what: "PNG",
+                message: "image too large".into(),
+            })?;
+        let mut buf = vec![0; size];
+        let info = reader.next_frame(&mut buf).map_err(dec_err)?;
+        buf.truncate(info.buffer_size());
+        if info.color_type != png::ColorType::Rgba || info.bit_depth != png::BitDepth::Eight {
+            return Err(RenderError::Encode {
+                what: "PNG",
+                message: format!("{}: not 8-bit RGBA after expansion", path.display()),
+            });
+        }
+        Ok(Image {
+            width: info.width,
+            height: info.height,
+            rgba: buf,
+        })
+    }
+}

@@ -1,0 +1,414 @@
+//! What a frame shows: posed boxes, a floor grid, world axes, a line of text; and the camera.
+
+use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
+
+use crate::error::{RenderError, Result};
+
+/// An RGBA colour, sRGB-encoded components in [0, 1] (as a colour picker shows them).
+pub type Rgba = [f32; 4];
+
+/// A box to draw: its centre pose in the world, its full size along its own axes (metres), its colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoxInstance {
+    /// Pose of the box centre; the box spans ±size/2 along this frame's axes.
+    pub pose: Isometry3<f64>,
+    /// Full edge lengths along x, y, z, metres (each > 0).
+    pub size: [f64; 3],
+    /// sRGB colour; alpha is written but boxes are drawn opaque.
+    pub color: Rgba,
+}
+
+impl BoxInstance {
+    /// A box from a link frame: `pose` is the link frame, `center` the box centre in it.
+    pub fn in_frame(frame: &Isometry3<f64>, center: [f64; 3], size: [f64; 3], color: Rgba) -> Self {
+        BoxInstance {
+            pose: frame * nalgebra::Translation3::new(center[0], center[1], center[2]),
+            size,
+            color,
+        }
+    }
+}
+
+/// A square floor grid in the z = 0 plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    /// Half extent in x and y, metres: lines span [−half, half].
+    pub half_extent: f64,
+    /// Line spacing, metres.
+    pub spacing: f64,
+    /// sRGB colour of the lines.
+    pub color: Rgba,
+}
+
+impl Default for Grid {
+    fn default() -> Self {
+        Grid {
+            half_extent: 3.0,
+            spacing: 0.5,
+            color: [0.62, 0.64, 0.68, 1.0],
+        }
+    }
+}
+
+/// World axes from the origin, red x, green y, blue z, labelled at their ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axes {
+    /// Length of each axis, metres.
+    pub length: f64,
+    /// Thickness of the axis bars, metres.
+    pub thickness: f64,
+}
+
+impl Default for Axes {
+    fn default() -> Self {
+        Axes {
+            length: 1.0,
+            thickness: 0.03,
+        }
+    }
+}
+
+/// One frame's content.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Scene {
+    /// Lit boxes.
+    pub boxes: Vec<BoxInstance>,
+    /// Floor grid, if any.
+    pub grid: Option<Grid>,
+    /// World axes, if any.
+    pub axes: Option<Axes>,
+    /// One line of overlay text at the top left, if any.
+    pub overlay: Option<String>,
+}
+
+impl Scene {
+    /// Checks every number a user can pass: finite poses, sizes > 0, colours in [0, 1], grid and axes sizes.
+    ///
+    /// # Errors
+    /// [`RenderError::InvalidScene`] naming the item and the value.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: String, value: f64, allowed: &'static str| RenderError::InvalidScene {
+            what,
+            value,
+            allowed,
+        };
+        for (i, b) in self.boxes.iter().enumerate() {
+            let t = b.pose.translation.vector;
+            let r = b.pose.rotation.coords;
+            if let Some(v) = t.iter().chain(r.iter()).find(|v| !v.is_finite()) {
+                return Err(bad(format!("box {i} pose"), *v, "finite numbers"));
+            }
+            for (k, s) in b.size.iter().enumerate() {
+                if !(s.is_finite() && *s > 0.0) {
+                    return Err(bad(
+                        format!("box {i} size[{k}]"),
+                        *s,
+                        "a finite length > 0 m",
+                    ));
+                }
+            }
+            for (k, c) in b.color.iter().enumerate() {
+                if !(0.0..=1.0).contains(c) {
+                    return Err(bad(
+                        format!("box {i} color[{k}]"),
+                        f64::from(*c),
+                        "a value in [0, 1]",
+                    ));
+                }
+            }
+        }
+        if let Some(g) = &self.grid {
+            for (what, v) in [
+                ("grid half_extent", g.half_extent),
+                ("grid spacing", g.spacing),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(bad(what.into(), v, "a finite length > 0 m"));
+                }
+            }
+            if g.half_extent / g.spacing > 1000.0 {
+                return Err(bad(
+                    "grid spacing".into(),
+                    g.spacing,
+                    "at most 1000 lines each side",
+                ));
+            }
+        }
+        if let Some(a) = &self.axes {
+            for (what, v) in [("axes length", a.length), ("axes thickness", a.thickness)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(bad(what.into(), v, "a finite length > 0 m"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A perspective camera: look-at pose and vertical field of view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Eye position, metres.
+    pub eye: Point3<f64>,
+    /// Point looked at, metres.
+    pub target: Point3<f64>,
+    /// Up direction (z up by default).
+    pub up: Vector3<f64>,
+    /// Vertical field of view, radians.
+    pub fov_y: f64,
+    /// Near clipping distance, metres.
+    pub near: f64,
+    /// Far clipping distance, metres.
+    pub far: f64,
+}
+
+impl Camera {
+    /// A camera at `eye` looking at `target`, z up, 40° vertical field of view.
+    pub fn look_at(eye: Point3<f64>, target: Point3<f64>) -> Self {
+        let d = (eye - target).norm();
+        Camera {
+            eye,
+            target,
+            up: Vector3::z(),
+            fov_y: 40f64.to_radians(),
+            near: (d * 0.01).max(1e-3),
+            far: d * 10.0 + 10.0,
+        }
+    }
+
+    /// A camera that frames the axis-aligned view volume `[min, max]` (metres)
+    /// for an image of `aspect` = width / height, seen from azimuth `azimuth`
+    /// and elevation `elevation` (radians; azimuth 0 looks along −x… from +x).
+    ///
+    /// The camera stands as near as it can with all eight corners inside 95 % of
+    /// the frame, shifted sideways so that they are centred in it.
+    ///
+    /// ```
+    /// use nalgebra::Point3;
+    /// use rprkin_render::Camera;
+    /// let cam = Camera::framing(Point3::new(-3.0, -3.0, 0.0), Point3::new(3.0, 3.0, 3.0), 4.0 / 3.0, 0.6, 0.45);
+    /// assert!(cam.validate().is_ok());
+    /// ```
+    pub fn framing(
+        min: Point3<f64>,
+        max: Point3<f64>,
+        aspect: f64,
+        azimuth: f64,
+        elevation: f64,
+    ) -> Self {
+        let radius = 0.5 * (max - min).norm();
+        let dir = Vector3::new(
+            elevation.cos() * azimuth.cos(),
+            elevation.cos() * azimuth.sin(),
+            elevation.sin(),
+        );
+        let fov_y = 40f64.to_radians();
+        let at = |target: Point3<f64>, distance: f64| Camera {
+            eye: target + dir * distance,
+            target,
+            up: Vector3::z(),
+            fov_y,
+            near: (distance - 2.0 * radius).max(distance * 0.02),
+            far: distance + radius * 2.0,
+        };
+        let corners: Vec<Point3<f64>> = (0..8)
+            .map(|k| {
+                Point3::new(
+                    if k & 1 == 0 { min.x } else { max.x },
+                    if k & 2 == 0 { min.y } else { max.y },
+                    if k & 4 == 0 { min.z } else { max.z },
+                )
+            })
+            .collect();
+        // The corners' extent in normalised device coordinates, or None if one is behind the eye.
+        let extent = |cam: &Camera| {
+            let m = cam.view_proj(aspect);
+            let mut e = [
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ];
+            for p in &corners {
+                let c = m * p.to_homogeneous();
+                if c.w <= 0.0 {
+                    return None;
+                }
+                let (x, y) = (c.x / c.w, c.y / c.w);
+                e = [e[0].min(x), e[1].min(y), e[2].max(x), e[3].max(y)];
+            }
+            Some(e)
+        };
+        let fits = |cam: &Camera| extent(cam).is_some_and(|e| e.iter().all(|v| v.abs() <= 0.95));
+        // The bounding sphere's fit always suffices; bisect for the nearest distance that fits,
+        // then shift the target so the corners' extent is centred, and fit again.
+        let fov_x = 2.0 * ((0.5 * fov_y).tan() * aspect).atan();
+        let far_enough = 2.0 * radius / (0.5 * fov_y.min(fov_x)).sin() / 0.95;
+        let right = dir.cross(&Vector3::z()).normalize() * -1.0;
+        let cam_up = right.cross(&-dir).normalize();
+        let mut target = nalgebra::center(&min, &max);
+        let mut distance = far_enough;
+        for _ in 0..4 {
+            let (mut lo, mut hi) = (0.0, far_enough);
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if fits(&at(target, mid)) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            distance = hi;
+            let Some(e) = extent(&at(target, distance)) else {
+                break;
+            };
+            let (cx, cy) = (0.5 * (e[0] + e[2]), 0.5 * (e[1] + e[3]));
+            let half_h = distance * (0.5 * fov_y).tan();
+            target += right * (cx * half_h * aspect) + cam_up * (cy * half_h);
+        }
+        let cam = at(target, distance);
+        if fits(&cam) {
+            cam
+        } else {
+            at(nalgebra::center(&min, &max), far_enough)
+        }
+    }
+
+    /// The report's view volume x, y ∈ [−3, 3] m, z ∈ [0, 3] m, from a three-quarter view.
+    pub fn report_view(aspect: f64) -> Self {
+        Camera::framing(
+            Point3::new(-3.0, -3.0, 0.0),
+            Point3::new(3.0, 3.0, 3.0),
+            aspect,
+            -0.55,
+            0.45,
+        )
+    }
+
+    /// Projection × view, mapping world points to wgpu clip space (depth in [0, 1]).
+    pub fn view_proj(&self, aspect: f64) -> Matrix4<f64> {
+        let view = Matrix4::look_at_rh(&self.eye, &self.target, &self.up);
+        let proj =
+            nalgebra::Perspective3::new(aspect, self.fov_y, self.near, self.far).to_homogeneous();
+        // OpenGL's clip z in [−w, w] to wgpu's [0, w].
+        #[rustfmt::skip]
+        let gl_to_wgpu = Matrix4::new(
+            1.0, 0.0, 0.0, 0.0,
+            0.0, 1.0, 0.0, 0.0,
+            0.0, 0.0, 0.5, 0.5,
+            0.0, 0.0, 0.0, 1.0,
+        );
+        gl_to_wgpu * proj * view
+    }
+
+    /// Checks that the camera is usable: finite, eye ≠ target, up not along the view direction, 0 < near < far, 0 < fov < π.
+    ///
+    /// # Errors
+    /// [`RenderError::InvalidScene`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: &str, value: f64, allowed: &'static str| {
+            Err(RenderError::InvalidScene {
+                what: format!("camera {what}"),
+                value,
+                allowed,
+            })
+        };
+        for v in self
+            .eye
+            .iter()
+            .chain(self.target.iter())
+            .chain(self.up.iter())
+        {
+            if !v.is_finite() {
+                return bad("position", *v, "finite numbers");
+            }
+        }
+        let dir = self.target - self.eye;
+        if dir.norm() < 1e-9 {
+            return bad("eye-target distance", dir.norm(), "> 0 m");
+        }
+        if dir.normalize().cross(&self.up).norm() < 1e-9 {
+            return bad("up", 0.0, "a direction not along the view direction");
+        }
+        if !(self.fov_y > 0.0 && self.fov_y < std::f64::consts::PI) {
+            return bad("fov_y", self.fov_y, "in (0, π) rad");
+        }
+        if !(self.near > 0.0 && self.far > self.near && self.far.is_finite()) {
+            return bad("near", self.near, "0 < near < far");
+        }
+        Ok(())
+    }
+
+    /// Pixel coordinates (x right, y down) of a world point in a `width` × `height` image, if in front of the camera.
+    pub fn project(&self, p: &Point3<f64>, width: u32, height: u32) -> Option<(f64, f64)> {
+        let m = self.view_proj(f64::from(width) / f64::from(height));
+        let c = m * p.to_homogeneous();
+        if c.w <= 1e-9 {
+            return None;
+        }
+        let (nx, ny) = (c.x / c.w, c.y / c.w);
+        Some((
+            (nx + 1.0) * 0.5 * f64::from(width),
+            (1.0 - ny) * 0.5 * f64::from(height),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn framing_puts_the_whole_volume_in_the_image() {
+        let (w, h) = (640, 480);
+        let min = Point3::new(-3.0, -3.0, 0.0);
+        let max = Point3::new(3.0, 3.0, 3.0);
+        let cam = Camera::framing(min, max, 640.0 / 480.0, 0.65, 0.42);
+        cam.validate().unwrap();
+        for corner in 0..8 {
+            let p = Point3::new(
+                if corner & 1 == 0 { min.x } else { max.x },
+                if corner & 2 == 0 { min.y } else { max.y },
+                if corner & 4 == 0 { min.z } else { max.z },
+            );
+            let (x, y) = cam.project(&p, w, h).unwrap();
+            assert!(
+                (0.0..640.0).contains(&x) && (0.0..480.0).contains(&y),
+                "corner {p} at ({x}, {y})"
+            );
+        }
+    }
+
+    #[test]
+    fn target_projects_to_the_image_centre_and_depth_is_in_range() {
+        let cam = Camera::look_at(Point3::new(4.0, 0.0, 2.0), Point3::new(0.0, 0.0, 1.0));
+        let (x, y) = cam.project(&cam.target, 333, 250).unwrap();
+        assert!((x - 166.5).abs() < 1e-9 && (y - 125.0).abs() < 1e-9);
+        let c = cam.view_proj(333.0 / 250.0) * cam.target.to_homogeneous();
+        let z = c.z / c.w;
+        assert!((0.0..=1.0).contains(&z), "{z}");
+        // Behind the camera: no projection.
+        assert!(
+            cam.project(&Point3::new(10.0, 0.0, 2.0), 333, 250)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn bad_scenes_and_cameras_are_errors() {
+        let mut s = Scene::default();
+        s.boxes.push(BoxInstance {
+            pose: Isometry3::identity(),
+            size: [1.0, f64::NAN, 1.0],
+            color: [1.0; 4],
+        });
+        let e = s.validate().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid scene: box 0 size[1] = NaN, allowed: a finite length > 0 m"
+        );
+        let mut cam = Camera::look_at(Point3::new(1.0, 0.0, 0.0), Point3::origin());
+        cam.up = Vector3::x();
+        assert!(cam.validate().is_err());
+    }
+}

@@ -1,0 +1,332 @@
+//! Frame sequences: PNG files written by encoder threads while the GPU renders
+//! the next frames, plus an animated GIF; all of it appears at once or not at all.
+
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
+
+use crate::error::{RenderError, Result};
+use crate::image::{Image, PngCompression};
+use crate::scene::{Camera, Scene};
+use crate::{Renderer, annotate, atomic};
+
+/// Where and how to write a sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequenceOptions {
+    /// The folder of `frame_0000.png …`; replaced whole when the run succeeds.
+    pub frames_dir: PathBuf,
+    /// The animated GIF to write, if any.
+    pub gif: Option<PathBuf>,
+    /// Frames per second of the GIF (its delays are whole hundredths of a second). Default 30.
+    pub fps: f64,
+    /// PNG compression. Default [`PngCompression::Fast`].
+    pub png: PngCompression,
+    /// Encoder threads; 0 (default) means one per core beyond the first, at least one.
+    pub workers: usize,
+}
+
+impl SequenceOptions {
+    /// Frames into `frames_dir`, no GIF, 30 frames/s, fast PNG.
+    pub fn new(frames_dir: impl Into<PathBuf>) -> Self {
+        SequenceOptions {
+            frames_dir: frames_dir.into(),
+            gif: None,
+            fps: 30.0,
+            png: PngCompression::Fast,
+            workers: 0,
+        }
+    }
+}
+
+/// What a sequence wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequenceOutput {
+    /// The frame files, in order.
+    pub frames: Vec<PathBuf>,
+    /// The GIF, if one was asked for.
+    pub gif: Option<PathBuf>,
+}
+
+/// The fixed GIF palette: 6 levels of red × 7 of green × 6 of blue (252 colours).
+/// Boxes are flat-shaded, so a frame holds few colours and a fixed palette
+/// costs a lookup per pixel instead of a quantiser run per frame.
+const LEVELS: [u32; 3] = [6, 7, 6];
+
+fn gif_palette() -> Vec<u8> {
+    let mut p = Vec::with_capacity(256 * 3);
+    for r in 0..LEVELS[0] {
+        for g in 0..LEVELS[1] {
+            for b in 0..LEVELS[2] {
+                for (v, n) in [(r, LEVELS[0]), (g, LEVELS[1]), (b, LEVELS[2])] {
+                    p.push((v * 255 / (n - 1)) as u8);
+                }
+            }
+        }
+    }
+    p.resize(256 * 3, 0);
+    p
+}
+
+fn gif_indices(img: &Image) -> Vec<u8> {
+    let q = |v: u8, n: u32| (u32::from(v) * (n - 1) + 127) / 255;
+    img.rgba
+        .chunks_exact(4)
+        .map(|px| {
+            ((q(px[0], LEVELS[0]) * LEVELS[1] + q(px[1], LEVELS[1])) * LEVELS[2]
+                + q(px[2], LEVELS[2])) as u8
+        })
+        .collect()
+}
+
+fn frame_name(index: usize, total: usize) -> String {
+    let digits = (total.saturating_sub(1)).to_string().len().max(4);
+    format!("frame_{index:0digits$}.png")
+}
+
+/// One encoded GIF frame, ready for the writer.
+type GifFrame = gif::Frame<'static>;
+
+struct Job {
+    index: usize,
+    image: Image,
+    scene_index: usize,
+}
+
+impl Renderer {
+    /// Renders `scenes` with `camera` into numbered PNG files (and a GIF),
+    /// calling `progress(done)` after each frame the GPU finishes.
+    ///
+    /// Frames go to a temporary folder beside `frames_dir` while encoder
+    /// threads write them; the folder replaces `frames_dir` (and the GIF its
+    /// path) only when everything succeeded. On failure nothing is left.
+    ///
+    /// # Errors
+    /// Every scene is validated before anything is written
+    /// ([`RenderError::InvalidScene`]); [`RenderError::Io`] for folders or
+    /// files that cannot be written; [`RenderError::Encode`]; [`RenderError::Device`].
+    pub fn render_sequence(
+        &mut self,
+        scenes: &[Scene],
+        camera: &Camera,
+        opts: &SequenceOptions,
+        mut progress: impl FnMut(usize),
+    ) -> Result<SequenceOutput> {
+        for s in scenes {
+            s.validate()?;
+        }
+        camera.validate()?;
+        if !(opts.fps.is_finite() && opts.fps > 0.0 && opts.fps <= 100.0) {
+            return Err(RenderError::InvalidScene {
+                what: "fps".into(),
+                value: opts.fps,
+                allowed: "a frame rate in (0, 100] frames/s",
+            });
+        }
+        let frames_dir = &opts.frames_dir;
+        let parent = match frames_dir.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(|e| RenderError::io(&parent, e))?;
+        let tmp_dir = atomic::temp_beside(frames_dir);
+        let _ = std::fs::remove_dir_all(&tmp_dir);
+        std::fs::create_dir(&tmp_dir).map_err(|e| RenderError::io(&tmp_dir, e))?;
+        let tmp_gif = opts.gif.as_deref().map(atomic::temp_beside);
+
+        let result = self.write_sequence(
+            scenes,
+            camera,
+            opts,
+            &tmp_dir,
+            tmp_gif.as_deref(),
+            &mut progress,
+        );
+        let finished = result.and_then(|()| {
+            if let (Some(tmp), Some(gif)) = (&tmp_gif, &opts.gif) {
+                // Rename the GIF first: it cannot fail half-way, unlike the folder swap.
+                std::fs::rename(tmp, gif).map_err(|e| RenderError::io(gif, e))?;
+            }
+            atomic::replace_dir(&tmp_dir, frames_dir)
+        });
+        if let Err(e) = finished {
+            let _ = std::fs::remove_dir_all(&tmp_dir);
+            if let Some(tmp) = &tmp_gif {
+                let _ = std::fs::remove_file(tmp);
+            }
+            return Err(e);
+        }
+        Ok(SequenceOutput {
+            frames: (0..scenes.len())
+                .map(|i| frames_dir.join(frame_name(i, scenes.len())))
+                .collect(),
+            gif: opts.gif.clone(),
+        })
+    }
+
+    fn write_sequence(
+        &mut self,
+        scenes: &[Scene],
+        camera: &Camera,
+        opts: &SequenceOptions,
+        dir: &Path,
+        gif_path: Option<&Path>,
+        progress: &mut impl FnMut(usize),
+    ) -> Result<()> {
+        let workers = if opts.workers > 0 {
+            opts.workers
+        } else {
+            std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
+        };
+        let want_gif = gif_path.is_some();
+        let delay = (100.0 / opts.fps).round().clamp(2.0, 65_535.0) as u16;
+        let failed = AtomicBool::new(false);
+        let (job_tx, job_rx) = mpsc::sync_channel::<Job>(2 * workers);
+        let job_rx = Arc::new(Mutex::new(job_rx));
+        let (done_tx, done_rx) = mpsc::channel::<Result<(usize, Option<GifFrame>)>>();
+        let total = scenes.len();
+
+        std::thread::scope(|s| -> Result<()> {
+            for _ in 0..workers {
+                let job_rx = Arc::clone(&job_rx);
+                let done_tx = done_tx.clone();
+                let failed = &failed;
+                s.spawn(move || {
+                    loop {
+                        let job = match job_rx.lock() {
+                            Ok(rx) => rx.recv(),
+                            Err(_) => return,
+                        };
+                        let Ok(mut job) = job else { return };
+                        let r = (|| {
+                            annotate(&mut job.image, &scenes[job.scene_index], camera);
+                            let path = dir.join(frame_name(job.index, total));
+                            let file = std::fs::File::create(&path)
+                                .map_err(|e| RenderError::io(&path, e))?;
+                            job.image
+                                .write_png(std::io::BufWriter::new(file), opts.png)?;
+                            let gif = want_gif.then(|| {
+                                let mut frame = gif::Frame {
+                                    width: job.image.width as u16,
+                                    height: job.image.height as u16,
+                                    buffer: Cow::Owned(gif_indices(&job.image)),
+                                    delay,
+                                    ..gif::Frame::default()
+                                };
+                                frame.make_lzw_pre_encoded();
+                                frame
+                            });
+                            Ok((job.index, gif))
+                        })();
+                        if r.is_err() {
+                            failed.store(true, Ordering::Relaxed);
+                        }
+                        if done_tx.send(r).is_err() {
+                            return;
+                        }
+                    }
+                });
+            }
+            drop(done_tx);
+            let mut render_error = None;
+            for (i, scene) in scenes.iter().enumerate() {
+                if failed.load(Ordering::Relaxed) {
+                    break;
+                }
+                match self.render_raw(scene, camera) {
+                    Ok(image) => {
+                        if job_tx
+                            .send(Job {
+                                index: i,
+                                image,
+                                scene_index: i,
+                            })
+                            .is_err()
+                        {
+                            break;
+                        }
+                        progress(i + 1);
+                    }
+                    Err(e) => {
+                        render_error = Some(e);
+                        break;
+                    }
+                }
+            }
+            drop(job_tx);
+            let mut gif_frames: Vec<Option<GifFrame>> = (0..total).map(|_| None).collect();
+            let mut first_error = render_error;
+            for r in done_rx {
+                match r {
+                    Ok((i, f)) => gif_frames[i] = f,
+                    Err(e) => {
+                        if first_error.is_none() {
+                            first_error = Some(e);
+                        }
+                    }
+                }
+            }
+            if let Some(e) = first_error {
+                return Err(e);
+            }
+            if let Some(path) = gif_path {
+                write_gif(path, &gif_frames, self.opts.width, self.opts.height)?;
+            }
+            Ok(())
+        })
+    }
+}
+
+fn write_gif(path: &Path, frames: &[Option<GifFrame>], width: u32, height: u32) -> Result<()> {
+    let enc_err = |e: gif::EncodingError| RenderError::Encode {
+        what: "GIF",
+        message: e.to_string(),
+    };
+    if width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
+        return Err(RenderError::Encode {
+            what: "GIF",
+            message: format!("{width} × {height} px exceeds GIF's 65535 px sides"),
+        });
+    }
+    let file = std::fs::File::create(path).map_err(|e| RenderError::io(path, e))?;
+    let palette = gif_palette();
+    let mut enc = gif::Encoder::new(
+        std::io::BufWriter::new(file),
+        width as u16,
+        height as u16,
+        &palette,
+    )
+    .map_err(enc_err)?;
+    enc.set_repeat(gif::Repeat::Infinite).map_err(enc_err)?;
+    for f in frames.iter().flatten() {
+        enc.write_lzw_pre_encoded_frame(f).map_err(enc_err)?;
+    }
+    let mut w = enc.into_inner().map_err(enc_err)?;
+    std::io::Write::flush(&mut w).map_err(|e| RenderError::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn palette_indices_round_trip_palette_colours() {
+        let p = gif_palette();
+        let img = Image {
+            width: 252,
+            height: 1,
+            rgba: p[..252 * 3]
+                .chunks(3)
+                .flat_map(|c| [c[0], c[1], c[2], 255])
+                .collect(),
+        };
+        let idx = gif_indices(&img);
+        assert_eq!(idx, (0..252).map(|i| i as u8).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn frame_names_sort_in_order() {
+        assert_eq!(frame_name(7, 60), "frame_0007.png");
+        assert_eq!(frame_name(12345, 20000), "frame_12345.png");
+    }
+}

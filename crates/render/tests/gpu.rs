@@ -1,0 +1,240 @@
+//! The renderer on the machine's adapter (Mesa's llvmpipe/lavapipe in CI): readback
+//! at sizes that need row padding, bad input, atomic sequences.
+
+#![allow(clippy::panic, clippy::unwrap_used)] // test helpers fail loudly
+
+use nalgebra::{Isometry3, Point3};
+use rprkin_render::{
+    BoxInstance, Camera, RenderError, RenderOptions, Renderer, Scene, SequenceOptions,
+};
+
+fn renderer(width: u32, height: u32) -> Renderer {
+    Renderer::new(RenderOptions {
+        width,
+        height,
+        ..RenderOptions::default()
+    })
+    .unwrap_or_else(|e| panic!("no renderer on this machine: {e}"))
+}
+
+/// A camera looking down −y at the x–z plane; a wide box fills the left half of the view.
+fn half_scene() -> (Scene, Camera) {
+    let cam = Camera::look_at(Point3::new(0.0, -10.0, 0.0), Point3::origin());
+    let scene = Scene {
+        boxes: vec![BoxInstance {
+            pose: Isometry3::translation(-50.0, 0.0, 0.0),
+            size: [100.0, 0.1, 100.0],
+            color: [1.0, 0.0, 0.0, 1.0],
+        }],
+        ..Scene::default()
+    };
+    (scene, cam)
+}
+
+#[test]
+fn readback_is_right_at_sizes_that_need_padding() {
+    for (w, h) in [(333, 250), (1, 1), (640, 480), (65, 3)] {
+        let mut r = renderer(w, h);
+        let (scene, cam) = half_scene();
+        let img = r.render(&scene, &cam).unwrap();
+        assert_eq!(
+            (img.width, img.height, img.rgba.len()),
+            (w, h, (w * h * 4) as usize)
+        );
+        if w < 4 {
+            continue;
+        }
+        // Every row shows the same split: box on the left, background on the right.
+        let background = img.pixel(w - 1, 0);
+        for y in 0..h {
+            let left = img.pixel(1, y);
+            let right = img.pixel(w - 2, y);
+            assert!(left[0] > 100 && left[1] < 80, "row {y}: left {left:?}");
+            assert_eq!(right, background, "row {y}");
+            assert_eq!(left[3], 255);
+        }
+        // The split sits at the middle column in every row (sheared rows would move it).
+        let edge = |y: u32| (0..w).find(|&x| img.pixel(x, y) == background).unwrap();
+        let e0 = edge(0);
+        assert!(
+            (i64::from(e0) - i64::from(w / 2)).abs() <= 1,
+            "edge at {e0} of {w}"
+        );
+        for y in 1..h {
+            assert_eq!(edge(y), e0, "row {y}");
+        }
+    }
+}
+
+#[test]
+fn one_pixel_image_is_the_background() {
+    let mut r = renderer(1, 1);
+    let img = r
+        .render(
+            &Scene::default(),
+            &Camera::look_at(Point3::new(1.0, 1.0, 1.0), Point3::origin()),
+        )
+        .unwrap();
+    let bg = RenderOptions::default().background;
+    let want = [
+        (bg[0] * 255.0).round() as i32,
+        (bg[1] * 255.0).round() as i32,
+        (bg[2] * 255.0).round() as i32,
+    ];
+    let got = img.pixel(0, 0);
+    for k in 0..3 {
+        assert!(
+            (i32::from(got[k]) - want[k]).abs() <= 1,
+            "{got:?} vs {want:?}"
+        );
+    }
+}
+
+#[test]
+fn bad_sizes_are_errors_not_panics() {
+    for (w, h) in [(0, 10), (10, 0), (100_000, 10)] {
+        let e = Renderer::new(RenderOptions {
+            width: w,
+            height: h,
+            ..Default::default()
+        })
+        .err()
+        .unwrap();
+        assert!(matches!(e, RenderError::InvalidSize { .. }), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with(&format!("image size {w} × {h} px is invalid")),
+            "{e}"
+        );
+    }
+    let e = Renderer::new(RenderOptions {
+        msaa: 3,
+        ..Default::default()
+    })
+    .err()
+    .unwrap();
+    assert_eq!(e.to_string(), "invalid scene: msaa = 3, allowed: 1 or 4");
+}
+
+#[test]
+fn nan_poses_are_errors() {
+    let mut r = renderer(64, 48);
+    let (mut scene, cam) = half_scene();
+    scene.boxes[0].pose.translation.vector.x = f64::NAN;
+    let e = r.render(&scene, &cam).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "invalid scene: box 0 pose = NaN, allowed: finite numbers"
+    );
+    let bad_cam = Camera::look_at(Point3::origin(), Point3::origin());
+    assert!(matches!(
+        r.render(&Scene::default(), &bad_cam),
+        Err(RenderError::InvalidScene { .. })
+    ));
+}
+
+#[test]
+fn sequences_are_written_whole_with_a_gif() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames_dir = dir.path().join("out/frames");
+    let gif = dir.path().join("out/anim.gif");
+    let mut r = renderer(96, 64);
+    let (scene, cam) = half_scene();
+    let scenes: Vec<Scene> = (0..5)
+        .map(|i| {
+            let mut s = scene.clone();
+            s.boxes[0].pose.translation.vector.z = f64::from(i);
+            s.overlay = Some(format!("frame {}/5", i + 1));
+            s
+        })
+        .collect();
+    let opts = SequenceOptions {
+        gif: Some(gif.clone()),
+        fps: 10.0,
+        ..SequenceOptions::new(&frames_dir)
+    };
+    let mut seen = Vec::new();
+    let out = r
+        .render_sequence(&scenes, &cam, &opts, |n| seen.push(n))
+        .unwrap();
+    assert_eq!(seen, vec![1, 2, 3, 4, 5]);
+    assert_eq!(out.frames.len(), 5);
+    for f in &out.frames {
+        let img = rprkin_render::Image::load_png(f).unwrap();
+        assert_eq!((img.width, img.height), (96, 64));
+    }
+    assert!(frames_dir.join("frame_0004.png").is_file());
+    // Nothing but the finished outputs is left beside them.
+    let mut names: Vec<_> = std::fs::read_dir(dir.path().join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, vec!["anim.gif", "frames"]);
+    // The GIF has five frames of the right size and delay.
+    let mut decoder = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    let mut count = 0;
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        assert_eq!((frame.width, frame.height, frame.delay), (96, 64, 10));
+        count += 1;
+    }
+    assert_eq!(count, 5);
+}
+
+#[test]
+fn a_failing_sequence_leaves_the_earlier_output_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames_dir = dir.path().join("frames");
+    let mut r = renderer(32, 24);
+    let (scene, cam) = half_scene();
+    r.render_sequence(
+        &[scene.clone(), scene.clone()],
+        &cam,
+        &SequenceOptions::new(&frames_dir),
+        |_| {},
+    )
+    .unwrap();
+    let before: Vec<_> = std::fs::read_dir(&frames_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(before.len(), 2);
+
+    // A NaN in the third scene is found before anything is written.
+    let mut bad = scene.clone();
+    bad.boxes[0].size[1] = f64::NAN;
+    let e = r
+        .render_sequence(
+            &[scene.clone(), scene.clone(), bad],
+            &cam,
+            &SequenceOptions::new(&frames_dir),
+            |_| {},
+        )
+        .unwrap_err();
+    assert!(matches!(e, RenderError::InvalidScene { .. }), "{e}");
+    // An unwritable place: a folder under a file.
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, b"x").unwrap();
+    let e = r
+        .render_sequence(
+            std::slice::from_ref(&scene),
+            &cam,
+            &SequenceOptions::new(blocker.join("frames")),
+            |_| {},
+        )
+        .unwrap_err();
+    assert!(matches!(e, RenderError::Io { .. }), "{e}");
+
+    let after: Vec<_> = std::fs::read_dir(&frames_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(before, after);
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}

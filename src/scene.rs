@@ -1,0 +1,120 @@
+//! From an arm and a joint vector to a scene the renderer draws.
+
+use rprkin_kin::nalgebra::Point3;
+use rprkin_kin::{KinError, Kinematics, Rpr};
+use rprkin_render::{Axes, BoxInstance, Camera, Grid, Scene};
+
+/// The view volume of an arm: where the camera looks and how big grid and axes are.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Lower corner of the view volume, metres.
+    pub min: Point3<f64>,
+    /// Upper corner, metres.
+    pub max: Point3<f64>,
+    /// Floor grid spacing, metres.
+    pub grid_spacing: f64,
+}
+
+impl View {
+    /// The report's view volume for the RPR arm, x, y ∈ [−3, 3] m, z ∈ [0, 3] m; for
+    /// any other arm a cube around its reach (largest distance of a link frame from
+    /// the base at sampled configurations, with every box's half-diagonal added).
+    pub fn for_arm(arm: &dyn Kinematics) -> View {
+        if arm.link_names() == Rpr::default().link_names() && arm.dof() == 3 {
+            return View {
+                min: Point3::new(-3.0, -3.0, 0.0),
+                max: Point3::new(3.0, 3.0, 3.0),
+                grid_spacing: 0.5,
+            };
+        }
+        let mut reach: f64 = 0.0;
+        let joints = arm.joints();
+        // A deterministic low-discrepancy sweep of the joint space (Weyl sequence,
+        // joint i stepping by the fractional part of √(i-th prime)).
+        const STEPS: [f64; 8] = [2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0, 19.0];
+        for k in 0..512 {
+            let q: Vec<f64> = joints
+                .iter()
+                .enumerate()
+                .map(|(i, j)| {
+                    let (lo, hi) = (
+                        j.limits.lower.max(-std::f64::consts::PI),
+                        j.limits.upper.min(std::f64::consts::PI),
+                    );
+                    let t = (f64::from(k) * STEPS[i % 8].sqrt()).fract();
+                    lo + t * (hi - lo)
+                })
+                .collect();
+            for f in arm.fk_frames_unchecked(&q) {
+                reach = reach.max(f.translation.vector.norm());
+            }
+        }
+        let pad = arm
+            .link_boxes()
+            .iter()
+            .map(|b| 0.5 * b.size.iter().map(|s| s * s).sum::<f64>().sqrt())
+            .fold(0.0, f64::max);
+        let r = ((reach + pad) * 1.1).max(0.1);
+        let spacing = nice_spacing(r / 6.0);
+        View {
+            min: Point3::new(-r, -r, 0.0),
+            max: Point3::new(r, r, r),
+            grid_spacing: spacing,
+        }
+    }
+
+    /// A three-quarter camera on this view for an image of `aspect` = width / height.
+    pub fn camera(&self, aspect: f64) -> Camera {
+        Camera::framing(self.min, self.max, aspect, -0.55, 0.45)
+    }
+}
+
+/// 1, 2 or 5 times a power of ten, at least `x`.
+fn nice_spacing(x: f64) -> f64 {
+    let p = 10f64.powf(x.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|s| *s >= x)
+        .unwrap_or(10.0 * p)
+}
+
+/// The scene of `arm` at `q`: its link boxes posed by forward kinematics, the
+/// floor grid and world axes of `view`, and `overlay` as the text line.
+///
+/// # Errors
+/// The errors of [`Kinematics::validate`] for `q`.
+pub fn arm_scene(
+    arm: &dyn Kinematics,
+    q: &[f64],
+    view: &View,
+    overlay: Option<String>,
+) -> Result<Scene, KinError> {
+    let frames = arm.fk_frames(q)?;
+    let boxes = arm
+        .link_boxes()
+        .iter()
+        .filter_map(|b| {
+            let frame = frames.get(b.link)?;
+            Some(BoxInstance {
+                pose: frame * b.origin,
+                size: b.size,
+                color: b.rgba.map(|c| c as f32),
+            })
+        })
+        .collect();
+    let extent = (view.max.x - view.min.x).max(view.max.y - view.min.y);
+    Ok(Scene {
+        boxes,
+        grid: Some(Grid {
+            half_extent: 0.5 * extent,
+            spacing: view.grid_spacing,
+            ..Grid::default()
+        }),
+        axes: Some(Axes {
+            length: extent / 6.0,
+            thickness: extent / 200.0,
+        }),
+        overlay,
+    })
+}
