@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use rprkin::scene::{View, arm_scene};
-use rprkin_kin::Rpr;
+use rprkin_kin::{Arm, Rpr};
 use rprkin_render::{RenderOptions, Renderer, Scene, SequenceOptions};
 
 const FRAMES: usize = 300;
@@ -14,7 +14,7 @@ fn main() {
     if std::env::args().any(|a| a == "--list") {
         return;
     }
-    let arm = Rpr::default();
+    let arm = Arm::Rpr(Rpr::default());
     let view = View::for_arm(&arm);
     let scenes: Vec<Scene> = (0..FRAMES)
         .map(|i| {

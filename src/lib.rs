@@ -1,102 +1,70 @@
 //! The `rprkin` application layer: what the `rprkin` program runs.
 //!
-//! Until the renderer and the full command line land (issues 3 and 4), the
-//! program runs the default demo of the RPR arm in inverse mode and prints
-//! its poses and IK solutions.
+//! [`app`] plans and writes animations (frames, GIF, MCAP), [`scene`] turns an
+//! arm's pose into boxes for the renderer, [`record`] writes Foxglove-ready
+//! MCAP recordings, [`cli`] is the command line.
 
+pub mod app;
+pub mod cli;
+pub mod record;
 pub mod scene;
 
-use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
-use rprkin_kin::nalgebra::Point3;
-use rprkin_kin::{KinError, Kinematics, Rpr};
+/// Everything the program can fail with.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AppError {
+    /// Invalid kinematic input: a joint value, an unreachable point, a bad URDF.
+    #[error(transparent)]
+    Kin(#[from] rprkin_kin::KinError),
+    /// Rendering failed (no adapter, bad size, …).
+    #[error(transparent)]
+    Render(#[from] rprkin_render::RenderError),
+    /// A command-line value was wrong.
+    #[error("{0}")]
+    Usage(String),
+    /// A file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    #[error("MCAP: {0}")]
+    Mcap(String),
+}
 
-/// The default demo's start point Ps and final point Pf (metres): together they move all three joints.
-pub const DEMO_START: [f64; 3] = [1.5, 0.0, 1.5];
-/// See [`DEMO_START`].
-pub const DEMO_FINAL: [f64; 3] = [0.0, 2.0, 1.2];
-/// Samples of the demo's joint-space motion, start and final included.
-pub const DEMO_SAMPLES: usize = 10;
-
-/// Runs the default demo and returns its report as text.
-///
-/// The RPR arm goes from [`DEMO_START`] to [`DEMO_FINAL`]: every IK solution
-/// of both points (the one nearest the previous pose marked `*`), then the
-/// linear joint-space motion between them, every pose validated and its tool
-/// point checked against forward kinematics.
-///
-/// # Errors
-/// A [`KinError`] when a point is unreachable or a pose breaks a limit.
-///
-/// ```
-/// let report = rprkin::default_demo()?;
-/// assert!(report.contains("theta_a"));
-/// # Ok::<(), rprkin_kin::KinError>(())
-/// ```
-pub fn default_demo() -> Result<String, KinError> {
-    let arm = Rpr::default();
-    let mut out = String::new();
-    let d = arm.dimensions();
-    let _ = writeln!(
-        out,
-        "RPR arm: l1 = {} m, l2 = {} m, s_max = {} m; joints {}",
-        d.l1,
-        d.l2,
-        d.s_max,
-        arm.joint_names().join(", ")
-    );
-    let mut current = [0.0, 0.0, 0.0];
-    let mut ends = Vec::new();
-    for (label, p) in [("start Ps", DEMO_START), ("final Pf", DEMO_FINAL)] {
-        let target = Point3::from(p);
-        let all = arm.ik_all(&target)?;
-        let chosen = arm.ik(&target, &current)?;
-        let _ = writeln!(
-            out,
-            "{label} = ({:.3}, {:.3}, {:.3}) m: {} IK solutions",
-            p[0],
-            p[1],
-            p[2],
-            all.len()
-        );
-        for s in &all.solutions {
-            let mark = if *s == chosen.q { '*' } else { ' ' };
-            let _ = writeln!(
-                out,
-                "  {mark} theta_a {:8.3} deg  s_a {:6.3} m  theta_b {:8.3} deg",
-                s[0].to_degrees(),
-                s[1],
-                s[2].to_degrees()
-            );
+impl AppError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        AppError::Io {
+            path: path.into(),
+            source,
         }
-        current = chosen.q;
-        ends.push(chosen.q);
     }
-    let _ = writeln!(
-        out,
-        "linear joint-space motion, {DEMO_SAMPLES} poses, each validated:"
-    );
-    for k in 0..DEMO_SAMPLES {
-        let t = k as f64 / (DEMO_SAMPLES - 1) as f64;
-        let q: Vec<f64> = ends[0]
-            .iter()
-            .zip(&ends[1])
-            .map(|(a, b)| a + t * (b - a))
-            .collect();
-        let c = arm.fk(&q)?;
-        let _ = writeln!(
-            out,
-            "  {:2}  theta_a {:8.3} deg  s_a {:6.3} m  theta_b {:8.3} deg  C ({:6.3}, {:6.3}, {:6.3}) m",
-            k + 1,
-            q[0].to_degrees(),
-            q[1],
-            q[2].to_degrees(),
-            c.x,
-            c.y,
-            c.z
-        );
+
+    /// The exit status: 2 for invalid input, 1 for failures of the machine (no GPU adapter, disk).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            AppError::Kin(_) | AppError::Usage(_) => 2,
+            AppError::Render(
+                rprkin_render::RenderError::InvalidScene { .. }
+                | rprkin_render::RenderError::InvalidSize { .. },
+            ) => 2,
+            _ => 1,
+        }
     }
-    Ok(out)
+}
+
+/// A path beside `path` for writing before a rename: `.NAME.tmp-PID`.
+pub(crate) fn temp_beside(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
 /// The README's Rust examples, compiled and run as doctests.

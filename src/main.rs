@@ -1,16 +1,13 @@
-//! The `rprkin` program.
+//! The `rprkin` program: `cargo run --release` animates the default arm into `out/`.
 
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    match rprkin::default_demo() {
-        Ok(report) => {
-            print!("{report}");
-            ExitCode::SUCCESS
-        }
+    match rprkin::cli::run(std::env::args_os()) {
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("rprkin: {e}");
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
     }
 }

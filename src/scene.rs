@@ -1,7 +1,7 @@
 //! From an arm and a joint vector to a scene the renderer draws.
 
 use rprkin_kin::nalgebra::Point3;
-use rprkin_kin::{KinError, Kinematics, Rpr};
+use rprkin_kin::{Arm, KinError, Kinematics};
 use rprkin_render::{Axes, BoxInstance, Camera, Grid, Scene};
 
 /// The view volume of an arm: where the camera looks and how big grid and axes are.
@@ -16,35 +16,22 @@ pub struct View {
 }
 
 impl View {
-    /// The report's view volume for the RPR arm, x, y ∈ [−3, 3] m, z ∈ [0, 3] m; for
-    /// any other arm a cube around its reach (largest distance of a link frame from
+    /// The report's view volume for the RPR arm, x, y ∈ [−3, 3] m, z ∈ [0, 3] m
+    /// (scaled with its dimensions); for any other arm a box around its reach (largest distance of a link frame from
     /// the base at sampled configurations, with every box's half-diagonal added).
-    pub fn for_arm(arm: &dyn Kinematics) -> View {
-        if arm.link_names() == Rpr::default().link_names() && arm.dof() == 3 {
+    pub fn for_arm(arm: &Arm) -> View {
+        if let Arm::Rpr(rpr) = arm {
+            // The report's x, y ∈ [−3, 3] m, z ∈ [0, 3] m for the default dimensions.
+            let d = rpr.dimensions();
+            let r = d.s_max + d.l2;
             return View {
-                min: Point3::new(-3.0, -3.0, 0.0),
-                max: Point3::new(3.0, 3.0, 3.0),
-                grid_spacing: 0.5,
+                min: Point3::new(-r, -r, 0.0),
+                max: Point3::new(r, r, 1.5 * (d.l1 + d.l2)),
+                grid_spacing: nice_spacing(r / 6.0),
             };
         }
         let mut reach: f64 = 0.0;
-        let joints = arm.joints();
-        // A deterministic low-discrepancy sweep of the joint space (Weyl sequence,
-        // joint i stepping by the fractional part of √(i-th prime)).
-        const STEPS: [f64; 8] = [2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0, 19.0];
-        for k in 0..512 {
-            let q: Vec<f64> = joints
-                .iter()
-                .enumerate()
-                .map(|(i, j)| {
-                    let (lo, hi) = (
-                        j.limits.lower.max(-std::f64::consts::PI),
-                        j.limits.upper.min(std::f64::consts::PI),
-                    );
-                    let t = (f64::from(k) * STEPS[i % 8].sqrt()).fract();
-                    lo + t * (hi - lo)
-                })
-                .collect();
+        for q in sample_configurations(arm, 512) {
             for f in arm.fk_frames_unchecked(&q) {
                 reach = reach.max(f.translation.vector.norm());
             }
@@ -67,6 +54,29 @@ impl View {
     pub fn camera(&self, aspect: f64) -> Camera {
         Camera::framing(self.min, self.max, aspect, -0.55, 0.45)
     }
+}
+
+/// `n` joint vectors spread over the joint space, deterministically: a Weyl
+/// sequence (joint i steps by the fractional part of √(i-th prime)) over the
+/// limits, continuous joints over [−π, π].
+pub fn sample_configurations(arm: &dyn Kinematics, n: usize) -> Vec<Vec<f64>> {
+    const STEPS: [f64; 8] = [2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0, 19.0];
+    (0..n)
+        .map(|k| {
+            arm.joints()
+                .iter()
+                .enumerate()
+                .map(|(i, j)| {
+                    let (lo, hi) = (
+                        j.limits.lower.max(-std::f64::consts::PI),
+                        j.limits.upper.min(std::f64::consts::PI),
+                    );
+                    let t = (k as f64 * STEPS[i % 8].sqrt()).fract();
+                    lo + t * (hi - lo)
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// 1, 2 or 5 times a power of ten, at least `x`.

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use rprkin::scene::{View, arm_scene};
-use rprkin_kin::{Arm4, Kinematics, Rpr};
+use rprkin_kin::{Arm, Arm4, Rpr};
 use rprkin_render::{Image, PngCompression, RenderOptions, Renderer};
 
 /// A channel may differ by this much (of 255) before the pixel counts as different.
@@ -87,7 +87,7 @@ fn compare(name: &str, actual: &Image, renderer: &Renderer) {
     }
 }
 
-fn render(renderer: &mut Renderer, arm: &dyn Kinematics, q: &[f64], overlay: &str) -> Image {
+fn render(renderer: &mut Renderer, arm: &Arm, q: &[f64], overlay: &str) -> Image {
     let view = View::for_arm(arm);
     let scene = arm_scene(arm, q, &view, Some(overlay.to_owned())).unwrap();
     let o = renderer.options();
@@ -102,9 +102,9 @@ fn render(renderer: &mut Renderer, arm: &dyn Kinematics, q: &[f64], overlay: &st
 #[test]
 fn golden_images() {
     let mut renderer = Renderer::new(RenderOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-    let rpr = Rpr::default();
-    let arm4 = Arm4::default();
-    let cases: [(&str, &dyn Kinematics, Vec<f64>, &str); 3] = [
+    let rpr = Arm::Rpr(Rpr::default());
+    let arm4 = Arm::Arm4(Arm4::default());
+    let cases: [(&str, &Arm, Vec<f64>, &str); 3] = [
         (
             "rpr_reach",
             &rpr,

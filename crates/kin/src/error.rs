@@ -152,6 +152,17 @@ pub enum KinError {
         reason: &'static str,
     },
 
+    /// A sample of a trajectory failed.
+    #[error("sample {index} at t = {time:.3} s: {source}")]
+    Trajectory {
+        /// 0-based sample index.
+        index: usize,
+        /// Its time, seconds.
+        time: f64,
+        /// What was wrong with it.
+        source: Box<KinError>,
+    },
+
     /// A DH table row was invalid.
     #[error("DH row {row}: {message}")]
     Dh {

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+mod arm;
 mod arm4;
 mod chain;
 mod closed;
@@ -10,11 +11,13 @@ mod joint;
 mod model;
 mod numeric;
 mod rpr;
+mod trajectory;
 mod trig;
 mod urdf_in;
 mod urdf_out;
 mod visual;
 
+pub use arm::Arm;
 pub use arm4::{Arm4, Arm4Dimensions};
 pub use chain::SerialChain;
 pub use closed::{ClosedFormTolerances, IkSolution, IkSolutions};
@@ -24,6 +27,9 @@ pub use joint::{Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi
 pub use model::Kinematics;
 pub use numeric::{ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution};
 pub use rpr::{Rpr, RprDimensions};
+pub use trajectory::{
+    Profile, Timing, Trajectory, cartesian_trajectory, joint_trajectory, validate_trajectory,
+};
 pub use visual::LinkBox;
 
 pub use nalgebra;

@@ -1,0 +1,314 @@
+//! Trajectories: joint-space motion with a time profile, Cartesian straight
+//! lines of the tool point, and validation of every sample.
+
+use nalgebra::Point3;
+
+use crate::arm::Arm;
+use crate::error::{KinError, Result};
+use crate::model::Kinematics;
+
+/// How a motion speeds up and slows down.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Profile {
+    /// Constant speed: `s(τ) = τ` (what the lab report did).
+    Linear,
+    /// Cubic, zero velocity at both ends: `s = 3τ² − 2τ³`.
+    Cubic,
+    /// Quintic, zero velocity and acceleration at both ends: `s = 10τ³ − 15τ⁴ + 6τ⁵`.
+    Quintic,
+    /// Trapezoidal velocity per joint under its velocity and acceleration limits
+    /// (rad/s and rad/s², or m/s and m/s², one per joint), every joint timed to
+    /// arrive together. Joint space only.
+    Trapezoidal {
+        /// Largest speed of each joint.
+        max_velocity: Vec<f64>,
+        /// Largest acceleration of each joint.
+        max_acceleration: Vec<f64>,
+    },
+}
+
+impl Profile {
+    /// Fraction of the motion done at normalised time `tau` ∈ [0, 1] (not for `Trapezoidal`).
+    fn fraction(&self, tau: f64) -> f64 {
+        match self {
+            Profile::Cubic => tau * tau * (3.0 - 2.0 * tau),
+            Profile::Quintic => tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau)),
+            _ => tau,
+        }
+    }
+
+    /// The profile's name (`linear`, `cubic`, `quintic`, `trapezoidal`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Profile::Linear => "linear",
+            Profile::Cubic => "cubic",
+            Profile::Quintic => "quintic",
+            Profile::Trapezoidal { .. } => "trapezoidal",
+        }
+    }
+}
+
+/// Samples of a motion: times (seconds) and joint vectors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Sample times, seconds, from 0.
+    pub t: Vec<f64>,
+    /// Joint vector at each sample.
+    pub q: Vec<Vec<f64>>,
+}
+
+impl Trajectory {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Tool point at every sample, metres.
+    pub fn points(&self, arm: &impl Kinematics) -> Vec<Point3<f64>> {
+        self.q.iter().map(|q| arm.fk_point_unchecked(q)).collect()
+    }
+}
+
+/// Sample count and duration of a motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Samples, start and end included (≥ 2).
+    pub samples: usize,
+    /// Duration, seconds (> 0).
+    pub duration: f64,
+}
+
+impl Timing {
+    fn validated(self) -> Result<Self> {
+        if self.samples < 2 {
+            return Err(KinError::parameter(
+                "samples",
+                self.samples as f64,
+                "a motion needs at least 2 samples",
+            ));
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(KinError::parameter(
+                "duration",
+                self.duration,
+                "must be a finite number of seconds > 0",
+            ));
+        }
+        Ok(self)
+    }
+
+    fn times(&self) -> Vec<f64> {
+        let n = self.samples - 1;
+        (0..=n)
+            .map(|k| self.duration * k as f64 / n as f64)
+            .collect()
+    }
+}
+
+/// A sample of a trajectory failed: which one, when, and why.
+fn at_sample(index: usize, time: f64, source: KinError) -> KinError {
+    KinError::Trajectory {
+        index,
+        time,
+        source: Box::new(source),
+    }
+}
+
+/// Joint-space motion from `q0` to `q1` under `profile`, both ends validated.
+///
+/// # Errors
+/// The errors of [`Kinematics::validate`] for either end;
+/// [`KinError::InvalidParameter`] for bad timing or profile limits; for
+/// `Trapezoidal`, when a joint cannot make the move in the duration, naming it.
+///
+/// ```
+/// use rprkin_kin::{Kinematics, Profile, Rpr, Timing, joint_trajectory};
+/// let arm = Rpr::default();
+/// let tr = joint_trajectory(&arm, &[0.0, 1.0, 0.0], &[1.0, 2.0, 0.5], &Profile::Quintic, Timing { samples: 11, duration: 2.0 })?;
+/// assert_eq!(tr.len(), 11);
+/// assert!((tr.q[5][1] - 1.5).abs() < 1e-12); // halfway in time is halfway in space for a symmetric profile
+/// # Ok::<(), rprkin_kin::KinError>(())
+/// ```
+pub fn joint_trajectory(
+    arm: &impl Kinematics,
+    q0: &[f64],
+    q1: &[f64],
+    profile: &Profile,
+    timing: Timing,
+) -> Result<Trajectory> {
+    arm.validate(q0)?;
+    arm.validate(q1)?;
+    let timing = timing.validated()?;
+    let t = timing.times();
+    let q = match profile {
+        Profile::Trapezoidal {
+            max_velocity,
+            max_acceleration,
+        } => trapezoid(
+            arm,
+            q0,
+            q1,
+            max_velocity,
+            max_acceleration,
+            timing.duration,
+            &t,
+        )?,
+        _ => t
+            .iter()
+            .map(|&ti| {
+                let s = profile.fraction(ti / timing.duration);
+                q0.iter().zip(q1).map(|(a, b)| a + s * (b - a)).collect()
+            })
+            .collect(),
+    };
+    Ok(Trajectory { t, q })
+}
+
+fn trapezoid(
+    arm: &impl Kinematics,
+    q0: &[f64],
+    q1: &[f64],
+    vmax: &[f64],
+    amax: &[f64],
+    duration: f64,
+    t: &[f64],
+) -> Result<Vec<Vec<f64>>> {
+    let n = arm.dof();
+    for (name, v) in [("max_velocity", vmax), ("max_acceleration", amax)] {
+        if v.len() != n {
+            return Err(KinError::parameter(
+                name,
+                v.len() as f64,
+                format!("needs one value per joint ({n})"),
+            ));
+        }
+        if let Some(bad) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+            return Err(KinError::parameter(
+                name,
+                *bad,
+                "each limit must be a finite number > 0",
+            ));
+        }
+    }
+    // Per joint: the cruise speed that makes the move in exactly `duration`,
+    // accelerating at its limit: D = v (T − v/a), the smaller root.
+    let mut plans = Vec::with_capacity(n);
+    for i in 0..n {
+        let d = (q1[i] - q0[i]).abs();
+        let (v, a) = (vmax[i], amax[i]);
+        let t_min = if d <= v * v / a {
+            2.0 * (d / a).sqrt()
+        } else {
+            d / v + v / a
+        };
+        if t_min > duration * (1.0 + 1e-12) {
+            let joint = &arm.joints()[i];
+            return Err(KinError::parameter(
+                "duration",
+                duration,
+                format!(
+                    "joint \"{}\" needs at least {t_min:.3} s to move {d:.3} {} at velocity <= {v} and acceleration <= {a}",
+                    joint.name,
+                    joint.kind.unit()
+                ),
+            ));
+        }
+        let disc = (a * a * duration * duration - 4.0 * a * d).max(0.0);
+        let cruise = if d == 0.0 {
+            0.0
+        } else {
+            0.5 * (a * duration - disc.sqrt())
+        };
+        plans.push((d, cruise, a));
+    }
+    let distance_at = |(d, v, a): (f64, f64, f64), ti: f64| -> f64 {
+        if d == 0.0 {
+            return 0.0;
+        }
+        let ta = v / a;
+        if ti < ta {
+            0.5 * a * ti * ti
+        } else if ti <= duration - ta {
+            0.5 * a * ta * ta + v * (ti - ta)
+        } else {
+            let r = duration - ti;
+            d - 0.5 * a * r * r
+        }
+    };
+    Ok(t.iter()
+        .map(|&ti| {
+            (0..n)
+                .map(|i| {
+                    let s = distance_at(plans[i], ti).clamp(0.0, plans[i].0);
+                    q0[i] + s * (q1[i] - q0[i]).signum()
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// Straight-line motion of the tool point from `p0` to `p1` (metres), the
+/// four-joint arm's pitch going from `pitch0` to `pitch1` (radians), with IK at
+/// every sample, each sample the solution nearest the previous one (starting
+/// from `start`, a joint vector for the first sample's nearest solution).
+///
+/// # Errors
+/// [`KinError::Trajectory`] naming the first sample whose point cannot be
+/// reached, with its time and the IK error (distance outside the workspace, or
+/// the joint limit); [`KinError::InvalidParameter`] for `Trapezoidal` or bad timing.
+#[allow(clippy::too_many_arguments)]
+pub fn cartesian_trajectory(
+    arm: &Arm,
+    p0: &Point3<f64>,
+    p1: &Point3<f64>,
+    pitch: Option<(f64, f64)>,
+    start: &[f64],
+    profile: &Profile,
+    timing: Timing,
+) -> Result<Trajectory> {
+    if let Profile::Trapezoidal { .. } = profile {
+        return Err(KinError::parameter(
+            "profile",
+            f64::NAN,
+            "the trapezoidal profile is for joint-space motion only",
+        ));
+    }
+    let timing = timing.validated()?;
+    let t = timing.times();
+    let mut q = Vec::with_capacity(t.len());
+    let mut current = start.to_vec();
+    for (k, &ti) in t.iter().enumerate() {
+        let s = profile.fraction(ti / timing.duration);
+        let p = p0 + (p1 - p0) * s;
+        let phi = pitch.map(|(a, b)| a + s * (b - a));
+        let qk = arm
+            .ik_point(&p, phi, &current)
+            .map_err(|e| at_sample(k, ti, e))?;
+        current.clone_from(&qk);
+        q.push(qk);
+    }
+    Ok(Trajectory { t, q })
+}
+
+/// Checks every sample: one joint vector per time, each of the right length, finite and inside the limits.
+///
+/// # Errors
+/// [`KinError::Trajectory`] for the first bad sample, naming its index and time.
+pub fn validate_trajectory(arm: &impl Kinematics, traj: &Trajectory) -> Result<()> {
+    if traj.t.len() != traj.q.len() {
+        return Err(KinError::parameter(
+            "trajectory",
+            traj.q.len() as f64,
+            "needs one joint vector per time",
+        ));
+    }
+    for (k, (t, q)) in traj.t.iter().zip(&traj.q).enumerate() {
+        arm.validate(q).map_err(|e| at_sample(k, *t, e))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,250 @@
+//! Trajectories: profiles, synchronised trapezoids, Cartesian lines, validation.
+
+use nalgebra::Point3;
+use rprkin_kin::{
+    Arm, Arm4, KinError, Profile, Rpr, Timing, Trajectory, cartesian_trajectory, joint_trajectory,
+    validate_trajectory,
+};
+
+const EXACT: f64 = 1e-12;
+
+#[test]
+fn smooth_profiles_start_and_end_exactly_and_never_overshoot() {
+    let arm = Rpr::default();
+    let (q0, q1) = ([-1.0, 0.5, -0.3], [2.0, 2.2, 0.9]);
+    for profile in [Profile::Linear, Profile::Cubic, Profile::Quintic] {
+        let tr = joint_trajectory(
+            &arm,
+            &q0,
+            &q1,
+            &profile,
+            Timing {
+                samples: 101,
+                duration: 2.0,
+            },
+        )
+        .unwrap();
+        assert_eq!(tr.len(), 101);
+        assert!((tr.t[100] - 2.0).abs() < EXACT);
+        assert_eq!(tr.q[0], q0.to_vec());
+        assert!(
+            tr.q[100]
+                .iter()
+                .zip(&q1)
+                .all(|(a, b)| (a - b).abs() < EXACT),
+            "{}",
+            profile.name()
+        );
+        for w in tr.q.windows(2) {
+            for i in 0..3 {
+                assert!(
+                    (w[1][i] - w[0][i]) * (q1[i] - q0[i]) >= -EXACT,
+                    "{} goes backwards",
+                    profile.name()
+                );
+            }
+        }
+        validate_trajectory(&arm, &tr).unwrap();
+    }
+    // Quintic: velocity and acceleration vanish at the ends (finite differences).
+    let tr = joint_trajectory(
+        &arm,
+        &q0,
+        &q1,
+        &Profile::Quintic,
+        Timing {
+            samples: 10_001,
+            duration: 1.0,
+        },
+    )
+    .unwrap();
+    let dt = 1e-4;
+    let v0 = (tr.q[1][0] - tr.q[0][0]) / dt;
+    assert!(v0.abs() < 1e-6, "{v0}");
+}
+
+#[test]
+fn trapezoids_arrive_together_within_their_limits() {
+    let arm = Arm4::default();
+    let q0 = [0.0, 0.5, -1.0, 0.0];
+    let q1 = [1.5, 1.0, 0.5, -0.2];
+    let vmax = vec![1.0, 0.5, 2.0, 1.0];
+    let amax = vec![2.0, 1.0, 4.0, 3.0];
+    let profile = Profile::Trapezoidal {
+        max_velocity: vmax.clone(),
+        max_acceleration: amax.clone(),
+    };
+    let n = 20_001;
+    let duration = 2.5;
+    let tr = joint_trajectory(
+        &arm,
+        &q0,
+        &q1,
+        &profile,
+        Timing {
+            samples: n,
+            duration,
+        },
+    )
+    .unwrap();
+    assert!(
+        tr.q[n - 1]
+            .iter()
+            .zip(&q1)
+            .all(|(a, b)| (a - b).abs() < 1e-12)
+    );
+    let dt = duration / (n - 1) as f64;
+    for i in 0..4 {
+        let mut peak_v: f64 = 0.0;
+        for k in 1..n {
+            peak_v = peak_v.max(((tr.q[k][i] - tr.q[k - 1][i]) / dt).abs());
+        }
+        assert!(
+            peak_v <= vmax[i] * (1.0 + 1e-6),
+            "joint {i}: {peak_v} > {}",
+            vmax[i]
+        );
+        for k in 1..n - 1 {
+            let acc = (tr.q[k + 1][i] - 2.0 * tr.q[k][i] + tr.q[k - 1][i]) / (dt * dt);
+            assert!(
+                acc.abs() <= amax[i] * 1.01 + 1e-6,
+                "joint {i} at {k}: {acc}"
+            );
+        }
+    }
+    // Too short: the error names the joint that cannot make it.
+    let e = joint_trajectory(
+        &arm,
+        &q0,
+        &q1,
+        &profile,
+        Timing {
+            samples: 10,
+            duration: 0.5,
+        },
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("joint \"t1\" needs at least 2.000 s"),
+        "{e}"
+    );
+}
+
+#[test]
+fn cartesian_lines_stay_on_the_line_and_on_one_branch() {
+    let arm = Arm::Rpr(Rpr::default());
+    let p0 = Point3::new(1.5, 0.0, 1.5);
+    let p1 = Point3::new(0.0, 2.0, 1.2);
+    let tr = cartesian_trajectory(
+        &arm,
+        &p0,
+        &p1,
+        None,
+        &[0.0, 1.0, 0.0],
+        &Profile::Cubic,
+        Timing {
+            samples: 61,
+            duration: 2.0,
+        },
+    )
+    .unwrap();
+    let pts = tr.points(&arm);
+    for p in &pts {
+        // Distance from the line through p0 and p1.
+        let d = (p - p0).cross(&(p1 - p0)).norm() / (p1 - p0).norm();
+        assert!(d < 1e-9, "{p} is {d} m off the line");
+    }
+    assert!((pts[60] - p1).norm() < 1e-9);
+    let biggest_step =
+        tr.q.windows(2)
+            .map(|w| {
+                w[0].iter()
+                    .zip(&w[1])
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+    assert!(biggest_step < 0.1, "jumped {biggest_step}");
+    validate_trajectory(&arm, &tr).unwrap();
+
+    let arm4 = Arm::Arm4(Arm4::default());
+    let tr = cartesian_trajectory(
+        &arm4,
+        &Point3::new(0.3, 0.1, 0.25),
+        &Point3::new(0.2, -0.2, 0.3),
+        Some((0.0, 0.4)),
+        &[0.0, 1.0, -1.0, 0.0],
+        &Profile::Linear,
+        Timing {
+            samples: 21,
+            duration: 1.0,
+        },
+    )
+    .unwrap();
+    let last = &tr.q[20];
+    assert!((last[1] + last[2] + last[3] - 0.4).abs() < 1e-9);
+}
+
+#[test]
+fn a_path_leaving_the_workspace_names_the_first_bad_sample() {
+    let arm = Arm::Rpr(Rpr::default());
+    // From inside the height band to 0.5 m above it: the samples beyond z = 2 fail.
+    let e = cartesian_trajectory(
+        &arm,
+        &Point3::new(1.5, 0.0, 1.5),
+        &Point3::new(1.5, 0.0, 2.5),
+        None,
+        &[0.0, 1.0, 0.0],
+        &Profile::Linear,
+        Timing {
+            samples: 11,
+            duration: 1.0,
+        },
+    )
+    .unwrap_err();
+    match &e {
+        KinError::Trajectory {
+            index,
+            time,
+            source,
+        } => {
+            assert_eq!(*index, 6);
+            assert!((time - 0.6).abs() < 1e-12);
+            assert!(matches!(**source, KinError::Unreachable { .. }), "{source}");
+        }
+        other => panic!("{other}"),
+    }
+    assert!(e.to_string().starts_with("sample 6 at t = 0.600 s: target (1.500, 0.000, 2.100) m is unreachable: 0.100000 m outside"), "{e}");
+}
+
+#[test]
+fn validation_names_the_sample_and_the_joint() {
+    let arm = Rpr::default();
+    let tr = Trajectory {
+        t: vec![0.0, 0.5, 1.0],
+        q: vec![
+            vec![0.0, 1.0, 0.0],
+            vec![0.0, 2.7, 0.0],
+            vec![0.0, 1.0, 0.0],
+        ],
+    };
+    let e = validate_trajectory(&arm, &tr).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "sample 1 at t = 0.500 s: joint \"s_a\" (index 1) = 2.700 m outside [0.000, 2.500] m"
+    );
+    assert!(
+        joint_trajectory(
+            &arm,
+            &[0.0, 1.0, 0.0],
+            &[0.0, 1.0, 0.0],
+            &Profile::Linear,
+            Timing {
+                samples: 1,
+                duration: 1.0
+            }
+        )
+        .is_err()
+    );
+}
