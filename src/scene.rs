@@ -1,6 +1,6 @@
 //! From an arm and a joint vector to a scene the renderer draws.
 
-use rprkin_kin::nalgebra::Point3;
+use rprkin_kin::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rprkin_kin::{Arm, KinError, Kinematics};
 use rprkin_render::{Axes, BoxInstance, Camera, Grid, Scene};
 
@@ -89,7 +89,39 @@ fn nice_spacing(x: f64) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
-/// The scene of `arm` at `q`: its link boxes posed by forward kinematics, the
+/// For arms without visuals (a DH table, a URDF without `<visual>`): a bar of
+/// `width` metres from each link frame's origin to the next, in turning colours.
+fn skeleton(frames: &[Isometry3<f64>], width: f64) -> Vec<BoxInstance> {
+    const COLORS: [[f32; 4]; 4] = [
+        [0.2, 0.45, 0.8, 1.0],
+        [0.95, 0.55, 0.15, 1.0],
+        [0.25, 0.7, 0.35, 1.0],
+        [0.6, 0.35, 0.75, 1.0],
+    ];
+    frames
+        .windows(2)
+        .filter_map(|w| {
+            let (a, b) = (w[0].translation.vector, w[1].translation.vector);
+            let d = b - a;
+            let len = d.norm();
+            (len > 1e-9).then_some((a, d, len))
+        })
+        .enumerate()
+        .map(|(k, (a, d, len))| {
+            let rot = UnitQuaternion::rotation_between(&Vector3::x(), &d).unwrap_or_else(|| {
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+            });
+            BoxInstance {
+                pose: Isometry3::from_parts(Translation3::from(a + 0.5 * d), rot),
+                size: [len, width, width],
+                color: COLORS[k % 4],
+            }
+        })
+        .collect()
+}
+
+/// The scene of `arm` at `q`: its link boxes posed by forward kinematics (or a
+/// skeleton of bars between link frames when it has none), the
 /// floor grid and world axes of `view`, and `overlay` as the text line.
 ///
 /// # Errors
@@ -101,19 +133,22 @@ pub fn arm_scene(
     overlay: Option<String>,
 ) -> Result<Scene, KinError> {
     let frames = arm.fk_frames(q)?;
-    let boxes = arm
-        .link_boxes()
-        .iter()
-        .filter_map(|b| {
-            let frame = frames.get(b.link)?;
-            Some(BoxInstance {
-                pose: frame * b.origin,
-                size: b.size,
-                color: b.rgba.map(|c| c as f32),
-            })
-        })
-        .collect();
     let extent = (view.max.x - view.min.x).max(view.max.y - view.min.y);
+    let boxes = if arm.link_boxes().is_empty() {
+        skeleton(&frames, extent / 80.0)
+    } else {
+        arm.link_boxes()
+            .iter()
+            .filter_map(|b| {
+                let frame = frames.get(b.link)?;
+                Some(BoxInstance {
+                    pose: frame * b.origin,
+                    size: b.size,
+                    color: b.rgba.map(|c| c as f32),
+                })
+            })
+            .collect()
+    };
     Ok(Scene {
         boxes,
         grid: Some(Grid {

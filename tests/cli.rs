@@ -1,0 +1,334 @@
+//! End-to-end tests of the `rprkin` binary: forward and inverse mode on both arms
+//! and a URDF arm, the other subcommands, and every kind of invalid input (exit
+//! status 2, a message naming what was wrong, nothing written).
+
+#![allow(clippy::panic, clippy::unwrap_used)] // test helpers fail loudly
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rprkin(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rprkin"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+fn ok_json(args: &[&str], cwd: &Path) -> serde_json::Value {
+    let out = rprkin(args, cwd);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+fn data(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("crates/kin/tests/data")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// Every file under `dir` with its length and modification time.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (u64, std::time::SystemTime)> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let m = e.metadata().unwrap();
+            if m.is_dir() {
+                stack.push(e.path());
+            }
+            out.insert(e.path(), (m.len(), m.modified().unwrap()));
+        }
+    }
+    out
+}
+
+#[test]
+fn forward_mode_rpr_writes_frames_gif_and_mcap() {
+    let tmp = tempfile::tempdir().unwrap();
+    let v = ok_json(
+        &[
+            "animate",
+            "--arm",
+            "rpr",
+            "--from-joints",
+            "0,1,0",
+            "--to-joints",
+            "90,2,30",
+            "--frames",
+            "5",
+            "--json",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(v["samples"], 5);
+    assert_eq!(v["motion"]["mode"], "forward");
+    let q_end: Vec<f64> = serde_json::from_value(v["q_end"].clone()).unwrap();
+    assert!(
+        (q_end[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-12 && (q_end[1] - 2.0).abs() < 1e-12
+    );
+    let out = tmp.path().join("out");
+    let frames: Vec<_> = std::fs::read_dir(out.join("frames")).unwrap().collect();
+    assert_eq!(frames.len(), 5);
+    assert!(out.join("rpr.gif").is_file() && out.join("rpr.mcap").is_file());
+}
+
+#[test]
+fn inverse_mode_arm4_and_cartesian_paths() {
+    let tmp = tempfile::tempdir().unwrap();
+    let v = ok_json(
+        &[
+            "animate",
+            "--arm",
+            "arm4",
+            "--from-point",
+            "0.35,0,0.25",
+            "--to-point",
+            "0.1,0.3,0.35",
+            "--to-pitch",
+            "20",
+            "--path",
+            "cartesian",
+            "--frames",
+            "6",
+            "--no-gif",
+            "--out",
+            "o",
+            "--json",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(v["motion"]["mode"], "inverse");
+    let q_end: Vec<f64> = serde_json::from_value(v["q_end"].clone()).unwrap();
+    assert!((q_end[1] + q_end[2] + q_end[3] - 20f64.to_radians()).abs() < 1e-9);
+    assert!(tmp.path().join("o/arm4.mcap").is_file());
+    assert!(!tmp.path().join("o/arm4.gif").exists());
+    assert_eq!(
+        std::fs::read_dir(tmp.path().join("o/frames"))
+            .unwrap()
+            .count(),
+        6
+    );
+}
+
+#[test]
+fn a_urdf_arm_animates_in_both_modes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = data("iiwa14.urdf");
+    let v = ok_json(
+        &[
+            "animate",
+            "--urdf",
+            &urdf,
+            "--from-joints",
+            "0,0,0,0,0,0,0",
+            "--to-joints",
+            "30,30,0,-60,0,30,0",
+            "--frames",
+            "4",
+            "--json",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(v["arm"], "iiwa14");
+    assert!(tmp.path().join("out/iiwa14.mcap").is_file());
+    let v = ok_json(
+        &[
+            "animate",
+            "--urdf",
+            &urdf,
+            "--from-point",
+            "0.4,0,0.8",
+            "--to-point",
+            "0.3,0.3,0.6",
+            "--path",
+            "cartesian",
+            "--frames",
+            "4",
+            "--no-render",
+            "--json",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(v["samples"], 4);
+}
+
+#[test]
+fn fk_ik_validate_urdf_workspace() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path();
+    let fk = ok_json(&["fk", "--arm", "rpr", "--joints", "90,1,0", "--json"], p);
+    let c: Vec<f64> = serde_json::from_value(fk["tool_point"].clone()).unwrap();
+    assert!(c[0].abs() < 1e-12 && (c[1] - 1.5).abs() < 1e-12 && (c[2] - 1.5).abs() < 1e-12);
+    assert_eq!(fk["frames"].as_array().unwrap().len(), 5);
+
+    let ik = ok_json(&["ik", "--arm", "rpr", "--point", "0,1.5,1.5", "--json"], p);
+    let sols: Vec<Vec<f64>> = serde_json::from_value(ik["solutions"].clone()).unwrap();
+    assert!(!sols.is_empty());
+    let arm4 = ok_json(
+        &[
+            "ik",
+            "--arm",
+            "arm4",
+            "--point",
+            "-0.35,0,0.2",
+            "--pitch",
+            "0",
+            "--json",
+        ],
+        p,
+    );
+    assert!(!arm4["solutions"].as_array().unwrap().is_empty());
+
+    assert_eq!(
+        ok_json(
+            &[
+                "validate", "--arm", "arm4", "--joints", "0,90,0,0", "--json"
+            ],
+            p
+        )["valid"],
+        true
+    );
+
+    let out = rprkin(&["urdf", "--arm", "arm4"], p);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let chain = rprkin_kin::SerialChain::from_urdf_str(&text, None).unwrap();
+    assert_eq!(rprkin_kin::Kinematics::dof(&chain), 4);
+
+    let ws = ok_json(
+        &[
+            "workspace",
+            "--arm",
+            "rpr",
+            "--samples",
+            "300",
+            "--out",
+            "ws.png",
+            "--json",
+        ],
+        p,
+    );
+    assert_eq!(ws["sampled"]["min"][2], ws["closed_form"]["min"][2]);
+    assert_eq!(ws["sampled"]["max"][2], ws["closed_form"]["max"][2]);
+    assert!((ws["sampled"]["min"][2].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    assert!(p.join("ws.png").is_file());
+
+    let help = rprkin(&["animate", "--help"], p);
+    assert!(String::from_utf8_lossy(&help.stdout).contains("degrees for revolute joints"));
+}
+
+#[test]
+fn invalid_input_exits_2_names_the_problem_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path();
+    // An earlier run's output, which must survive every failed run below.
+    let first = rprkin(&["animate", "--frames", "3"], p);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let before = snapshot(&p.join("out"));
+    let bad_urdf = p.join("bad.urdf");
+    std::fs::write(
+        &bad_urdf,
+        "<robot name=\"r\">\n  <link name=\"a\">\n</robot>\n",
+    )
+    .unwrap();
+    let bad_urdf = bad_urdf.display().to_string();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["animate", "--from-joints", "0,3,0", "--to-joints", "0,1,0"],
+            "joint \"s_a\" (index 1) = 3.000 m outside [0.000, 2.500] m",
+        ),
+        (
+            vec![
+                "animate",
+                "--from-point",
+                "1,0,2.5",
+                "--to-point",
+                "1.5,0,1.5",
+            ],
+            "is unreachable: 0.500000 m outside the workspace",
+        ),
+        (
+            vec![
+                "animate",
+                "--from-point",
+                "2.9,0,1.5",
+                "--to-point",
+                "-2.9,0,1.5",
+                "--path",
+                "cartesian",
+            ],
+            "has no solution inside the joint limits: the nearest branch needs joint \"s_a\"",
+        ),
+        (
+            vec![
+                "animate",
+                "--from-joints",
+                "0,abc,0",
+                "--to-joints",
+                "0,1,0",
+            ],
+            "invalid value 'abc' for '--from-joints",
+        ),
+        (
+            vec!["animate", "--arm", "scara"],
+            "invalid value 'scara' for '--arm",
+        ),
+        (
+            vec![
+                "animate",
+                "--urdf",
+                &bad_urdf,
+                "--from-joints",
+                "0",
+                "--to-joints",
+                "1",
+            ],
+            "bad.urdf line 3: malformed XML",
+        ),
+        (
+            vec!["animate", "--frames", "1"],
+            "--frames 1 must be 2 to 100000",
+        ),
+        (vec!["animate", "--size", "0x480"], "each side must be 1 to"),
+        (
+            vec!["validate", "--arm", "arm4", "--joints", "0,200,0,0"],
+            "joint \"t2\" (index 1) = 3.491 rad outside [0.000, 3.142] rad",
+        ),
+        (
+            vec!["fk", "--arm", "rpr", "--joints", "1,2"],
+            "--joints has 2 values, the arm has 3 joints",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = rprkin(&args, p);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
+        assert!(
+            out.stdout.is_empty(),
+            "{args:?} printed {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        assert_eq!(snapshot(&p.join("out")), before, "{args:?} changed out/");
+    }
+    // Nothing temporary is left either.
+    let names: Vec<_> = std::fs::read_dir(p.join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
+}
