@@ -1,12 +1,23 @@
 #!/usr/bin/env bash
 # Runs every test of rprkin: formatting, lints, docs, Rust tests (unit,
-# integration, property, doctests including the README's examples) and, once
-# the Python package exists, the Python tests in a local virtual environment.
-# It sets up what it needs itself; CI (.ci/run) calls exactly this script.
+# integration, property, golden-image, end-to-end and doctests, the README's
+# examples included) and the Python tests in a local virtual environment
+# (.venv). It sets up what it needs itself; CI (.ci/run) calls exactly this.
 set -euo pipefail
 cd "$(dirname "$0")"
 
 step() { printf '\n== %s\n' "$*"; }
+
+# Rendering tests run on Mesa's CPU drivers: wgpu's GL backend through EGL
+# needs libEGL_mesa and the DRI drivers. Install them when missing (as root).
+if ! ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa\.so'; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    step "installing Mesa's EGL/GL drivers (apt-get)"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl-mesa0 libgl1-mesa-dri >/dev/null
+  else
+    echo "warning: Mesa's EGL driver (libegl-mesa0) is missing; rendering tests will fail without a GPU" >&2
+  fi
+fi
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
@@ -20,13 +31,14 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 step "cargo test (workspace: unit, integration, property and doc tests)"
 cargo test --workspace --locked
 
+step "Python: tests in .venv (MCAP recordings read back with Foxglove's schemas)"
+[ -x .venv/bin/python ] || python3 -m venv .venv
+.venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+python_tests=(tests/python)
 if [ -f crates/py/pyproject.toml ]; then
-  step "Python: build the extension into .venv and run pytest"
-  python3 -m venv .venv
-  .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet -r crates/py/requirements-test.txt
-  .venv/bin/python -m pip install --quiet ./crates/py
-  .venv/bin/python -m pytest -q crates/py/tests
+  .venv/bin/python -m pip install --quiet --disable-pip-version-check ./crates/py
+  python_tests+=(crates/py/tests)
 fi
+RPRKIN_BIN="$PWD/target/debug/rprkin" .venv/bin/python -m pytest -q "${python_tests[@]}"
 
 step "all tests passed"

@@ -212,9 +212,9 @@ fn trapezoid(
                 "duration",
                 duration,
                 format!(
-                    "joint \"{}\" needs at least {t_min:.3} s to move {d:.3} {} at velocity <= {v} and acceleration <= {a}",
+                    "joint \"{}\" needs at least {t_min:.3} s to move {d:.3} {unit} at velocity <= {v:.3} {unit}/s and acceleration <= {a:.3} {unit}/s²",
                     joint.name,
-                    joint.kind.unit()
+                    unit = joint.kind.unit()
                 ),
             ));
         }
