@@ -36,6 +36,8 @@ step "Python: tests in .venv (MCAP recordings read back with Foxglove's schemas)
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 python_tests=(tests/python)
 if [ -f crates/py/pyproject.toml ]; then
+  step "Python: building the rprkin extension (maturin, release) into .venv"
+  .venv/bin/python -m pip install --quiet --disable-pip-version-check -r crates/py/requirements-test.txt
   .venv/bin/python -m pip install --quiet --disable-pip-version-check ./crates/py
   python_tests+=(crates/py/tests)
 fi

@@ -160,19 +160,6 @@ pub struct AnimateReport {
     pub wall_s: f64,
 }
 
-fn mid_limits(arm: &dyn Kinematics) -> Vec<f64> {
-    arm.joints()
-        .iter()
-        .map(|j| {
-            if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
-                0.5 * (j.limits.lower + j.limits.upper)
-            } else {
-                0.0
-            }
-        })
-        .collect()
-}
-
 /// The trajectory of a request: endpoints solved and validated, every sample validated.
 ///
 /// # Errors
@@ -195,7 +182,7 @@ pub fn plan(req: &AnimateRequest) -> Result<Trajectory, AppError> {
         }
         Motion::Inverse { from, to, pitch } => {
             let (ps, pf) = (Point3::from(*from), Point3::from(*to));
-            let q0 = arm.ik_point(&ps, pitch.map(|p| p.0), &mid_limits(arm))?;
+            let q0 = arm.ik_point(&ps, pitch.map(|p| p.0), &arm.mid_configuration())?;
             let q1 = arm.ik_point(&pf, pitch.map(|p| p.1), &q0)?;
             (q0, q1, (ps, pf), *pitch)
         }

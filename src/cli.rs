@@ -559,17 +559,7 @@ fn run_ik(a: &IkArgs, json: bool) -> Result<(), AppError> {
     }
     let current = match &a.current {
         Some(c) => a.arm.joints_si(arm, c, "--current")?,
-        None => arm
-            .joints()
-            .iter()
-            .map(|j| {
-                if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
-                    0.5 * (j.limits.lower + j.limits.upper)
-                } else {
-                    0.0
-                }
-            })
-            .collect(),
+        None => arm.mid_configuration(),
     };
     let nearest = arm.ik_point(&target, pitch, &current)?;
     let (solutions, free_joint) = match arm {

@@ -9,7 +9,7 @@ pub mod cli;
 pub mod record;
 pub mod scene;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Everything the program can fail with.
 #[derive(Debug, thiserror::Error)]
@@ -58,14 +58,7 @@ impl AppError {
     }
 }
 
-/// A path beside `path` for writing before a rename: `.NAME.tmp-PID`.
-pub(crate) fn temp_beside(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
+pub(crate) use rprkin_render::temp_beside;
 
 /// The README's Rust examples, compiled and run as doctests.
 #[cfg(doctest)]

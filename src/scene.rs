@@ -67,10 +67,7 @@ pub fn sample_configurations(arm: &dyn Kinematics, n: usize) -> Vec<Vec<f64>> {
                 .iter()
                 .enumerate()
                 .map(|(i, j)| {
-                    let (lo, hi) = (
-                        j.limits.lower.max(-std::f64::consts::PI),
-                        j.limits.upper.min(std::f64::consts::PI),
-                    );
+                    let (lo, hi) = j.sampling_range();
                     let t = (k as f64 * STEPS[i % 8].sqrt()).fract();
                     lo + t * (hi - lo)
                 })

@@ -37,10 +37,7 @@ fn configurations(arm: &Arm, n: usize) -> Vec<Vec<f64>> {
                     .iter()
                     .enumerate()
                     .map(|(i, j)| {
-                        let (lo, hi) = (
-                            j.limits.lower.max(-std::f64::consts::PI),
-                            j.limits.upper.min(std::f64::consts::PI),
-                        );
+                        let (lo, hi) = j.sampling_range();
                         if mask & (1 << i) == 0 { lo } else { hi }
                     })
                     .collect(),
@@ -96,17 +93,7 @@ pub(super) fn run(a: &WorkspaceArgs, json: bool) -> Result<(), AppError> {
             ..RenderOptions::default()
         })?;
         let view = View::for_arm(arm);
-        let mid: Vec<f64> = arm
-            .joints()
-            .iter()
-            .map(|j| {
-                if j.limits.lower.is_finite() {
-                    0.5 * (j.limits.lower + j.limits.upper)
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let mid = arm.mid_configuration();
         let text = format!(
             "workspace of {}: {} points, z [{:.3}, {:.3}] m, r <= {:.3} m",
             arm.name(),

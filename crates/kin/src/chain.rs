@@ -1,7 +1,5 @@
 //! Any serial arm: a chain of revolute, continuous, prismatic and fixed joints.
 
-use std::f64::consts::PI;
-
 use nalgebra::{
     Isometry3, Matrix6xX, Quaternion, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
 };
@@ -254,11 +252,7 @@ impl SerialChain {
         self.joints
             .iter()
             .map(|j| {
-                let (lo, hi) = if j.kind == JointKind::Continuous {
-                    (-PI, PI)
-                } else {
-                    (j.limits.lower, j.limits.upper)
-                };
+                let (lo, hi) = j.sampling_range();
                 rng.random_range(lo..=hi)
             })
             .collect()

@@ -148,6 +148,25 @@ pub struct Joint {
 }
 
 impl Joint {
+    /// The range random or swept configurations should cover: the limits, cut
+    /// to [−π, π] for rotational joints (a full turn; continuous joints too).
+    pub fn sampling_range(&self) -> (f64, f64) {
+        if self.kind.is_rotational() {
+            (self.limits.lower.max(-PI), self.limits.upper.min(PI))
+        } else {
+            (self.limits.lower, self.limits.upper)
+        }
+    }
+
+    /// The middle of the limits (0 for a joint without finite limits).
+    pub fn mid_value(&self) -> f64 {
+        if self.limits.lower.is_finite() && self.limits.upper.is_finite() {
+            0.5 * (self.limits.lower + self.limits.upper)
+        } else {
+            0.0
+        }
+    }
+
     /// A joint description.
     pub fn new(name: impl Into<String>, kind: JointKind, limits: JointLimits) -> Self {
         Joint {

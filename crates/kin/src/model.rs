@@ -61,6 +61,11 @@ pub trait Kinematics {
         self.joints().len()
     }
 
+    /// The configuration in the middle of every joint's limits (0 for continuous joints).
+    fn mid_configuration(&self) -> Vec<f64> {
+        self.joints().iter().map(Joint::mid_value).collect()
+    }
+
     /// Joint names in chain order.
     fn joint_names(&self) -> Vec<&str> {
         self.joints().iter().map(|j| j.name.as_str()).collect()

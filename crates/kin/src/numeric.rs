@@ -261,17 +261,7 @@ impl SerialChain {
                 self.validate(s)?;
                 s.to_vec()
             }
-            None => self
-                .joints()
-                .iter()
-                .map(|j| {
-                    if j.kind == JointKind::Continuous {
-                        0.0
-                    } else {
-                        0.5 * (j.limits.lower + j.limits.upper)
-                    }
-                })
-                .collect(),
+            None => self.mid_configuration(),
         };
         let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
         let mut jac = Matrix6xX::zeros(n);

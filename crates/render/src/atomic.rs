@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{RenderError, Result};
 
 /// A path beside `path` for writing before the rename: `.NAME.tmp-PID`.
-pub(crate) fn temp_beside(path: &Path) -> PathBuf {
+pub fn temp_beside(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

@@ -25,6 +25,8 @@
 #![warn(missing_docs)]
 
 mod atomic;
+
+pub use atomic::temp_beside;
 mod error;
 mod gpu;
 mod image;

@@ -1,0 +1,129 @@
+"""Type stubs of the rprkin extension module. All units SI (metres, radians, seconds)."""
+
+from os import PathLike
+from typing import Optional, Sequence, Union, final
+
+import numpy as np
+import numpy.typing as npt
+from typing_extensions import disjoint_base
+
+_ArrayLike = npt.ArrayLike
+_FloatArray = npt.NDArray[np.float64]
+
+__version__: str
+
+class KinematicsError(ValueError): ...
+class JointLimitError(KinematicsError): ...
+class UnreachableError(KinematicsError): ...
+class NotConvergedError(KinematicsError): ...
+class UrdfError(KinematicsError): ...
+class RenderError(RuntimeError): ...
+
+@disjoint_base
+class _Arm:
+    @property
+    def dof(self) -> int: ...
+    @property
+    def joint_names(self) -> list[str]: ...
+    @property
+    def joint_kinds(self) -> list[str]: ...
+    @property
+    def link_names(self) -> list[str]: ...
+    @property
+    def limits(self) -> _FloatArray: ...
+    def fk(self, q: _ArrayLike) -> _FloatArray: ...
+    def fk_pose(self, q: _ArrayLike) -> _FloatArray: ...
+    def fk_frames(self, q: _ArrayLike) -> _FloatArray: ...
+    def fk_batch(self, qs: _ArrayLike) -> _FloatArray: ...
+    def jacobian(self, q: _ArrayLike) -> _FloatArray: ...
+    def validate(self, q: _ArrayLike) -> None: ...
+    def to_urdf(self) -> str: ...
+
+@final
+class Rpr(_Arm):
+    def __new__(cls, l1: float = 1.5, l2: float = 0.5, s_max: float = 2.5, limits: Optional[_ArrayLike] = None) -> "Rpr": ...
+    def ik_all(self, point: _ArrayLike) -> list[_FloatArray]: ...
+    def ik(self, point: _ArrayLike, current: Optional[_ArrayLike] = None) -> _FloatArray: ...
+    def ik_batch(self, points: _ArrayLike, current: Optional[_ArrayLike] = None) -> tuple[_FloatArray, npt.NDArray[np.bool_]]: ...
+
+@final
+class Arm4(_Arm):
+    def __new__(
+        cls,
+        d1: float = 0.15,
+        l1: float = 0.05,
+        l2: float = 0.20,
+        l3: float = 0.30,
+        l4: float = 0.0621,
+        limits: Optional[_ArrayLike] = None,
+    ) -> "Arm4": ...
+    def ik_all(self, point: _ArrayLike, pitch: float) -> list[_FloatArray]: ...
+    def ik(self, point: _ArrayLike, pitch: float, current: Optional[_ArrayLike] = None) -> _FloatArray: ...
+    def ik_batch(
+        self, points: _ArrayLike, pitches: _ArrayLike, current: Optional[_ArrayLike] = None
+    ) -> tuple[_FloatArray, npt.NDArray[np.bool_]]: ...
+
+@final
+class SerialChain(_Arm):
+    @staticmethod
+    def from_urdf(path_or_xml: str, tip: Optional[str] = None) -> "SerialChain": ...
+    @staticmethod
+    def from_dh(rows: Sequence[object], modified: bool = False) -> "SerialChain": ...
+    def ik(
+        self,
+        target: _ArrayLike,
+        *,
+        seed: Optional[_ArrayLike] = None,
+        position_only: bool = False,
+        position_tolerance: float = 1e-9,
+        orientation_tolerance: float = 1e-9,
+        max_iterations: int = 20,
+        max_attempts: int = 100,
+        rng_seed: int = 0,
+    ) -> _FloatArray: ...
+
+@final
+@disjoint_base
+class Trajectory:
+    @property
+    def t(self) -> _FloatArray: ...
+    @property
+    def q(self) -> _FloatArray: ...
+    @property
+    def points(self) -> _FloatArray: ...
+    def __len__(self) -> int: ...
+
+def joint_trajectory(
+    arm: _Arm,
+    q0: _ArrayLike,
+    q1: _ArrayLike,
+    *,
+    frames: Optional[int] = None,
+    duration: Optional[float] = None,
+    fps: float = 30.0,
+    profile: str = "quintic",
+    max_velocity: Optional[Sequence[float]] = None,
+    max_acceleration: Optional[Sequence[float]] = None,
+) -> Trajectory: ...
+def cartesian_trajectory(
+    arm: _Arm,
+    p0: _ArrayLike,
+    p1: _ArrayLike,
+    *,
+    pitch: Optional[tuple[float, float]] = None,
+    current: Optional[_ArrayLike] = None,
+    frames: Optional[int] = None,
+    duration: Optional[float] = None,
+    fps: float = 30.0,
+    profile: str = "quintic",
+) -> Trajectory: ...
+def render(
+    arm: _Arm,
+    trajectory: Trajectory,
+    out_dir: Union[str, PathLike[str]],
+    *,
+    size: Optional[tuple[int, int]] = None,
+    gif: bool = True,
+    fps: float = 30.0,
+) -> list[str]: ...
+def record_mcap(arm: _Arm, trajectory: Trajectory, path: Union[str, PathLike[str]]) -> None: ...

@@ -1,0 +1,231 @@
+"""The Python API of rprkin: both closed-form arms, a URDF arm, exceptions,
+shapes, NaN/inf, threads, and the README's and docstrings' examples."""
+
+import doctest
+import math
+import re
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rprkin
+
+ROOT = Path(__file__).resolve().parents[3]
+IIWA = ROOT / "crates/kin/tests/data/iiwa14.urdf"
+TOL = 1e-9
+
+
+def rpr_formula(q, l1=1.5, l2=0.5):
+    ta, sa, tb = q
+    reach = sa + l2 * math.cos(tb)
+    return np.array([math.cos(ta) * reach, math.sin(ta) * reach, l1 - l2 * math.sin(tb)])
+
+
+def random_q(arm, n, seed=1):
+    rng = np.random.default_rng(seed)
+    lim = np.clip(arm.limits, -math.pi, math.pi)
+    return rng.uniform(lim[:, 0], lim[:, 1], size=(n, arm.dof))
+
+
+def test_rpr_fk_matches_the_formula_and_ik_round_trips():
+    arm = rprkin.Rpr()
+    assert arm.dof == 3 and arm.joint_names == ["theta_a", "s_a", "theta_b"]
+    np.testing.assert_allclose(arm.limits, [[-math.pi, math.pi], [0, 2.5], [-math.pi / 2, math.pi / 2]])
+    for q in random_q(arm, 200):
+        c = arm.fk(q)
+        assert c.shape == (3,)
+        np.testing.assert_allclose(c, rpr_formula(q), atol=1e-14)
+        sols = arm.ik_all(c)
+        assert sols and all(np.linalg.norm(arm.fk(s) - c) < TOL for s in sols)
+        near = arm.ik(c, current=q)
+        np.testing.assert_allclose(near, q, atol=1e-6)
+
+
+def test_poses_frames_jacobian_and_batches():
+    arm = rprkin.Rpr()
+    q = [0.3, 1.2, -0.2]
+    pose = arm.fk_pose(q)
+    assert pose.shape == (4, 4) and pose.flags["C_CONTIGUOUS"]
+    np.testing.assert_allclose(pose[:3, 3], arm.fk(q))
+    np.testing.assert_allclose(pose[3], [0, 0, 0, 1])
+    frames = arm.fk_frames(q)
+    assert frames.shape == (5, 4, 4)
+    np.testing.assert_allclose(frames[-1], pose, atol=1e-12)
+    j = arm.jacobian(q)
+    assert j.shape == (6, 3)
+    h = 1e-6
+    for i in range(3):
+        dq = np.zeros(3)
+        dq[i] = h
+        np.testing.assert_allclose(j[:3, i], (arm.fk(q + dq) - arm.fk(q - dq)) / (2 * h), atol=1e-6)
+    qs = random_q(arm, 1000)
+    pts = arm.fk_batch(qs)
+    assert pts.shape == (1000, 3)
+    np.testing.assert_allclose(pts[17], arm.fk(qs[17]))
+    Q, ok = arm.ik_batch(pts)
+    assert Q.shape == (1000, 3) and ok.dtype == bool and ok.all()
+    np.testing.assert_allclose(arm.fk_batch(Q), pts, atol=TOL)
+    Q, ok = arm.ik_batch([[1.0, 0.0, 5.0], [1.5, 0.0, 1.5]])
+    assert list(ok) == [False, True] and np.isnan(Q[0]).all()
+
+
+def test_arm4_branches_and_pitch():
+    arm = rprkin.Arm4()
+    assert arm.dof == 4
+    q = np.array([0.3, 2.4, 0.2, -0.5])  # reaching backwards over the top
+    p = arm.fk(q)
+    sols = arm.ik_all(p, q[1] + q[2] + q[3])
+    assert any(np.allclose(s, q, atol=1e-9) for s in sols)
+    near = arm.ik(p, q[1] + q[2] + q[3], current=q)
+    np.testing.assert_allclose(near, q, atol=1e-9)
+    Q, ok = arm.ik_batch([p, p], [q[1] + q[2] + q[3]] * 2, current=q)
+    assert ok.all()
+    np.testing.assert_allclose(Q[0], q, atol=1e-9)
+
+
+def test_urdf_arm_and_numeric_ik():
+    chain = rprkin.SerialChain.from_urdf(str(IIWA))
+    assert chain.dof == 7
+    q = [0.3, -0.5, 0.8, 1.1, -0.4, 0.6, 0.2]
+    goal = chain.fk_pose(q)
+    sol = chain.ik(goal, seed=[0.0] * 7)
+    chain.validate(sol)
+    np.testing.assert_allclose(chain.fk_pose(sol), goal, atol=1e-8)
+    p = chain.ik(goal[:3, 3], position_only=True)
+    np.testing.assert_allclose(chain.fk(p), goal[:3, 3], atol=1e-9)
+    # The built-in arms' URDF loads back and agrees with the closed form.
+    for arm in (rprkin.Rpr(), rprkin.Arm4()):
+        c = rprkin.SerialChain.from_urdf(arm.to_urdf())
+        for q in random_q(arm, 50):
+            np.testing.assert_allclose(c.fk_pose(q), arm.fk_pose(q), atol=1e-12)
+            np.testing.assert_allclose(c.jacobian(q), arm.jacobian(q), atol=1e-12)
+
+
+def test_dh_chain_equals_the_ur5_urdf():
+    rows = [
+        (0.0, math.pi / 2, 0.089159, 0.0, -2 * math.pi, 2 * math.pi),
+        (-0.425, 0.0, 0.0, 0.0, -2 * math.pi, 2 * math.pi),
+        (-0.39225, 0.0, 0.0, 0.0, -2 * math.pi, 2 * math.pi),
+        (0.0, math.pi / 2, 0.10915, 0.0, -2 * math.pi, 2 * math.pi),
+        (0.0, -math.pi / 2, 0.09465, 0.0, -2 * math.pi, 2 * math.pi),
+        {"a": 0.0, "alpha": 0.0, "d": 0.0823, "lower": -2 * math.pi, "upper": 2 * math.pi, "name": "wrist_3"},
+    ]
+    dh = rprkin.SerialChain.from_dh(rows)
+    urdf = rprkin.SerialChain.from_urdf(str(ROOT / "crates/kin/tests/data/ur5.urdf"))
+    for q in random_q(dh, 50):
+        np.testing.assert_allclose(dh.fk_pose(q), urdf.fk_pose(q), atol=1e-12)
+
+
+def test_every_exception_type_and_message():
+    arm = rprkin.Rpr()
+    with pytest.raises(rprkin.JointLimitError, match=r'joint "theta_b" \(index 2\) = 1\.700 rad outside \[-1\.571, 1\.571\] rad'):
+        arm.fk([0.0, 1.0, 1.7])
+    with pytest.raises(rprkin.UnreachableError, match=r"0\.500000 m outside the workspace") as e:
+        arm.ik([1.0, 0.0, 2.5])
+    assert e.value.distance == pytest.approx(0.5)
+    with pytest.raises(rprkin.UnreachableError, match=r'needs joint "s_a"'):
+        arm.ik([3.5, 0.0, 1.5])
+    chain = rprkin.SerialChain.from_urdf(str(IIWA))
+    with pytest.raises(rprkin.NotConvergedError, match="did not converge") as e:
+        chain.ik([3.0, 0.0, 0.5], max_attempts=2)
+    assert e.value.best_q.shape == (7,) and e.value.position_error > 1.0
+    chain.validate(e.value.best_q)
+    with pytest.raises(rprkin.UrdfError, match=r"URDF <string> line 2: malformed XML"):
+        rprkin.SerialChain.from_urdf('<robot name="r">\n<link name="a"></robot>')
+    with pytest.raises(rprkin.UrdfError, match="cannot read the file"):
+        rprkin.SerialChain.from_urdf("/no/such.urdf")
+    with pytest.raises(rprkin.KinematicsError, match=r'parameter "l2" = -1 is invalid'):
+        rprkin.Rpr(l2=-1.0)
+    with pytest.raises(rprkin.KinematicsError, match=r"sample 6 at t = 0\.600 s"):
+        rprkin.cartesian_trajectory(arm, [1.5, 0, 1.5], [1.5, 0, 2.5], frames=11, duration=1.0, profile="linear")
+    for cls in (rprkin.KinematicsError, rprkin.JointLimitError, rprkin.UnreachableError, rprkin.NotConvergedError, rprkin.UrdfError):
+        assert issubclass(cls, ValueError)
+    assert issubclass(rprkin.RenderError, RuntimeError)
+
+
+def test_shapes_and_non_finite_values():
+    arm = rprkin.Rpr()
+    with pytest.raises(ValueError, match=r"q must have shape \(3,\), got \(2,\)"):
+        arm.fk([0.0, 1.0])
+    with pytest.raises(ValueError, match=r"Q must have shape \(N, 3\), got \(5, 2\)"):
+        arm.fk_batch(np.zeros((5, 2)))
+    with pytest.raises(ValueError, match=r"point must have shape \(3,\), got \(2, 2\)"):
+        arm.ik(np.zeros((2, 2)))
+    # Lists, tuples, integer and float32 arrays are all accepted.
+    np.testing.assert_allclose(arm.fk((0, 1, 0)), arm.fk(np.array([0, 1, 0], dtype=np.float32)))
+    for bad in (math.nan, math.inf, -math.inf):
+        with pytest.raises(rprkin.KinematicsError, match="is not a finite number"):
+            arm.fk([0.0, bad, 0.0])
+        with pytest.raises(rprkin.KinematicsError, match="is not a finite number"):
+            arm.ik([bad, 0.0, 1.0])
+        with pytest.raises(rprkin.KinematicsError, match=r"row 1: .*not a finite number"):
+            arm.fk_batch([[0, 1, 0], [0, bad, 0]])
+
+
+def test_trajectories():
+    arm = rprkin.Rpr()
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=11, duration=2.0)
+    assert len(tr) == 11 and tr.t.shape == (11,) and tr.q.shape == (11, 3) and tr.points.shape == (11, 3)
+    np.testing.assert_allclose(tr.q[5], [0.5, 1.5, 0.25])
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], profile="trapezoidal", duration=3.0, max_velocity=[1, 1, 1], max_acceleration=[2, 2, 2])
+    np.testing.assert_allclose(tr.q[-1], [1, 2, 0.5], atol=1e-12)
+    tr = rprkin.cartesian_trajectory(arm, [1.5, 0, 1.5], [0, 2, 1.2], frames=30)
+    line = np.array([0, 2, 1.2]) - np.array([1.5, 0, 1.5])
+    for p in tr.points:
+        d = np.linalg.norm(np.cross(p - [1.5, 0, 1.5], line)) / np.linalg.norm(line)
+        assert d < 1e-9
+    with pytest.raises(rprkin.KinematicsError, match='profile "smooth" must be one of'):
+        rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], profile="smooth")
+
+
+def test_render_and_record(tmp_path):
+    arm = rprkin.Rpr()
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=4)
+    written = rprkin.render(arm, tr, tmp_path / "out", size=(160, 120))
+    assert len(written) == 5 and all(Path(p).is_file() for p in written)
+    assert written[-1].endswith("rpr.gif")
+    rprkin.record_mcap(arm, tr, tmp_path / "rpr.mcap")
+    assert (tmp_path / "rpr.mcap").stat().st_size > 1000
+    with pytest.raises(ValueError, match="image size 0"):
+        rprkin.render(arm, tr, tmp_path / "bad", size=(0, 10))
+
+
+def test_threads_share_arms():
+    arm = rprkin.Rpr()
+    qs = random_q(arm, 20_000, seed=5)
+    want = arm.fk_batch(qs)
+    results = [None] * 4
+    errors = []
+
+    def work(k):
+        try:
+            pts = arm.fk_batch(qs)
+            Q, ok = arm.ik_batch(pts)
+            assert ok.all()
+            results[k] = arm.fk_batch(Q)
+        except Exception as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    for r in results:
+        np.testing.assert_allclose(r, want, atol=TOL)
+
+
+def test_docstring_examples():
+    failures, tried = doctest.testmod(rprkin, verbose=False)
+    assert tried > 0 and failures == 0
+
+
+def test_readme_python_examples():
+    readme = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", readme, re.S)
+    assert blocks, "the README has a Python example"
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {"__name__": "readme"})
