@@ -83,7 +83,6 @@ class SerialChain(_Arm):
     ) -> _FloatArray: ...
 
 @final
-@disjoint_base
 class Trajectory:
     @property
     def t(self) -> _FloatArray: ...
