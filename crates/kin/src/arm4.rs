@@ -286,21 +286,36 @@ impl Arm4 {
         pitch: f64,
         free_t1: f64,
     ) -> Result<IkSolutions<4>> {
+        let mut out = IkSolutions::default();
+        self.ik_all_into(target, pitch, free_t1, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`ik_all_with_free`](Arm4::ik_all_with_free), into `out` (cleared
+    /// first), reusing its allocation: the batch path.
+    ///
+    /// # Errors
+    /// As [`ik_all_with_free`](Arm4::ik_all_with_free).
+    pub fn ik_all_into(
+        &self,
+        target: &Point3<f64>,
+        pitch: f64,
+        free_t1: f64,
+        out: &mut IkSolutions<4>,
+    ) -> Result<()> {
+        out.solutions.clear();
+        out.free_joint = None;
         check_target(target)?;
         for (what, value) in [("pitch", pitch), ("free t1", free_t1)] {
             if !value.is_finite() {
                 return Err(KinError::NonFiniteTarget { what, value });
             }
         }
-        let mut out = IkSolutions {
-            solutions: Vec::with_capacity(4),
-            free_joint: None,
-        };
         let (branches, n, _) = self.raw_branches(target, pitch, free_t1, &mut out.free_joint);
         for raw in &branches[..n] {
             push_branch(&self.joints, *raw, self.tol.limit, &mut out.solutions);
         }
-        Ok(out)
+        Ok(())
     }
 
     /// The in-limit solution nearest `current`; a free t1 keeps its current value.

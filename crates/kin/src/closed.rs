@@ -58,7 +58,7 @@ impl ClosedFormTolerances {
 }
 
 /// Every in-limit solution of a closed-form IK problem.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct IkSolutions<const N: usize> {
     /// The joint vectors, in chain order; empty when the target cannot be reached inside the limits.
     pub solutions: Vec<[f64; N]>,

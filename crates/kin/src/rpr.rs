@@ -298,6 +298,24 @@ impl Rpr {
         target: &Point3<f64>,
         free_theta_a: f64,
     ) -> Result<IkSolutions<3>> {
+        let mut out = IkSolutions::default();
+        self.ik_all_into(target, free_theta_a, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`ik_all_with_free`](Rpr::ik_all_with_free), into `out` (cleared
+    /// first), reusing its allocation: the batch path.
+    ///
+    /// # Errors
+    /// As [`ik_all_with_free`](Rpr::ik_all_with_free).
+    pub fn ik_all_into(
+        &self,
+        target: &Point3<f64>,
+        free_theta_a: f64,
+        out: &mut IkSolutions<3>,
+    ) -> Result<()> {
+        out.solutions.clear();
+        out.free_joint = None;
         check_target(target)?;
         if !free_theta_a.is_finite() {
             return Err(KinError::NonFiniteTarget {
@@ -305,17 +323,13 @@ impl Rpr {
                 value: free_theta_a,
             });
         }
-        let mut out = IkSolutions {
-            solutions: Vec::with_capacity(4),
-            free_joint: None,
-        };
         let Some(branches) = self.raw_branches(target, free_theta_a, &mut out.free_joint) else {
-            return Ok(out);
+            return Ok(());
         };
         for raw in branches {
             push_branch(&self.joints, raw, self.tol.limit, &mut out.solutions);
         }
-        Ok(out)
+        Ok(())
     }
 
     /// The in-limit solution nearest `current` (joint-space distance); a free

@@ -145,7 +145,51 @@ fn mat2(x: &Input<'_>, cols: usize, what: &str) -> PyResult<(Vec<f64>, usize)> {
             shape_str(a.shape())
         )));
     }
-    Ok((a.iter().copied().collect(), a.shape()[0]))
+    let flat = match a.as_slice() {
+        Some(s) => s.to_vec(),
+        None => a.iter().copied().collect(),
+    };
+    Ok((flat, a.shape()[0]))
+}
+
+/// Rows per parallel task of the batch calls.
+const BATCH_CHUNK: usize = 4096;
+
+/// Applies `f` to every `in_cols`-wide row of `input`, writing `out_cols`
+/// values per row, on all cores. On failure returns the first failing row
+/// (by index) and its error.
+fn batch<F>(
+    input: &[f64],
+    in_cols: usize,
+    out_cols: usize,
+    f: F,
+) -> Result<Vec<f64>, (usize, KinError)>
+where
+    F: Fn(&[f64], &mut [f64]) -> Result<(), KinError> + Sync,
+{
+    use rayon::prelude::*;
+    let rows = input.len() / in_cols.max(1);
+    let mut out = vec![0.0; rows * out_cols];
+    let run = |(k, (src, dst)): (usize, (&[f64], &mut [f64]))| -> Result<(), (usize, KinError)> {
+        for (r, (q, o)) in src
+            .chunks_exact(in_cols)
+            .zip(dst.chunks_exact_mut(out_cols))
+            .enumerate()
+        {
+            f(q, o).map_err(|e| (k * BATCH_CHUNK + r, e))?;
+        }
+        Ok(())
+    };
+    let errors: Vec<(usize, KinError)> = input
+        .par_chunks(BATCH_CHUNK * in_cols)
+        .zip(out.par_chunks_mut(BATCH_CHUNK * out_cols))
+        .enumerate()
+        .filter_map(|job| run(job).err())
+        .collect();
+    match errors.into_iter().min_by_key(|(row, _)| *row) {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
 }
 
 fn pose_array(iso: &Isometry3<f64>) -> [[f64; 4]; 4] {
@@ -265,7 +309,7 @@ impl PyArm {
             .into_pyarray(py))
     }
 
-    /// Tool points of a batch: Q of shape (N, dof) gives (N, 3). Every row is validated; runs without the GIL.
+    /// Tool points of a batch: Q of shape (N, dof) gives (N, 3). Every row is validated; runs without the GIL, on all cores.
     fn fk_batch<'py>(
         &self,
         py: Python<'py>,
@@ -274,27 +318,22 @@ impl PyArm {
         let n = self.arm.dof();
         let (flat, rows) = mat2(&qs, n, "Q")?;
         let arm = &self.arm;
-        let out = py
-            .detach(|| -> Result<Vec<f64>, KinError> {
-                let mut out = Vec::with_capacity(rows * 3);
-                for (k, q) in flat.chunks_exact(n).enumerate() {
-                    arm.validate(q).map_err(|e| KinError::Trajectory {
-                        index: k,
-                        time: f64::NAN,
-                        source: Box::new(e),
-                    })?;
-                    let p = arm.fk_point_unchecked(q);
-                    out.extend_from_slice(&[p.x, p.y, p.z]);
-                }
-                Ok(out)
+        let out = py.detach(|| {
+            batch(&flat, n, 3, |q, out| {
+                rprkin_kin::validate_joints(arm.joints(), q)?;
+                let p = match arm {
+                    Arm::Rpr(r) => r.tool_point(&[q[0], q[1], q[2]]),
+                    Arm::Arm4(a) => a.tool_point(&[q[0], q[1], q[2], q[3]]),
+                    Arm::Chain(c) => c.fk_point_unchecked(q),
+                };
+                out.copy_from_slice(&[p.x, p.y, p.z]);
+                Ok(())
             })
-            .map_err(|e| match e {
-                KinError::Trajectory { index, source, .. } => {
-                    let err = kin_err(py, *source);
-                    PyErr::from_type(err.get_type(py), format!("row {index}: {}", err.value(py)))
-                }
-                other => kin_err(py, other),
-            })?;
+        });
+        let out = out.map_err(|(row, e)| {
+            let err = kin_err(py, e);
+            PyErr::from_type(err.get_type(py), format!("row {row}: {}", err.value(py)))
+        })?;
         Ok(Array2::from_shape_vec((rows, 3), out)
             .map_err(|e| PyValueError::new_err(e.to_string()))?
             .into_pyarray(py))
@@ -373,22 +412,47 @@ fn ik_batch_impl<'py>(
         None => arm.mid_configuration(),
     };
     arm.validate(&current).map_err(|e| kin_err(py, e))?;
+    // Each row: the solution nearest `current`, or NaN; a failed row is not an error here.
     let (q, ok) = py.detach(|| {
-        let mut q = Vec::with_capacity(rows * n);
-        let mut ok = Vec::with_capacity(rows);
-        for (k, p) in flat.chunks_exact(3).enumerate() {
-            let target = Point3::new(p[0], p[1], p[2]);
-            match arm.ik_point(&target, pitch.as_ref().map(|v| v[k]), &current) {
-                Ok(s) => {
-                    q.extend_from_slice(&s);
-                    ok.push(true);
+        use rayon::prelude::*;
+        let indices: Vec<usize> = (0..rows).collect();
+        let mut q = vec![f64::NAN; rows * n];
+        let mut ok = vec![false; rows];
+        q.par_chunks_mut(BATCH_CHUNK * n)
+            .zip(ok.par_chunks_mut(BATCH_CHUNK))
+            .zip(indices.par_chunks(BATCH_CHUNK))
+            .for_each(|((qc, okc), idx)| {
+                let mut s3 = rprkin_kin::IkSolutions::<3>::default();
+                let mut s4 = rprkin_kin::IkSolutions::<4>::default();
+                for ((out, flag), &k) in qc.chunks_exact_mut(n).zip(okc.iter_mut()).zip(idx) {
+                    let p = &flat[3 * k..3 * k + 3];
+                    let target = Point3::new(p[0], p[1], p[2]);
+                    let found: Option<Vec<f64>> = match arm {
+                        Arm::Rpr(r) => r
+                            .ik_all_into(&target, current[0], &mut s3)
+                            .ok()
+                            .and_then(|()| s3.nearest(&[current[0], current[1], current[2]]))
+                            .map(|s| s.to_vec()),
+                        Arm::Arm4(a) => a
+                            .ik_all_into(
+                                &target,
+                                pitch.as_ref().map_or(0.0, |v| v[k]),
+                                current[0],
+                                &mut s4,
+                            )
+                            .ok()
+                            .and_then(|()| {
+                                s4.nearest(&[current[0], current[1], current[2], current[3]])
+                            })
+                            .map(|s| s.to_vec()),
+                        Arm::Chain(_) => arm.ik_point(&target, None, &current).ok(),
+                    };
+                    if let Some(s) = found {
+                        out.copy_from_slice(&s);
+                        *flag = true;
+                    }
                 }
-                Err(_) => {
-                    q.extend(std::iter::repeat_n(f64::NAN, n));
-                    ok.push(false);
-                }
-            }
-        }
+            });
         (q, ok)
     });
     let q = Array2::from_shape_vec((rows, n), q)
