@@ -227,13 +227,29 @@ pub fn overlay(arm: &Arm, k: usize, n: usize, q: &[f64]) -> String {
 /// [`AppError::Io`], [`AppError::Mcap`].
 pub fn animate(
     req: &AnimateRequest,
-    mut progress: impl FnMut(usize, usize),
+    progress: impl FnMut(usize, usize),
 ) -> Result<AnimateReport, AppError> {
     let started = Instant::now();
     let traj = plan(req)?;
+    let created_out = !req.out.exists();
+    std::fs::create_dir_all(&req.out).map_err(|e| AppError::io(&req.out, e))?;
+    let result = write_outputs(req, &traj, started, progress);
+    if result.is_err() && created_out {
+        // Leave no empty folder behind either (remove_dir fails, harmlessly, if anything is in it).
+        let _ = std::fs::remove_dir(&req.out);
+    }
+    result
+}
+
+/// Writes the outputs of a planned run: the MCAP aside first, then the frames and GIF (which rename themselves into place), then the MCAP's rename.
+fn write_outputs(
+    req: &AnimateRequest,
+    traj: &Trajectory,
+    started: Instant,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<AnimateReport, AppError> {
     let arm = &req.arm.arm;
     let name = sanitize(arm.name());
-    std::fs::create_dir_all(&req.out).map_err(|e| AppError::io(&req.out, e))?;
     let mut files = Vec::new();
     let mut adapter = None;
 
@@ -273,7 +289,7 @@ pub fn animate(
                 format!("{} {} {}", j.limits.lower, j.limits.upper, j.kind.unit()),
             );
         }
-        if let Err(e) = crate::record::write_to(&mcap_tmp, arm, &req.arm.urdf, &traj, &params) {
+        if let Err(e) = crate::record::write_to(&mcap_tmp, arm, &req.arm.urdf, traj, &params) {
             let _ = std::fs::remove_file(&mcap_tmp);
             return Err(e);
         }

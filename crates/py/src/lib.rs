@@ -467,10 +467,10 @@ fn ik_batch_impl<'py>(
 struct PyRpr;
 
 impl PyRpr {
-    fn rpr(slf: &Bound<'_, Self>) -> Rpr {
+    fn rpr<'a>(slf: &'a Bound<'_, Self>) -> PyResult<&'a Rpr> {
         match &slf.as_super().get().arm {
-            Arm::Rpr(r) => r.clone(),
-            _ => Rpr::default(),
+            Arm::Rpr(r) => Ok(r),
+            _ => Err(KinematicsError::new_err("not an RPR arm")),
         }
     }
 }
@@ -503,7 +503,7 @@ impl PyRpr {
     fn ik_all<'py>(slf: &Bound<'py, Self>, point: Input<'py>) -> PyResult<Bound<'py, PyList>> {
         let py = slf.py();
         let p = point3(&point, "point")?;
-        let all = Self::rpr(slf).ik_all(&p).map_err(|e| kin_err(py, e))?;
+        let all = Self::rpr(slf)?.ik_all(&p).map_err(|e| kin_err(py, e))?;
         solutions_list(py, &all.solutions)
     }
 
@@ -515,7 +515,7 @@ impl PyRpr {
         current: Option<Input<'py>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let py = slf.py();
-        let arm = Self::rpr(slf);
+        let arm = Self::rpr(slf)?;
         let p = point3(&point, "point")?;
         let c = match current {
             Some(c) => vec1(&c, 3, "current")?,
@@ -543,10 +543,10 @@ impl PyRpr {
 struct PyArm4;
 
 impl PyArm4 {
-    fn arm4(slf: &Bound<'_, Self>) -> Arm4 {
+    fn arm4<'a>(slf: &'a Bound<'_, Self>) -> PyResult<&'a Arm4> {
         match &slf.as_super().get().arm {
-            Arm::Arm4(a) => a.clone(),
-            _ => Arm4::default(),
+            Arm::Arm4(a) => Ok(a),
+            _ => Err(KinematicsError::new_err("not a four-joint arm")),
         }
     }
 }
@@ -586,7 +586,7 @@ impl PyArm4 {
     ) -> PyResult<Bound<'py, PyList>> {
         let py = slf.py();
         let p = point3(&point, "point")?;
-        let all = Self::arm4(slf)
+        let all = Self::arm4(slf)?
             .ik_all(&p, pitch)
             .map_err(|e| kin_err(py, e))?;
         solutions_list(py, &all.solutions)
@@ -601,7 +601,7 @@ impl PyArm4 {
         current: Option<Input<'py>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let py = slf.py();
-        let arm = Self::arm4(slf);
+        let arm = Self::arm4(slf)?;
         let p = point3(&point, "point")?;
         let c = match current {
             Some(c) => vec1(&c, 4, "current")?,
