@@ -7,7 +7,7 @@ use std::time::Instant;
 use rprkin_kin::nalgebra::Point3;
 use rprkin_kin::{
     Arm, Arm4, Kinematics, Profile, Rpr, SerialChain, Timing, Trajectory, cartesian_trajectory,
-    joint_trajectory, validate_trajectory,
+    joint_trajectory, trapezoid_duration, validate_trajectory,
 };
 use rprkin_render::{RenderOptions, Renderer, SequenceOptions};
 use serde::Serialize;
@@ -117,8 +117,9 @@ pub struct AnimateRequest {
     pub path: PathKind,
     /// Time profile.
     pub profile: Profile,
-    /// Samples (frames) and duration.
-    pub timing: Timing,
+    /// Samples (frames) and duration; `None`: 60 frames at `fps`, or for the
+    /// trapezoidal profile the shortest synchronised time at `fps`.
+    pub timing: Option<Timing>,
     /// Frames per second of the GIF.
     pub fps: f64,
     /// Image size, pixels.
@@ -187,10 +188,31 @@ pub fn plan(req: &AnimateRequest) -> Result<Trajectory, AppError> {
             (q0, q1, (ps, pf), *pitch)
         }
     };
+    let timing = match (req.timing, &req.profile) {
+        (Some(t), _) => t,
+        (
+            None,
+            Profile::Trapezoidal {
+                max_velocity,
+                max_acceleration,
+            },
+        ) => {
+            let d = trapezoid_duration(arm, &q0, &q1, max_velocity, max_acceleration)?
+                .max(1.0 / req.fps);
+            Timing {
+                samples: (d * req.fps - 1e-9).ceil() as usize + 1,
+                duration: d,
+            }
+        }
+        (None, _) => Timing {
+            samples: 60,
+            duration: 59.0 / req.fps,
+        },
+    };
     let traj = match req.path {
-        PathKind::Joint => joint_trajectory(arm, &q0, &q1, &req.profile, req.timing)?,
+        PathKind::Joint => joint_trajectory(arm, &q0, &q1, &req.profile, timing)?,
         PathKind::Cartesian => {
-            cartesian_trajectory(arm, &p.0, &p.1, pitch, &q0, &req.profile, req.timing)?
+            cartesian_trajectory(arm, &p.0, &p.1, pitch, &q0, &req.profile, timing)?
         }
     };
     validate_trajectory(arm, &traj)?;
@@ -261,7 +283,10 @@ fn write_outputs(
         params.insert("joints".into(), arm.joint_names().join(","));
         params.insert("profile".into(), req.profile.name().into());
         params.insert("samples".into(), traj.len().to_string());
-        params.insert("duration_s".into(), req.timing.duration.to_string());
+        params.insert(
+            "duration_s".into(),
+            traj.t.last().copied().unwrap_or(0.0).to_string(),
+        );
         match arm {
             Arm::Rpr(a) => {
                 let d = a.dimensions();
@@ -351,7 +376,7 @@ fn write_outputs(
         path: req.path,
         profile: req.profile.name(),
         samples: traj.len(),
-        duration_s: req.timing.duration,
+        duration_s: traj.t.last().copied().unwrap_or(0.0),
         q_start: traj.q.first().cloned().unwrap_or_default(),
         q_end: traj.q.last().cloned().unwrap_or_default(),
         files,

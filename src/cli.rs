@@ -117,7 +117,8 @@ struct AnimateArgs {
     /// Trapezoidal profile: acceleration limit per joint (deg/s² or m/s²).
     #[arg(long, value_delimiter = ',')]
     max_acceleration: Option<Vec<f64>>,
-    /// Frames (samples, start and end included).
+    /// Frames (samples, start and end included); default 60, or with --profile trapezoidal
+    /// as many as the shortest synchronised motion takes at --fps.
     #[arg(long, conflicts_with = "duration")]
     frames: Option<usize>,
     /// Duration in seconds (frames = duration × fps + 1).
@@ -369,21 +370,30 @@ fn run_animate(a: &AnimateArgs, json: bool) -> Result<(), AppError> {
             a.fps
         )));
     }
-    let (samples, duration) = match (a.frames, a.duration) {
-        (Some(n), _) => (n, (n.max(2) - 1) as f64 / a.fps),
+    let timing = match (a.frames, a.duration) {
+        (Some(n), _) => Some(Timing {
+            samples: n,
+            duration: (n.max(2) - 1) as f64 / a.fps,
+        }),
         (None, Some(d)) => {
             if !(d.is_finite() && d > 0.0) {
                 return Err(AppError::Usage(format!(
                     "--duration {d} must be a number of seconds > 0"
                 )));
             }
-            ((d * a.fps).round() as usize + 1, d)
+            Some(Timing {
+                samples: (d * a.fps).round() as usize + 1,
+                duration: d,
+            })
         }
-        (None, None) => (60, 59.0 / a.fps),
+        (None, None) => None,
     };
-    if !(2..=100_000).contains(&samples) {
+    if let Some(t) = timing
+        && !(2..=100_000).contains(&t.samples)
+    {
         return Err(AppError::Usage(format!(
-            "--frames {samples} must be 2 to 100000"
+            "--frames {} must be 2 to 100000",
+            t.samples
         )));
     }
     let profile = match a.profile {
@@ -404,7 +414,7 @@ fn run_animate(a: &AnimateArgs, json: bool) -> Result<(), AppError> {
         motion,
         path: a.path,
         profile,
-        timing: Timing { samples, duration },
+        timing,
         fps: a.fps,
         size: a.size,
         out: a.out.clone(),
@@ -416,7 +426,7 @@ fn run_animate(a: &AnimateArgs, json: bool) -> Result<(), AppError> {
     let bar = if json || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
-        let b = indicatif::ProgressBar::new(samples as u64);
+        let b = indicatif::ProgressBar::new(0);
         if let Ok(style) = indicatif::ProgressStyle::with_template(
             "{msg} [{bar:40}] {pos}/{len} frames ({per_sec}, {eta})",
         ) {
@@ -425,7 +435,10 @@ fn run_animate(a: &AnimateArgs, json: bool) -> Result<(), AppError> {
         b.set_message("rendering");
         b
     };
-    let report = animate(&req, |done, _| bar.set_position(done as u64));
+    let report = animate(&req, |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
     bar.finish_and_clear();
     let report = report?;
     if json {

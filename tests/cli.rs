@@ -121,6 +121,34 @@ fn inverse_mode_arm4_and_cartesian_paths() {
 }
 
 #[test]
+fn trapezoidal_motion_defaults_to_the_shortest_synchronised_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The default motion: theta_a 90°, s_a 0.6 m, theta_b 36.87°. At 60°/s and 120°/s², theta_a
+    // is the slowest joint: 90/60 + 60/120 = 2.0 s (s_a 1.283 s, theta_b 1.114 s).
+    let v = ok_json(
+        &[
+            "animate",
+            "--profile",
+            "trapezoidal",
+            "--max-velocity",
+            "60,0.8,60",
+            "--max-acceleration",
+            "120,1.5,120",
+            "--no-render",
+            "--json",
+        ],
+        tmp.path(),
+    );
+    assert!(
+        (v["duration_s"].as_f64().unwrap() - 2.0).abs() < 1e-9,
+        "{v}"
+    );
+    assert_eq!(v["samples"], 61);
+    let q_end: Vec<f64> = serde_json::from_value(v["q_end"].clone()).unwrap();
+    assert!((q_end[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+}
+
+#[test]
 fn a_urdf_arm_animates_in_both_modes() {
     let tmp = tempfile::tempdir().unwrap();
     let urdf = data("iiwa14.urdf");

@@ -28,7 +28,8 @@ pub use model::Kinematics;
 pub use numeric::{ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution};
 pub use rpr::{Rpr, RprDimensions};
 pub use trajectory::{
-    Profile, Timing, Trajectory, cartesian_trajectory, joint_trajectory, validate_trajectory,
+    Profile, Timing, Trajectory, cartesian_trajectory, joint_trajectory, trapezoid_duration,
+    validate_trajectory,
 };
 pub use visual::LinkBox;
 

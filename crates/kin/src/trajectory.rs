@@ -169,16 +169,45 @@ pub fn joint_trajectory(
     Ok(Trajectory { t, q })
 }
 
-fn trapezoid(
+/// The shortest time (seconds) in which a trapezoidal move from `q0` to `q1`
+/// can be made under per-joint `vmax` and `amax`: the slowest joint's time.
+///
+/// # Errors
+/// [`KinError::InvalidParameter`] for limit lists of the wrong length or
+/// non-positive limits; the errors of [`Kinematics::validate`] for the ends.
+///
+/// ```
+/// use rprkin_kin::{Rpr, trapezoid_duration};
+/// // theta_a moves 1 rad at <= 1 rad/s, <= 2 rad/s²: 1/1 + 1/2 = 1.5 s.
+/// let t = trapezoid_duration(&Rpr::default(), &[0.0, 1.0, 0.0], &[1.0, 1.0, 0.0], &[1.0; 3], &[2.0; 3])?;
+/// assert!((t - 1.5).abs() < 1e-12);
+/// # Ok::<(), rprkin_kin::KinError>(())
+/// ```
+pub fn trapezoid_duration(
     arm: &impl Kinematics,
     q0: &[f64],
     q1: &[f64],
     vmax: &[f64],
     amax: &[f64],
-    duration: f64,
-    t: &[f64],
-) -> Result<Vec<Vec<f64>>> {
-    let n = arm.dof();
+) -> Result<f64> {
+    arm.validate(q0)?;
+    arm.validate(q1)?;
+    check_trapezoid_limits(arm.dof(), vmax, amax)?;
+    Ok((0..arm.dof())
+        .map(|i| min_time((q1[i] - q0[i]).abs(), vmax[i], amax[i]))
+        .fold(0.0, f64::max))
+}
+
+/// Shortest time to move `d` at speed <= `v` and acceleration <= `a`.
+fn min_time(d: f64, v: f64, a: f64) -> f64 {
+    if d <= v * v / a {
+        2.0 * (d / a).sqrt()
+    } else {
+        d / v + v / a
+    }
+}
+
+fn check_trapezoid_limits(n: usize, vmax: &[f64], amax: &[f64]) -> Result<()> {
     for (name, v) in [("max_velocity", vmax), ("max_acceleration", amax)] {
         if v.len() != n {
             return Err(KinError::parameter(
@@ -195,17 +224,27 @@ fn trapezoid(
             ));
         }
     }
+    Ok(())
+}
+
+fn trapezoid(
+    arm: &impl Kinematics,
+    q0: &[f64],
+    q1: &[f64],
+    vmax: &[f64],
+    amax: &[f64],
+    duration: f64,
+    t: &[f64],
+) -> Result<Vec<Vec<f64>>> {
+    let n = arm.dof();
+    check_trapezoid_limits(n, vmax, amax)?;
     // Per joint: the cruise speed that makes the move in exactly `duration`,
     // accelerating at its limit: D = v (T − v/a), the smaller root.
     let mut plans = Vec::with_capacity(n);
     for i in 0..n {
         let d = (q1[i] - q0[i]).abs();
         let (v, a) = (vmax[i], amax[i]);
-        let t_min = if d <= v * v / a {
-            2.0 * (d / a).sqrt()
-        } else {
-            d / v + v / a
-        };
+        let t_min = min_time(d, v, a);
         if t_min > duration * (1.0 + 1e-12) {
             let joint = &arm.joints()[i];
             return Err(KinError::parameter(
