@@ -136,9 +136,22 @@ pub(crate) struct Gpu {
     cube: wgpu::Buffer,
     cube_len: u32,
     instances: wgpu::Buffer,
-    instance_capacity: usize,
     lines: wgpu::Buffer,
-    line_capacity: usize,
+}
+
+/// A vertex buffer (writable from the queue) for `count` items of `T`.
+fn vertex_buffer<T>(device: &wgpu::Device, label: &str, count: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: (count * std::mem::size_of::<T>()) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// Items of `T` that `buffer` holds.
+fn capacity<T>(buffer: &wgpu::Buffer) -> usize {
+    buffer.size() as usize / std::mem::size_of::<T>()
 }
 
 fn remedy() -> &'static str {
@@ -377,18 +390,8 @@ impl Gpu {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        let instances = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("instances"),
-            size: 64 * std::mem::size_of::<Instance>() as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let lines = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("lines"),
-            size: 256 * std::mem::size_of::<LineVertex>() as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let instances = vertex_buffer::<Instance>(&device, "instances", 64);
+        let lines = vertex_buffer::<LineVertex>(&device, "lines", 256);
         Ok(Gpu {
             device,
             queue,
@@ -408,9 +411,7 @@ impl Gpu {
             cube,
             cube_len: cube_vertices.len() as u32,
             instances,
-            instance_capacity: 64,
             lines,
-            line_capacity: 256,
         })
     }
 
@@ -423,23 +424,13 @@ impl Gpu {
     }
 
     fn ensure_capacity(&mut self, instances: usize, lines: usize) {
-        if instances > self.instance_capacity {
-            self.instance_capacity = instances.next_power_of_two();
-            self.instances = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("instances"),
-                size: (self.instance_capacity * std::mem::size_of::<Instance>()) as u64,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+        if instances > capacity::<Instance>(&self.instances) {
+            self.instances =
+                vertex_buffer::<Instance>(&self.device, "instances", instances.next_power_of_two());
         }
-        if lines > self.line_capacity {
-            self.line_capacity = lines.next_power_of_two();
-            self.lines = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("lines"),
-                size: (self.line_capacity * std::mem::size_of::<LineVertex>()) as u64,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+        if lines > capacity::<LineVertex>(&self.lines) {
+            self.lines =
+                vertex_buffer::<LineVertex>(&self.device, "lines", lines.next_power_of_two());
         }
     }
 
