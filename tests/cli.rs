@@ -329,7 +329,7 @@ fn invalid_input_exits_2_names_the_problem_and_writes_nothing() {
         ),
         (
             vec!["animate", "--frames", "1"],
-            "--frames 1 must be 2 to 100000",
+            "frames = 1 is invalid: a motion needs 2 to 100000 samples",
         ),
         (vec!["animate", "--size", "0x480"], "each side must be 1 to"),
         (

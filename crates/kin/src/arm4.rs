@@ -30,7 +30,8 @@ use crate::closed::{
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
-use crate::model::Kinematics;
+use crate::model::{IkSolutionSet, Kinematics, Parameter};
+use crate::numeric::IkTarget;
 use crate::trig::{atan2_n, sin_cos, sin_cos_n};
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
 use crate::visual::{LinkBox, PALETTE};
@@ -339,13 +340,18 @@ impl Arm4 {
                 free_joint: all.free_joint,
             });
         }
+        Err(self.why_unreachable(target, pitch, current[0]))
+    }
+
+    /// Why no in-limit solution exists: the distance outside the workspace, or the limit the nearest branch breaks.
+    fn why_unreachable(&self, target: &Point3<f64>, pitch: f64, free_t1: f64) -> KinError {
         let mut free = None;
-        let (branches, n, distance) = self.raw_branches(target, pitch, current[0], &mut free);
+        let (branches, n, distance) = self.raw_branches(target, pitch, free_t1, &mut free);
         if n > 0 {
-            return Err(nearest_violation(&self.joints, target, &branches[..n]));
+            return nearest_violation(&self.joints, target, &branches[..n]);
         }
         let Arm4Dimensions { l2, l3, l4, .. } = self.dims;
-        Err(KinError::Unreachable {
+        KinError::Unreachable {
             target: [target.x, target.y, target.z],
             distance,
             detail: format!(
@@ -354,7 +360,7 @@ impl Arm4 {
                 (l2 - l3).abs(),
                 l2 + l3
             ),
-        })
+        }
     }
 
     /// Limit-free branches (count in the second field) and, when there are
@@ -469,6 +475,10 @@ impl Arm4 {
 }
 
 impl Kinematics for Arm4 {
+    fn name(&self) -> &str {
+        "arm4"
+    }
+
     fn joints(&self) -> &[Joint] {
         &self.joints
     }
@@ -496,5 +506,47 @@ impl Kinematics for Arm4 {
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {
         let j = self.jacobian_fixed(&[q[0], q[1], q[2], q[3]]);
         Matrix6xX::from_column_slice(j.as_slice())
+    }
+
+    /// Every closed-form branch for a [`IkTarget::PositionPitch`] target.
+    fn ik_solutions(&self, target: &IkTarget, current: &[f64]) -> Result<IkSolutionSet> {
+        validate_joints(&self.joints, current)?;
+        let IkTarget::PositionPitch { position, pitch } = target else {
+            return Err(KinError::UnsupportedTarget {
+                arm: "arm4".into(),
+                target: target.kind(),
+                supported: "a position and a tool pitch",
+            });
+        };
+        let current = [current[0], current[1], current[2], current[3]];
+        self.ik_all_with_free(position, *pitch, current[0])?
+            .into_set(&current)
+            .ok_or_else(|| self.why_unreachable(position, *pitch, current[0]))
+    }
+
+    fn tool_pitch(&self, q: &[f64]) -> Option<f64> {
+        Some(q[1] + q[2] + q[3])
+    }
+
+    fn parameters(&self) -> Vec<Parameter> {
+        let d = self.dims;
+        [
+            ("d1", d.d1),
+            ("l1", d.l1),
+            ("l2", d.l2),
+            ("l3", d.l3),
+            ("l4", d.l4),
+        ]
+        .into_iter()
+        .map(|(name, value)| Parameter {
+            name,
+            value,
+            unit: crate::Unit::Metre,
+        })
+        .collect()
+    }
+
+    fn urdf(&self) -> Option<String> {
+        Some(self.to_urdf())
     }
 }

@@ -191,11 +191,6 @@ impl SerialChain {
         self
     }
 
-    /// The robot's name (URDF `<robot name>`, or the name given).
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
     /// Names of all links, base to tip (the frames of [`Kinematics::fk_frames`]).
     pub fn links(&self) -> &[String] {
         &self.links
@@ -246,20 +241,8 @@ impl SerialChain {
         Isometry3::from_parts(Translation3::from(pos), rot) * self.tip
     }
 
-    /// Random in-limit configuration (continuous joints in [−π, π]) from `rng`.
-    pub(crate) fn random_q(&self, rng: &mut impl rand::Rng) -> Vec<f64> {
-        use rand::RngExt as _;
-        self.joints
-            .iter()
-            .map(|j| {
-                let (lo, hi) = j.sampling_range();
-                rng.random_range(lo..=hi)
-            })
-            .collect()
-    }
-
     /// Jacobian into a preallocated 6 × dof matrix, returning the tool pose.
-    pub(crate) fn jacobian_into(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Isometry3<f64> {
+    fn jacobian_walk(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Isometry3<f64> {
         // Pass 1: joint axes and origins in the world; pass 2 needs the tool point.
         let mut axes = [Vector3::zeros(); 16];
         let mut origins = [Vector3::zeros(); 16];
@@ -296,6 +279,10 @@ impl SerialChain {
 }
 
 impl Kinematics for SerialChain {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
     fn joints(&self) -> &[Joint] {
         &self.joints
     }
@@ -333,7 +320,12 @@ impl Kinematics for SerialChain {
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {
         assert_eq!(q.len(), self.joints.len(), "joint vector length");
         let mut j = Matrix6xX::zeros(self.joints.len());
-        self.jacobian_into(q, &mut j);
+        self.jacobian_walk(q, &mut j);
         j
+    }
+
+    fn jacobian_into(&self, q: &[f64], out: &mut Matrix6xX<f64>) -> Isometry3<f64> {
+        assert_eq!(q.len(), self.joints.len(), "joint vector length");
+        self.jacobian_walk(q, out)
     }
 }

@@ -6,6 +6,7 @@ use nalgebra::Point3;
 
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, angle_representations, within_tolerance};
+use crate::model::IkSolutionSet;
 
 /// Tolerances of the closed-form inverse kinematics.
 ///
@@ -82,10 +83,25 @@ impl<const N: usize> IkSolutions<N> {
     /// The solution nearest `current` (Euclidean distance in joint space, no
     /// wrapping: the distance a joint-space move would travel).
     pub fn nearest(&self, current: &[f64; N]) -> Option<[f64; N]> {
-        self.solutions
-            .iter()
-            .min_by(|a, b| dist2(a, current).total_cmp(&dist2(b, current)))
-            .copied()
+        self.nearest_index(current).map(|i| self.solutions[i])
+    }
+
+    /// The index of the solution nearest `current` (see [`nearest`](IkSolutions::nearest)).
+    pub fn nearest_index(&self, current: &[f64; N]) -> Option<usize> {
+        (0..self.solutions.len()).min_by(|&a, &b| {
+            dist2(&self.solutions[a], current).total_cmp(&dist2(&self.solutions[b], current))
+        })
+    }
+
+    /// As an [`IkSolutionSet`] with the solution nearest `current` marked; `None` when empty.
+    pub(crate) fn into_set(self, current: &[f64; N]) -> Option<IkSolutionSet> {
+        let nearest = self.nearest_index(current)?;
+        Some(IkSolutionSet {
+            solutions: self.solutions.iter().map(|s| s.to_vec()).collect(),
+            nearest,
+            free_joint: self.free_joint,
+            closed_form: true,
+        })
     }
 }
 

@@ -16,6 +16,40 @@ pub enum DhConvention {
     Modified,
 }
 
+impl DhConvention {
+    /// The names [`FromStr`](std::str::FromStr) accepts: `standard`, `modified`.
+    pub const NAMES: [&'static str; 2] = ["standard", "modified"];
+
+    /// The convention's name (`standard` or `modified`).
+    pub fn name(self) -> &'static str {
+        match self {
+            DhConvention::Standard => "standard",
+            DhConvention::Modified => "modified",
+        }
+    }
+}
+
+impl std::fmt::Display for DhConvention {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for DhConvention {
+    type Err = KinError;
+
+    fn from_str(s: &str) -> Result<Self> {
+        [DhConvention::Standard, DhConvention::Modified]
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| KinError::UnknownName {
+                what: "DH convention",
+                name: s.to_owned(),
+                allowed: DhConvention::NAMES.join(", "),
+            })
+    }
+}
+
 /// One row of a DH table, metres and radians.
 ///
 /// For a revolute joint the joint value adds to `theta`; for a prismatic one it adds to `d`.

@@ -163,6 +163,28 @@ pub enum KinError {
         source: Box<KinError>,
     },
 
+    /// A name that is not one of the allowed choices (a profile, a joint kind, a DH convention).
+    #[error("{what} \"{name}\" is not one of: {allowed}")]
+    UnknownName {
+        /// What was named.
+        what: &'static str,
+        /// The name given.
+        name: String,
+        /// The names allowed, comma-separated.
+        allowed: String,
+    },
+
+    /// An IK target of a kind this arm does not take (a pitch for the RPR arm, a pose for a closed-form arm).
+    #[error("arm \"{arm}\" takes {supported} as an IK target, not a {target}")]
+    UnsupportedTarget {
+        /// The arm's name.
+        arm: String,
+        /// The kind of target given.
+        target: &'static str,
+        /// What the arm takes.
+        supported: &'static str,
+    },
+
     /// A DH table row was invalid.
     #[error("DH row {row}: {message}")]
     Dh {

@@ -32,6 +32,17 @@ impl JointKind {
         matches!(self, JointKind::Revolute | JointKind::Continuous)
     }
 
+    /// Every kind, in the order of [`JointKind::NAMES`].
+    pub const ALL: [JointKind; 4] = [
+        JointKind::Revolute,
+        JointKind::Continuous,
+        JointKind::Prismatic,
+        JointKind::Fixed,
+    ];
+
+    /// The URDF spellings of [`JointKind::ALL`], what [`FromStr`](std::str::FromStr) accepts.
+    pub const NAMES: [&'static str; 4] = ["revolute", "continuous", "prismatic", "fixed"];
+
     /// The URDF spelling (`"revolute"`, `"continuous"`, `"prismatic"`, `"fixed"`).
     pub fn urdf_name(self) -> &'static str {
         match self {
@@ -40,6 +51,35 @@ impl JointKind {
             JointKind::Prismatic => "prismatic",
             JointKind::Fixed => "fixed",
         }
+    }
+}
+
+impl fmt::Display for JointKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.urdf_name())
+    }
+}
+
+impl std::str::FromStr for JointKind {
+    type Err = KinError;
+
+    /// Parses a URDF spelling (`"revolute"`, `"continuous"`, `"prismatic"`, `"fixed"`).
+    ///
+    /// ```
+    /// use rprkin_kin::JointKind;
+    /// assert_eq!("prismatic".parse::<JointKind>()?, JointKind::Prismatic);
+    /// assert!("hinge".parse::<JointKind>().is_err());
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    fn from_str(s: &str) -> Result<Self> {
+        JointKind::ALL
+            .into_iter()
+            .find(|k| k.urdf_name() == s)
+            .ok_or_else(|| KinError::UnknownName {
+                what: "joint kind",
+                name: s.to_owned(),
+                allowed: JointKind::NAMES.join(", "),
+            })
     }
 }
 
@@ -136,7 +176,7 @@ impl JointLimits {
     }
 }
 
-/// One joint of an arm: its name, kind and limits.
+/// One joint of an arm: its name, kind and limits, and the label people see.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
     /// Joint name (URDF name for loaded chains).
@@ -145,6 +185,8 @@ pub struct Joint {
     pub kind: JointKind,
     /// Allowed values (radians or metres).
     pub limits: JointLimits,
+    /// A label for pictures and windows (the lab reports' `θA`); `None` shows the name.
+    pub label: Option<String>,
 }
 
 impl Joint {
@@ -167,12 +209,69 @@ impl Joint {
         }
     }
 
-    /// A joint description.
+    /// A joint description (no label: pictures show the name).
     pub fn new(name: impl Into<String>, kind: JointKind, limits: JointLimits) -> Self {
         Joint {
             name: name.into(),
             kind,
             limits,
+            label: None,
+        }
+    }
+
+    /// The same joint with a display label (for example `"θA"`).
+    pub fn with_label(mut self, label: impl Into<String>) -> Self {
+        self.label = Some(label.into());
+        self
+    }
+
+    /// The label people see: [`label`](Joint::label) or else the name.
+    pub fn display_name(&self) -> &str {
+        self.label.as_deref().unwrap_or(&self.name)
+    }
+
+    /// The unit people type and read for this joint: degrees for rotational
+    /// joints, metres for prismatic ones (SI values stay radians and metres).
+    pub fn display_unit(&self) -> DisplayUnit {
+        if self.kind.is_rotational() {
+            DisplayUnit::Degree
+        } else {
+            DisplayUnit::Metre
+        }
+    }
+}
+
+/// The unit of a joint value as people type and read it (command line, pictures, window).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DisplayUnit {
+    /// Degrees (rotational joints).
+    Degree,
+    /// Metres (prismatic joints).
+    Metre,
+}
+
+impl DisplayUnit {
+    /// An SI value (radians or metres) in this unit.
+    pub fn from_si(self, value: f64) -> f64 {
+        match self {
+            DisplayUnit::Degree => value.to_degrees(),
+            DisplayUnit::Metre => value,
+        }
+    }
+
+    /// A value in this unit as SI (radians or metres).
+    pub fn to_si(self, value: f64) -> f64 {
+        match self {
+            DisplayUnit::Degree => value.to_radians(),
+            DisplayUnit::Metre => value,
+        }
+    }
+
+    /// The symbol written after a number: `°` or ` m`.
+    pub fn suffix(self) -> &'static str {
+        match self {
+            DisplayUnit::Degree => "°",
+            DisplayUnit::Metre => " m",
         }
     }
 }
@@ -209,6 +308,19 @@ pub fn validate_joints(joints: &[Joint], q: &[f64]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// A uniformly random in-limit configuration (rotational joints over
+/// [`Joint::sampling_range`]) from `rng`.
+pub(crate) fn random_configuration(joints: &[Joint], rng: &mut impl rand::Rng) -> Vec<f64> {
+    use rand::RngExt as _;
+    joints
+        .iter()
+        .map(|j| {
+            let (lo, hi) = j.sampling_range();
+            rng.random_range(lo..=hi)
+        })
+        .collect()
 }
 
 /// Wraps `angle` into `(-π, π]`.

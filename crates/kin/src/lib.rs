@@ -1,7 +1,6 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
-mod arm;
 mod arm4;
 mod chain;
 mod closed;
@@ -17,20 +16,20 @@ mod urdf_in;
 mod urdf_out;
 mod visual;
 
-pub use arm::Arm;
 pub use arm4::{Arm4, Arm4Dimensions};
 pub use chain::SerialChain;
 pub use closed::{ClosedFormTolerances, IkSolution, IkSolutions};
 pub use dh::{DhConvention, DhParams};
 pub use error::{KinError, Result};
-pub use joint::{Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
-pub use model::Kinematics;
-pub use numeric::{ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution};
+pub use joint::{DisplayUnit, Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
+pub use model::{IkSolutionSet, Kinematics, Parameter, WorkspaceEnvelope};
+pub use numeric::{ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution, solve_numeric};
 pub use rpr::{Rpr, RprDimensions};
 pub use trajectory::{
-    Profile, Timing, Trajectory, cartesian_trajectory, joint_trajectory, trapezoid_duration,
-    validate_trajectory,
+    Profile, ProfileKind, Timing, Trajectory, cartesian_trajectory, joint_trajectory,
+    trapezoid_duration, validate_trajectory,
 };
+pub use urdf_in::{MAX_URDF_BYTES, read_urdf_file};
 pub use visual::LinkBox;
 
 pub use nalgebra;

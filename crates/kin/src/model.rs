@@ -1,10 +1,55 @@
-//! The interface every arm offers: joints, forward kinematics, Jacobian.
+//! The interface every arm offers: joints, forward kinematics, Jacobian,
+//! inverse kinematics, and what the arm says about itself.
 
 use nalgebra::{Isometry3, Matrix6xX, Point3};
 
 use crate::error::Result;
-use crate::joint::{Joint, validate_joints};
+use crate::joint::{Joint, Unit, validate_joints};
+use crate::numeric::{IkTarget, NumericIkOptions};
 use crate::visual::LinkBox;
+
+/// Every inverse-kinematics solution an arm found for one target, and which is nearest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkSolutionSet {
+    /// The joint vectors, each inside the limits (never empty).
+    pub solutions: Vec<Vec<f64>>,
+    /// Index into `solutions` of the one nearest the current configuration
+    /// (Euclidean joint-space distance, no wrapping).
+    pub nearest: usize,
+    /// A joint the target does not determine (it kept its current value).
+    pub free_joint: Option<usize>,
+    /// Whether the solutions are every closed-form branch (`true`) or one numeric answer.
+    pub closed_form: bool,
+}
+
+impl IkSolutionSet {
+    /// The nearest solution.
+    pub fn nearest_solution(&self) -> &[f64] {
+        &self.solutions[self.nearest]
+    }
+}
+
+/// A named dimension of an arm (a link length), for recordings and reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameter {
+    /// Name, for example `"l1"`.
+    pub name: &'static str,
+    /// Value in `unit`.
+    pub value: f64,
+    /// Unit of the value.
+    pub unit: Unit,
+}
+
+/// A closed-form bound of the tool point's workspace, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorkspaceEnvelope {
+    /// Lower corner of the box that holds every reachable tool point.
+    pub min: Point3<f64>,
+    /// Upper corner.
+    pub max: Point3<f64>,
+    /// Largest horizontal distance from the base's z axis.
+    pub max_radius: f64,
+}
 
 /// Forward kinematics of a serial arm, in SI units.
 ///
@@ -16,7 +61,17 @@ use crate::visual::LinkBox;
 /// The checked methods (`fk`, `fk_pose`, `fk_frames`, `jacobian`) validate the
 /// joint vector first; the `_unchecked` ones skip that and only require the
 /// right length.
+///
+/// Besides forward kinematics the trait carries what front ends ask of an
+/// arm, so that a new arm is one type implementing it: its
+/// [`name`](Kinematics::name), inverse kinematics
+/// ([`ik_solutions`](Kinematics::ik_solutions): closed-form arms list every
+/// branch, the default is numeric IK from the current configuration), a tool
+/// pitch where the arm has one, its dimensions, URDF and workspace bounds.
 pub trait Kinematics {
+    /// A short name (`rpr`, `arm4`, a URDF robot's name), also used for output file names.
+    fn name(&self) -> &str;
+
     /// The joints in chain order, base to tip.
     fn joints(&self) -> &[Joint];
 
@@ -54,6 +109,88 @@ pub trait Kinematics {
     /// When `q.len()` differs from [`dof`](Kinematics::dof).
     fn fk_point_unchecked(&self, q: &[f64]) -> Point3<f64> {
         self.fk_pose_unchecked(q).translation.vector.into()
+    }
+
+    /// The Jacobian into a preallocated 6 × dof matrix, returning the tool pose
+    /// (numeric IK's inner loop; arms override it to share work between the two).
+    ///
+    /// # Panics
+    /// When `q.len()` or `out`'s column count differs from [`dof`](Kinematics::dof).
+    fn jacobian_into(&self, q: &[f64], out: &mut Matrix6xX<f64>) -> Isometry3<f64> {
+        out.copy_from(&self.jacobian_unchecked(q));
+        self.fk_pose_unchecked(q)
+    }
+
+    /// Every solution for `target` that this arm's IK finds, and the one nearest
+    /// `current` (which also seeds numeric IK and gives a free joint its value).
+    ///
+    /// The default is numeric IK ([`solve_numeric`](crate::solve_numeric) with
+    /// default options) seeded with `current`: one solution. The closed-form
+    /// arms override it with every branch.
+    ///
+    /// # Errors
+    /// The errors of [`validate`](Kinematics::validate) for `current`;
+    /// [`KinError::UnsupportedTarget`](crate::KinError::UnsupportedTarget) for
+    /// a target kind the arm does not take; the arm's unreachable or
+    /// not-converged errors.
+    fn ik_solutions(&self, target: &IkTarget, current: &[f64]) -> Result<IkSolutionSet> {
+        let sol = crate::numeric::solve_numeric(
+            self,
+            target,
+            Some(current),
+            &NumericIkOptions::default(),
+        )?;
+        Ok(IkSolutionSet {
+            solutions: vec![sol.q],
+            nearest: 0,
+            free_joint: None,
+            closed_form: false,
+        })
+    }
+
+    /// The solution for `target` nearest `current` (see [`ik_solutions`](Kinematics::ik_solutions)).
+    ///
+    /// # Errors
+    /// As [`ik_solutions`](Kinematics::ik_solutions).
+    ///
+    /// ```
+    /// use nalgebra::Point3;
+    /// use rprkin_kin::{IkTarget, Kinematics, Rpr};
+    /// let arm = Rpr::default();
+    /// let q = arm.ik_nearest(&IkTarget::Position(Point3::new(1.0, 1.0, 1.5)), &[0.0, 1.0, 0.0])?;
+    /// assert!((arm.fk(&q)? - Point3::new(1.0, 1.0, 1.5)).norm() < 1e-9);
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    fn ik_nearest(&self, target: &IkTarget, current: &[f64]) -> Result<Vec<f64>> {
+        let mut set = self.ik_solutions(target, current)?;
+        Ok(set.solutions.swap_remove(set.nearest))
+    }
+
+    /// The tool pitch at `q` (radians) for arms whose IK targets carry one (the
+    /// four-joint arm's t2 + t3 + t4); `None` for the others.
+    fn tool_pitch(&self, q: &[f64]) -> Option<f64> {
+        let _ = q;
+        None
+    }
+
+    /// Whether IK targets of this arm carry a tool pitch ([`IkTarget::PositionPitch`]).
+    fn has_tool_pitch(&self) -> bool {
+        self.tool_pitch(&self.mid_configuration()).is_some()
+    }
+
+    /// The arm's dimensions (link lengths), for recordings; empty when it has none to name.
+    fn parameters(&self) -> Vec<Parameter> {
+        Vec::new()
+    }
+
+    /// URDF text of the arm where it can write one (the closed-form arms); `None` otherwise.
+    fn urdf(&self) -> Option<String> {
+        None
+    }
+
+    /// A closed-form bound of the tool point's workspace, where the arm has one.
+    fn workspace_envelope(&self) -> Option<WorkspaceEnvelope> {
+        None
     }
 
     /// Number of joints (degrees of freedom).

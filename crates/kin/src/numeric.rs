@@ -30,13 +30,51 @@ use crate::model::Kinematics;
 /// Weight `κ` of the squared error in the damping `λ = b · (κ‖e‖² + w)` of numeric IK.
 pub const ERROR_DAMPING: f64 = 0.1;
 
-/// What numeric IK should reach.
+/// What inverse kinematics should reach.
+///
+/// Which kinds an arm takes: the RPR arm a position; the four-joint arm a
+/// position with its tool pitch; a [`SerialChain`] (numeric IK) a position or a pose.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum IkTarget {
     /// A tool point, metres; orientation free.
     Position(Point3<f64>),
+    /// A tool point, metres, and the tool pitch in the arm's vertical plane,
+    /// radians (the four-joint arm's t2 + t3 + t4).
+    PositionPitch {
+        /// The tool point, metres.
+        position: Point3<f64>,
+        /// The tool pitch, radians.
+        pitch: f64,
+    },
     /// A full tool pose.
     Pose(Isometry3<f64>),
+}
+
+impl IkTarget {
+    /// A position target, or a position-and-pitch one when `pitch` is given (radians).
+    pub fn point(position: Point3<f64>, pitch: Option<f64>) -> Self {
+        match pitch {
+            Some(pitch) => IkTarget::PositionPitch { position, pitch },
+            None => IkTarget::Position(position),
+        }
+    }
+
+    /// What kind of target this is, in words (`"position"`, `"position and pitch"`, `"pose"`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            IkTarget::Position(_) => "position",
+            IkTarget::PositionPitch { .. } => "position and pitch",
+            IkTarget::Pose(_) => "pose",
+        }
+    }
+
+    /// The target's tool point, metres.
+    pub fn position(&self) -> Point3<f64> {
+        match self {
+            IkTarget::Position(p) | IkTarget::PositionPitch { position: p, .. } => *p,
+            IkTarget::Pose(t) => t.translation.vector.into(),
+        }
+    }
 }
 
 /// Stopping criteria and settings of numeric IK, with documented defaults.
@@ -115,6 +153,15 @@ pub struct NumericIkSolution {
 fn error(target: &IkTarget, t: &Isometry3<f64>) -> (Vector6<f64>, f64, f64) {
     match target {
         IkTarget::Position(p) => {
+            let ep = p.coords - t.translation.vector;
+            (
+                Vector6::new(ep.x, ep.y, ep.z, 0.0, 0.0, 0.0),
+                ep.norm(),
+                0.0,
+            )
+        }
+        // Numeric IK refuses pitch targets before it iterates; treated as the position alone.
+        IkTarget::PositionPitch { position: p, .. } => {
             let ep = p.coords - t.translation.vector;
             (
                 Vector6::new(ep.x, ep.y, ep.z, 0.0, 0.0, 0.0),
@@ -212,16 +259,11 @@ fn limited_step(
 /// # Numeric inverse kinematics
 impl SerialChain {
     /// Solves for a joint vector that puts the tool at `target`, starting
-    /// from `seed` (or the middle of the limits), with random restarts.
-    ///
-    /// Every iterate, and so the answer, lies inside the joint limits.
+    /// from `seed` (or the middle of the limits), with random restarts:
+    /// [`solve_numeric`] on this chain.
     ///
     /// # Errors
-    /// [`KinError::NonFiniteTarget`] for a NaN or infinite target; the
-    /// errors of [`Kinematics::validate`] for the seed;
-    /// [`KinError::InvalidParameter`] for bad options; and
-    /// [`KinError::NotConverged`] with the best joint vector and its residuals
-    /// when no attempt reached the tolerances.
+    /// As [`solve_numeric`].
     ///
     /// ```
     /// use rprkin_kin::{IkTarget, Kinematics, NumericIkOptions, Rpr, SerialChain};
@@ -237,115 +279,140 @@ impl SerialChain {
         seed: Option<&[f64]>,
         opts: &NumericIkOptions,
     ) -> Result<NumericIkSolution> {
-        opts.validated()?;
-        let (position_only, finite) = match target {
-            IkTarget::Position(p) => (true, p.coords.iter().all(|v| v.is_finite())),
-            IkTarget::Pose(t) => (
-                false,
-                t.translation
-                    .vector
-                    .iter()
-                    .chain(t.rotation.coords.iter())
-                    .all(|v| v.is_finite()),
-            ),
-        };
-        if !finite {
-            return Err(KinError::NonFiniteTarget {
-                what: "pose",
-                value: f64::NAN,
+        solve_numeric(self, target, seed, opts)
+    }
+}
+
+/// Numeric IK on any arm (see the module docs): a joint vector that puts the
+/// tool at `target`, starting from `seed` (or the middle of the limits), with
+/// random restarts. Every iterate, and so the answer, lies inside the joint limits.
+///
+/// # Errors
+/// [`KinError::NonFiniteTarget`] for a NaN or infinite target;
+/// [`KinError::UnsupportedTarget`] for a pitch target (a generic arm has no
+/// pitch); the errors of [`Kinematics::validate`] for the seed;
+/// [`KinError::InvalidParameter`] for bad options; and
+/// [`KinError::NotConverged`] with the best joint vector and its residuals
+/// when no attempt reached the tolerances.
+pub fn solve_numeric<K: Kinematics + ?Sized>(
+    arm: &K,
+    target: &IkTarget,
+    seed: Option<&[f64]>,
+    opts: &NumericIkOptions,
+) -> Result<NumericIkSolution> {
+    opts.validated()?;
+    let (position_only, finite) = match target {
+        IkTarget::PositionPitch { .. } => {
+            return Err(KinError::UnsupportedTarget {
+                arm: arm.name().to_owned(),
+                target: target.kind(),
+                supported: "a position or a pose (numeric IK)",
             });
         }
-        let n = self.dof();
-        let mut q: Vec<f64> = match seed {
-            Some(s) => {
-                self.validate(s)?;
-                s.to_vec()
-            }
-            None => self.mid_configuration(),
-        };
-        let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
-        let mut jac = Matrix6xX::zeros(n);
-        let mut dq = vec![0.0; n];
-        let mut trial = vec![0.0; n];
-        let mut active = vec![true; n];
-        let mut best: (f64, Vec<f64>, f64, f64) =
-            (f64::INFINITY, q.clone(), f64::INFINITY, f64::INFINITY);
-        let mut iterations = 0;
-        let converged =
-            |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
+        IkTarget::Position(p) => (true, p.coords.iter().all(|v| v.is_finite())),
+        IkTarget::Pose(t) => (
+            false,
+            t.translation
+                .vector
+                .iter()
+                .chain(t.rotation.coords.iter())
+                .all(|v| v.is_finite()),
+        ),
+    };
+    if !finite {
+        return Err(KinError::NonFiniteTarget {
+            what: "pose",
+            value: f64::NAN,
+        });
+    }
+    let n = arm.dof();
+    let mut q: Vec<f64> = match seed {
+        Some(s) => {
+            arm.validate(s)?;
+            s.to_vec()
+        }
+        None => arm.mid_configuration(),
+    };
+    let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
+    let mut jac = Matrix6xX::zeros(n);
+    let mut dq = vec![0.0; n];
+    let mut trial = vec![0.0; n];
+    let mut active = vec![true; n];
+    let mut best: (f64, Vec<f64>, f64, f64) =
+        (f64::INFINITY, q.clone(), f64::INFINITY, f64::INFINITY);
+    let mut iterations = 0;
+    let converged =
+        |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
 
-        for attempt in 1..=opts.max_attempts {
-            if attempt > 1 {
-                q = self.random_q(&mut rng);
+    for attempt in 1..=opts.max_attempts {
+        if attempt > 1 {
+            q = crate::joint::random_configuration(arm.joints(), &mut rng);
+        }
+        let mut boost = 1.0;
+        let pose = arm.jacobian_into(&q, &mut jac);
+        let (mut e, mut pe, mut oe) = error(target, &pose);
+        let mut cost = e.norm_squared();
+        for _ in 0..opts.max_iterations {
+            if converged(pe, oe) {
+                break;
             }
-            let mut boost = 1.0;
-            let pose = self.jacobian_into(&q, &mut jac);
-            let (mut e, mut pe, mut oe) = error(target, &pose);
-            let mut cost = e.norm_squared();
-            for _ in 0..opts.max_iterations {
-                if converged(pe, oe) {
+            iterations += 1;
+            let lambda = boost * (ERROR_DAMPING * cost + opts.damping);
+            if !limited_step(
+                arm.joints(),
+                &q,
+                (&jac, &e, lambda, position_only),
+                &mut active,
+                &mut dq,
+            ) {
+                boost *= 10.0;
+                continue;
+            }
+            for ((t, qi), (d, joint)) in trial.iter_mut().zip(&q).zip(dq.iter().zip(arm.joints())) {
+                *t = joint.limits.clamp(qi + d);
+            }
+            let tpose = arm.fk_pose_unchecked(&trial);
+            let (te, tpe, toe) = error(target, &tpose);
+            let tcost = te.norm_squared();
+            if tcost < cost {
+                std::mem::swap(&mut q, &mut trial);
+                (e, pe, oe, cost) = (te, tpe, toe, tcost);
+                boost = (boost * 0.1).max(1.0);
+                arm.jacobian_into(&q, &mut jac);
+            } else {
+                boost *= 10.0;
+                if lambda > opts.max_damping {
                     break;
                 }
-                iterations += 1;
-                let lambda = boost * (ERROR_DAMPING * cost + opts.damping);
-                if !limited_step(
-                    self.joints(),
-                    &q,
-                    (&jac, &e, lambda, position_only),
-                    &mut active,
-                    &mut dq,
-                ) {
-                    boost *= 10.0;
-                    continue;
-                }
-                for ((t, qi), (d, joint)) in
-                    trial.iter_mut().zip(&q).zip(dq.iter().zip(self.joints()))
-                {
-                    *t = joint.limits.clamp(qi + d);
-                }
-                let tpose = self.fk_pose_unchecked(&trial);
-                let (te, tpe, toe) = error(target, &tpose);
-                let tcost = te.norm_squared();
-                if tcost < cost {
-                    std::mem::swap(&mut q, &mut trial);
-                    (e, pe, oe, cost) = (te, tpe, toe, tcost);
-                    boost = (boost * 0.1).max(1.0);
-                    self.jacobian_into(&q, &mut jac);
-                } else {
-                    boost *= 10.0;
-                    if lambda > opts.max_damping {
-                        break;
-                    }
-                }
-            }
-            let score = pe / opts.position_tolerance + oe / opts.orientation_tolerance;
-            if score < best.0 {
-                best = (score, q.clone(), pe, oe);
-            }
-            if converged(pe, oe) {
-                let mut q = q;
-                for (v, j) in q.iter_mut().zip(self.joints()) {
-                    if j.kind == JointKind::Continuous {
-                        *v = wrap_to_pi(*v);
-                    }
-                }
-                return Ok(NumericIkSolution {
-                    q,
-                    position_error: pe,
-                    orientation_error: oe,
-                    iterations,
-                    attempts: attempt,
-                });
             }
         }
-        Err(KinError::NotConverged {
-            best_q: best.1,
-            position_error: best.2,
-            orientation_error: best.3,
-            position_tolerance: opts.position_tolerance,
-            orientation_tolerance: opts.orientation_tolerance,
-            iterations,
-            attempts: opts.max_attempts,
-        })
+        let score = pe / opts.position_tolerance + oe / opts.orientation_tolerance;
+        if score < best.0 {
+            best = (score, q.clone(), pe, oe);
+        }
+        if converged(pe, oe) {
+            let mut q = q;
+            for (v, j) in q.iter_mut().zip(arm.joints()) {
+                if j.kind == JointKind::Continuous {
+                    *v = wrap_to_pi(*v);
+                }
+            }
+            return Ok(NumericIkSolution {
+                q,
+                position_error: pe,
+                orientation_error: oe,
+                iterations,
+                attempts: attempt,
+            });
+        }
     }
+    Err(KinError::NotConverged {
+        best_q: best.1,
+        position_error: best.2,
+        orientation_error: best.3,
+        position_tolerance: opts.position_tolerance,
+        orientation_tolerance: opts.orientation_tolerance,
+        iterations,
+        attempts: opts.max_attempts,
+    })
 }

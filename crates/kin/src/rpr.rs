@@ -26,7 +26,8 @@ use crate::closed::{
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
-use crate::model::Kinematics;
+use crate::model::{IkSolutionSet, Kinematics, Parameter, WorkspaceEnvelope};
+use crate::numeric::IkTarget;
 use crate::trig::sin_cos_n;
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
 use crate::visual::{LinkBox, PALETTE};
@@ -106,7 +107,8 @@ fn default_joints(d: &RprDimensions) -> Vec<Joint> {
                 lower: -PI,
                 upper: PI,
             },
-        ),
+        )
+        .with_label("θA"),
         Joint::new(
             "s_a",
             JointKind::Prismatic,
@@ -114,7 +116,8 @@ fn default_joints(d: &RprDimensions) -> Vec<Joint> {
                 lower: 0.0,
                 upper: d.s_max,
             },
-        ),
+        )
+        .with_label("S_A"),
         Joint::new(
             "theta_b",
             JointKind::Revolute,
@@ -122,7 +125,8 @@ fn default_joints(d: &RprDimensions) -> Vec<Joint> {
                 lower: -FRAC_PI_2,
                 upper: FRAC_PI_2,
             },
-        ),
+        )
+        .with_label("θB"),
     ]
 }
 
@@ -360,6 +364,17 @@ impl Rpr {
         }
     }
 
+    /// The closed-form envelope of C: z ∈ [l1 − l2, l1 + l2], radius ≤ s_max + l2.
+    pub fn envelope(&self) -> WorkspaceEnvelope {
+        let RprDimensions { l1, l2, s_max } = self.dims;
+        let reach = s_max + l2;
+        WorkspaceEnvelope {
+            min: Point3::new(-reach, -reach, l1 - l2),
+            max: Point3::new(reach, reach, l1 + l2),
+            max_radius: reach,
+        }
+    }
+
     /// The four limit-free branches, or `None` when the height is out of reach.
     fn raw_branches(
         &self,
@@ -457,6 +472,10 @@ impl Rpr {
 }
 
 impl Kinematics for Rpr {
+    fn name(&self) -> &str {
+        "rpr"
+    }
+
     fn joints(&self) -> &[Joint] {
         &self.joints
     }
@@ -484,5 +503,41 @@ impl Kinematics for Rpr {
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {
         let j = self.jacobian_fixed(&[q[0], q[1], q[2]]);
         Matrix6xX::from_column_slice(j.as_slice())
+    }
+
+    /// Every closed-form branch for a [`IkTarget::Position`] target.
+    fn ik_solutions(&self, target: &IkTarget, current: &[f64]) -> Result<IkSolutionSet> {
+        validate_joints(&self.joints, current)?;
+        let IkTarget::Position(position) = target else {
+            return Err(KinError::UnsupportedTarget {
+                arm: "rpr".into(),
+                target: target.kind(),
+                supported: "a position (no pitch, no orientation)",
+            });
+        };
+        let current = [current[0], current[1], current[2]];
+        self.ik_all_with_free(position, current[0])?
+            .into_set(&current)
+            .ok_or_else(|| self.why_unreachable(position))
+    }
+
+    fn parameters(&self) -> Vec<Parameter> {
+        let d = self.dims;
+        [("l1", d.l1), ("l2", d.l2), ("s_max", d.s_max)]
+            .into_iter()
+            .map(|(name, value)| Parameter {
+                name,
+                value,
+                unit: crate::Unit::Metre,
+            })
+            .collect()
+    }
+
+    fn urdf(&self) -> Option<String> {
+        Some(self.to_urdf())
+    }
+
+    fn workspace_envelope(&self) -> Option<WorkspaceEnvelope> {
+        Some(self.envelope())
     }
 }

@@ -1,11 +1,14 @@
 //! Trajectories: joint-space motion with a time profile, Cartesian straight
 //! lines of the tool point, and validation of every sample.
 
+use std::fmt;
+use std::str::FromStr;
+
 use nalgebra::Point3;
 
-use crate::arm::Arm;
 use crate::error::{KinError, Result};
 use crate::model::Kinematics;
+use crate::numeric::IkTarget;
 
 /// How a motion speeds up and slows down.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,7 +30,126 @@ pub enum Profile {
     },
 }
 
+/// The kinds of [`Profile`], by name: what the command line and Python take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ProfileKind {
+    /// [`Profile::Linear`].
+    Linear,
+    /// [`Profile::Cubic`].
+    Cubic,
+    /// [`Profile::Quintic`].
+    Quintic,
+    /// [`Profile::Trapezoidal`].
+    Trapezoidal,
+}
+
+impl ProfileKind {
+    /// Every kind, in the order of [`ProfileKind::NAMES`].
+    pub const ALL: [ProfileKind; 4] = [
+        ProfileKind::Linear,
+        ProfileKind::Cubic,
+        ProfileKind::Quintic,
+        ProfileKind::Trapezoidal,
+    ];
+
+    /// The names [`FromStr`] accepts.
+    pub const NAMES: [&'static str; 4] = ["linear", "cubic", "quintic", "trapezoidal"];
+
+    /// The kind's name (`linear`, `cubic`, `quintic`, `trapezoidal`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ProfileKind::Linear => "linear",
+            ProfileKind::Cubic => "cubic",
+            ProfileKind::Quintic => "quintic",
+            ProfileKind::Trapezoidal => "trapezoidal",
+        }
+    }
+}
+
+impl fmt::Display for ProfileKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ProfileKind {
+    type Err = KinError;
+
+    /// ```
+    /// use rprkin_kin::ProfileKind;
+    /// assert_eq!("cubic".parse::<ProfileKind>()?, ProfileKind::Cubic);
+    /// assert_eq!(
+    ///     "smooth".parse::<ProfileKind>().unwrap_err().to_string(),
+    ///     "profile \"smooth\" is not one of: linear, cubic, quintic, trapezoidal"
+    /// );
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    fn from_str(s: &str) -> Result<Self> {
+        ProfileKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| KinError::UnknownName {
+                what: "profile",
+                name: s.to_owned(),
+                allowed: ProfileKind::NAMES.join(", "),
+            })
+    }
+}
+
 impl Profile {
+    /// The profile of `kind`; the trapezoidal one takes per-joint limits
+    /// (SI units, one per joint), which no other kind takes.
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] naming `max_velocity` or
+    /// `max_acceleration` when the trapezoidal profile lacks one, or another
+    /// profile is given one.
+    pub fn new(
+        kind: ProfileKind,
+        max_velocity: Option<Vec<f64>>,
+        max_acceleration: Option<Vec<f64>>,
+    ) -> Result<Profile> {
+        let missing = |name: &str| {
+            KinError::parameter(
+                name,
+                f64::NAN,
+                "the trapezoidal profile needs one limit per joint",
+            )
+        };
+        match (kind, max_velocity, max_acceleration) {
+            (ProfileKind::Trapezoidal, Some(max_velocity), Some(max_acceleration)) => {
+                Ok(Profile::Trapezoidal {
+                    max_velocity,
+                    max_acceleration,
+                })
+            }
+            (ProfileKind::Trapezoidal, None, _) => Err(missing("max_velocity")),
+            (ProfileKind::Trapezoidal, _, None) => Err(missing("max_acceleration")),
+            (other, v, a) if v.is_some() || a.is_some() => Err(KinError::parameter(
+                if v.is_some() {
+                    "max_velocity"
+                } else {
+                    "max_acceleration"
+                },
+                f64::NAN,
+                format!("only the trapezoidal profile takes limits, not the {other} profile"),
+            )),
+            (ProfileKind::Linear, ..) => Ok(Profile::Linear),
+            (ProfileKind::Cubic, ..) => Ok(Profile::Cubic),
+            (ProfileKind::Quintic, ..) => Ok(Profile::Quintic),
+        }
+    }
+
+    /// The profile's kind.
+    pub fn kind(&self) -> ProfileKind {
+        match self {
+            Profile::Linear => ProfileKind::Linear,
+            Profile::Cubic => ProfileKind::Cubic,
+            Profile::Quintic => ProfileKind::Quintic,
+            Profile::Trapezoidal { .. } => ProfileKind::Trapezoidal,
+        }
+    }
+
     /// Fraction of the motion done at normalised time `tau` ∈ [0, 1] (not for `Trapezoidal`).
     fn fraction(&self, tau: f64) -> f64 {
         match self {
@@ -39,12 +161,7 @@ impl Profile {
 
     /// The profile's name (`linear`, `cubic`, `quintic`, `trapezoidal`).
     pub fn name(&self) -> &'static str {
-        match self {
-            Profile::Linear => "linear",
-            Profile::Cubic => "cubic",
-            Profile::Quintic => "quintic",
-            Profile::Trapezoidal { .. } => "trapezoidal",
-        }
+        self.kind().name()
     }
 }
 
@@ -69,7 +186,7 @@ impl Trajectory {
     }
 
     /// Tool point at every sample, metres.
-    pub fn points(&self, arm: &impl Kinematics) -> Vec<Point3<f64>> {
+    pub fn points(&self, arm: &(impl Kinematics + ?Sized)) -> Vec<Point3<f64>> {
         self.q.iter().map(|q| arm.fk_point_unchecked(q)).collect()
     }
 }
@@ -135,7 +252,7 @@ fn at_sample(index: usize, time: f64, source: KinError) -> KinError {
 /// # Ok::<(), rprkin_kin::KinError>(())
 /// ```
 pub fn joint_trajectory(
-    arm: &impl Kinematics,
+    arm: &(impl Kinematics + ?Sized),
     q0: &[f64],
     q1: &[f64],
     profile: &Profile,
@@ -184,7 +301,7 @@ pub fn joint_trajectory(
 /// # Ok::<(), rprkin_kin::KinError>(())
 /// ```
 pub fn trapezoid_duration(
-    arm: &impl Kinematics,
+    arm: &(impl Kinematics + ?Sized),
     q0: &[f64],
     q1: &[f64],
     vmax: &[f64],
@@ -228,7 +345,7 @@ fn check_trapezoid_limits(n: usize, vmax: &[f64], amax: &[f64]) -> Result<()> {
 }
 
 fn trapezoid(
-    arm: &impl Kinematics,
+    arm: &(impl Kinematics + ?Sized),
     q0: &[f64],
     q1: &[f64],
     vmax: &[f64],
@@ -302,7 +419,7 @@ fn trapezoid(
 /// the joint limit); [`KinError::InvalidParameter`] for `Trapezoidal` or bad timing.
 #[allow(clippy::too_many_arguments)]
 pub fn cartesian_trajectory(
-    arm: &Arm,
+    arm: &(impl Kinematics + ?Sized),
     p0: &Point3<f64>,
     p1: &Point3<f64>,
     pitch: Option<(f64, f64)>,
@@ -326,7 +443,7 @@ pub fn cartesian_trajectory(
         let p = p0 + (p1 - p0) * s;
         let phi = pitch.map(|(a, b)| a + s * (b - a));
         let qk = arm
-            .ik_point(&p, phi, &current)
+            .ik_nearest(&IkTarget::point(p, phi), &current)
             .map_err(|e| at_sample(k, ti, e))?;
         current.clone_from(&qk);
         q.push(qk);
@@ -338,7 +455,7 @@ pub fn cartesian_trajectory(
 ///
 /// # Errors
 /// [`KinError::Trajectory`] for the first bad sample, naming its index and time.
-pub fn validate_trajectory(arm: &impl Kinematics, traj: &Trajectory) -> Result<()> {
+pub fn validate_trajectory(arm: &(impl Kinematics + ?Sized), traj: &Trajectory) -> Result<()> {
     if traj.t.len() != traj.q.len() {
         return Err(KinError::parameter(
             "trajectory",

@@ -148,6 +148,34 @@ fn link_boxes(robot: &urdf_rs::Robot, links: &[String]) -> Vec<LinkBox> {
     out
 }
 
+/// The largest URDF file read, bytes (64 MiB; the largest public robot
+/// descriptions are a few MB).
+pub const MAX_URDF_BYTES: u64 = 64 << 20;
+
+/// Reads a URDF file's text: a regular file of at most [`MAX_URDF_BYTES`].
+///
+/// # Errors
+/// [`KinError::Urdf`] naming the file for a missing, unreadable, non-regular
+/// (a device, a pipe, a folder) or too large file.
+pub fn read_urdf_file(path: &Path) -> Result<String> {
+    let err = |message: String| KinError::Urdf {
+        source_name: path.display().to_string(),
+        line: None,
+        message,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| err(format!("cannot read the file: {e}")))?;
+    if !meta.is_file() {
+        return Err(err("not a regular file".into()));
+    }
+    if meta.len() > MAX_URDF_BYTES {
+        return Err(err(format!(
+            "the file has {} bytes, more than the {MAX_URDF_BYTES} bytes a URDF may have",
+            meta.len()
+        )));
+    }
+    std::fs::read_to_string(path).map_err(|e| err(format!("cannot read the file: {e}")))
+}
+
 /// # URDF
 impl SerialChain {
     /// Reads a URDF file and builds the chain from its root link to `tip`
@@ -160,13 +188,17 @@ impl SerialChain {
     /// [`KinError::UnsupportedJoint`] for floating, planar or spherical joints.
     pub fn from_urdf_file(path: impl AsRef<Path>, tip: Option<&str>) -> Result<Self> {
         let path = path.as_ref();
-        let source = path.display().to_string();
-        let xml = std::fs::read_to_string(path).map_err(|e| KinError::Urdf {
-            source_name: source.clone(),
-            line: None,
-            message: format!("cannot read the file: {e}"),
-        })?;
-        Self::parse_urdf(&xml, &source, tip)
+        let xml = read_urdf_file(path)?;
+        Self::parse_urdf(&xml, &path.display().to_string(), tip)
+    }
+
+    /// As [`from_urdf_str`](SerialChain::from_urdf_str), naming `source`
+    /// (a file name) in errors: for callers that read the file themselves.
+    ///
+    /// # Errors
+    /// As [`from_urdf_file`](SerialChain::from_urdf_file).
+    pub fn from_urdf_text(xml: &str, source: &str, tip: Option<&str>) -> Result<Self> {
+        Self::parse_urdf(xml, source, tip)
     }
 
     /// As [`from_urdf_file`](SerialChain::from_urdf_file), from URDF text.

@@ -8,7 +8,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use common::*;
 use nalgebra::Point3;
 use proptest::prelude::*;
-use rprkin_kin::{Arm4, KinError, Kinematics, Rpr, SerialChain};
+use rprkin_kin::{Arm4, JointKind, JointLimits, KinError, Kinematics, Rpr, SerialChain};
 
 /// SPEC's RPR formula, written out independently of the crate.
 fn rpr_formula(q: &[f64]) -> [f64; 3] {
@@ -109,16 +109,24 @@ proptest! {
     }
 }
 
+/// Name, kind and limits of each joint (URDF has no place for the display labels).
+fn kinematic_joints(arm: &impl Kinematics) -> Vec<(String, JointKind, JointLimits)> {
+    arm.joints()
+        .iter()
+        .map(|j| (j.name.clone(), j.kind, j.limits))
+        .collect()
+}
+
 #[test]
 fn urdf_round_trip_keeps_joints_and_limits() {
     let rpr = Rpr::default();
     let chain = SerialChain::from_urdf_str(&rpr.to_urdf(), None).unwrap();
-    assert_eq!(chain.joints(), rpr.joints());
+    assert_eq!(kinematic_joints(&chain), kinematic_joints(&rpr));
     assert_eq!(chain.link_names(), rpr.link_names());
     assert_eq!(chain.link_boxes(), rpr.link_boxes());
     let arm4 = Arm4::default();
     let chain = SerialChain::from_urdf_str(&arm4.to_urdf(), None).unwrap();
-    assert_eq!(chain.joints(), arm4.joints());
+    assert_eq!(kinematic_joints(&chain), kinematic_joints(&arm4));
     assert_eq!(chain.link_names(), arm4.link_names());
     assert_eq!(chain.link_boxes(), arm4.link_boxes());
 }

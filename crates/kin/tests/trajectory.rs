@@ -2,7 +2,7 @@
 
 use nalgebra::Point3;
 use rprkin_kin::{
-    Arm, Arm4, KinError, Profile, Rpr, Timing, Trajectory, cartesian_trajectory, joint_trajectory,
+    Arm4, KinError, Profile, Rpr, Timing, Trajectory, cartesian_trajectory, joint_trajectory,
     validate_trajectory,
 };
 
@@ -133,7 +133,7 @@ fn trapezoids_arrive_together_within_their_limits() {
 
 #[test]
 fn cartesian_lines_stay_on_the_line_and_on_one_branch() {
-    let arm = Arm::Rpr(Rpr::default());
+    let arm = Rpr::default();
     let p0 = Point3::new(1.5, 0.0, 1.5);
     let p1 = Point3::new(0.0, 2.0, 1.2);
     let tr = cartesian_trajectory(
@@ -168,7 +168,7 @@ fn cartesian_lines_stay_on_the_line_and_on_one_branch() {
     assert!(biggest_step < 0.1, "jumped {biggest_step}");
     validate_trajectory(&arm, &tr).unwrap();
 
-    let arm4 = Arm::Arm4(Arm4::default());
+    let arm4 = Arm4::default();
     let tr = cartesian_trajectory(
         &arm4,
         &Point3::new(0.3, 0.1, 0.25),
@@ -188,7 +188,7 @@ fn cartesian_lines_stay_on_the_line_and_on_one_branch() {
 
 #[test]
 fn a_path_leaving_the_workspace_names_the_first_bad_sample() {
-    let arm = Arm::Rpr(Rpr::default());
+    let arm = Rpr::default();
     // From inside the height band to 0.5 m above it: the samples beyond z = 2 fail.
     let e = cartesian_trajectory(
         &arm,

@@ -44,7 +44,13 @@ fn main() -> Result<(), rprkin_render::RenderError> {
             nalgebra::Point3::new(0.5, -8.0, 1.5),
             nalgebra::Point3::new(0.5, 0.0, 1.0),
         ),
-        _ => Camera::report_view(640.0 / 480.0),
+        _ => Camera::framing(
+            nalgebra::Point3::new(-3.0, -3.0, 0.0),
+            nalgebra::Point3::new(3.0, 3.0, 3.0),
+            640.0 / 480.0,
+            -0.55,
+            0.45,
+        ),
     };
     let img = r.render(&scene, &cam)?;
     println!("first frame {:?}", t.elapsed());

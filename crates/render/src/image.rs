@@ -94,15 +94,25 @@ impl Image {
         writer.finish().map_err(enc_err)
     }
 
-    /// Writes the image as a PNG file, atomically: into a temporary file beside it, then renamed.
+    /// Writes the image as a PNG file at `path` (replacing a file there). A
+    /// write that fails removes what it wrote; committing several outputs
+    /// together (write aside, then rename) is the caller's job.
     ///
     /// # Errors
-    /// [`RenderError::Io`] or [`RenderError::Encode`]; no partial file is left.
+    /// [`RenderError::Io`] or [`RenderError::Encode`].
     pub fn save_png(&self, path: impl AsRef<Path>, compression: PngCompression) -> Result<()> {
         let path = path.as_ref();
-        crate::atomic::write_file(path, |f| {
-            self.write_png(std::io::BufWriter::new(f), compression)
-        })
+        let result = std::fs::File::create(path)
+            .map_err(|e| RenderError::io(path, e))
+            .and_then(|f| {
+                let mut w = std::io::BufWriter::new(f);
+                self.write_png(&mut w, compression)?;
+                std::io::Write::flush(&mut w).map_err(|e| RenderError::io(path, e))
+            });
+        if result.is_err() {
+            let _ = std::fs::remove_file(path);
+        }
+        result
     }
 
     /// Reads a PNG file into an RGBA image (for golden-image tests and tools).

@@ -8,7 +8,7 @@
 //! Every wgpu call lives in one private module.
 //!
 //! ```no_run
-//! use nalgebra::Isometry3;
+//! use nalgebra::{Isometry3, Point3};
 //! use rprkin_render::{BoxInstance, Camera, RenderOptions, Renderer, Scene};
 //!
 //! let mut renderer = Renderer::new(RenderOptions::default())?;
@@ -18,15 +18,13 @@
 //!     axes: Some(Default::default()),
 //!     overlay: Some("frame 1/1".into()),
 //! };
-//! let image = renderer.render(&scene, &Camera::report_view(640.0 / 480.0))?;
+//! let camera = Camera::look_at(Point3::new(4.0, -3.0, 2.5), Point3::new(0.0, 0.0, 0.75));
+//! let image = renderer.render(&scene, &camera)?;
 //! image.save_png("frame.png", Default::default())?;
 //! # Ok::<(), rprkin_render::RenderError>(())
 //! ```
 #![warn(missing_docs)]
 
-mod atomic;
-
-pub use atomic::temp_beside;
 mod error;
 mod gpu;
 mod image;

@@ -274,17 +274,6 @@ impl Camera {
         }
     }
 
-    /// The report's view volume x, y ∈ [−3, 3] m, z ∈ [0, 3] m, from a three-quarter view.
-    pub fn report_view(aspect: f64) -> Self {
-        Camera::framing(
-            Point3::new(-3.0, -3.0, 0.0),
-            Point3::new(3.0, 3.0, 3.0),
-            aspect,
-            -0.55,
-            0.45,
-        )
-    }
-
     /// Projection × view, mapping world points to wgpu clip space (depth in [0, 1]).
     pub fn view_proj(&self, aspect: f64) -> Matrix4<f64> {
         let view = Matrix4::look_at_rh(&self.eye, &self.target, &self.up);

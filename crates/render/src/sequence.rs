@@ -1,5 +1,6 @@
 //! Frame sequences: PNG files written by encoder threads while the GPU renders
-//! the next frames, plus an animated GIF; all of it appears at once or not at all.
+//! the next frames, plus an animated GIF. The renderer writes where it is told;
+//! writing aside and committing the set is the caller's (the application's) job.
 
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
@@ -9,12 +10,12 @@ use std::sync::{Arc, Mutex, mpsc};
 use crate::error::{RenderError, Result};
 use crate::image::{Image, PngCompression};
 use crate::scene::{Camera, Scene};
-use crate::{Renderer, annotate, atomic};
+use crate::{Renderer, annotate};
 
 /// Where and how to write a sequence.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SequenceOptions {
-    /// The folder of `frame_0000.png …`; replaced whole when the run succeeds.
+    /// The folder of `frame_0000.png …` (created if missing).
     pub frames_dir: PathBuf,
     /// The animated GIF to write, if any.
     pub gif: Option<PathBuf>,
@@ -94,12 +95,11 @@ struct Job {
 }
 
 impl Renderer {
-    /// Renders `scenes` with `camera` into numbered PNG files (and a GIF),
-    /// calling `progress(done)` after each frame the GPU finishes.
-    ///
-    /// Frames go to a temporary folder beside `frames_dir` while encoder
-    /// threads write them; the folder replaces `frames_dir` (and the GIF its
-    /// path) only when everything succeeded. On failure nothing is left.
+    /// Renders `scenes` with `camera` into numbered PNG files in
+    /// `frames_dir` (and a GIF), calling `progress(done)` after each frame the
+    /// GPU finishes. Every scene is checked before anything is written; a
+    /// failure later on may leave some frames written (write into a staging
+    /// folder and commit it when this returns `Ok`).
     ///
     /// # Errors
     /// Every scene is validated before anything is written
@@ -124,38 +124,15 @@ impl Renderer {
             });
         }
         let frames_dir = &opts.frames_dir;
-        let parent = match frames_dir.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&parent).map_err(|e| RenderError::io(&parent, e))?;
-        let tmp_dir = atomic::temp_beside(frames_dir);
-        let _ = std::fs::remove_dir_all(&tmp_dir);
-        std::fs::create_dir(&tmp_dir).map_err(|e| RenderError::io(&tmp_dir, e))?;
-        let tmp_gif = opts.gif.as_deref().map(atomic::temp_beside);
-
-        let result = self.write_sequence(
+        std::fs::create_dir_all(frames_dir).map_err(|e| RenderError::io(frames_dir, e))?;
+        self.write_sequence(
             scenes,
             camera,
             opts,
-            &tmp_dir,
-            tmp_gif.as_deref(),
+            frames_dir,
+            opts.gif.as_deref(),
             &mut progress,
-        );
-        let finished = result.and_then(|()| {
-            if let (Some(tmp), Some(gif)) = (&tmp_gif, &opts.gif) {
-                // Rename the GIF first: it cannot fail half-way, unlike the folder swap.
-                std::fs::rename(tmp, gif).map_err(|e| RenderError::io(gif, e))?;
-            }
-            atomic::replace_dir(&tmp_dir, frames_dir)
-        });
-        if let Err(e) = finished {
-            let _ = std::fs::remove_dir_all(&tmp_dir);
-            if let Some(tmp) = &tmp_gif {
-                let _ = std::fs::remove_file(tmp);
-            }
-            return Err(e);
-        }
+        )?;
         Ok(SequenceOutput {
             frames: (0..scenes.len())
                 .map(|i| frames_dir.join(frame_name(i, scenes.len())))

@@ -1,8 +1,13 @@
-//! From an arm and a joint vector to a scene the renderer draws.
+//! From an arm and a joint vector to a scene the renderer draws, and the camera that frames it.
 
 use rprkin_kin::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use rprkin_kin::{Arm, KinError, Kinematics};
+use rprkin_kin::{KinError, Kinematics};
 use rprkin_render::{Axes, BoxInstance, Camera, Grid, Scene};
+
+/// Azimuth of the three-quarter view, radians (the lab report's view, from the front right).
+pub const VIEW_AZIMUTH: f64 = -0.55;
+/// Elevation of the three-quarter view, radians.
+pub const VIEW_ELEVATION: f64 = 0.45;
 
 /// The view volume of an arm: where the camera looks and how big grid and axes are.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -11,25 +16,23 @@ pub struct View {
     pub min: Point3<f64>,
     /// Upper corner, metres.
     pub max: Point3<f64>,
-    /// Floor grid spacing, metres.
+    /// Floor grid spacing, metres (1, 2 or 5 × 10ⁿ, about a sixth of the half-width).
     pub grid_spacing: f64,
 }
 
 impl View {
-    /// The report's view volume for the RPR arm, x, y ∈ [−3, 3] m, z ∈ [0, 3] m
-    /// (scaled with its dimensions); for any other arm a box around its reach (largest distance of a link frame from
-    /// the base at sampled configurations, with every box's half-diagonal added).
-    pub fn for_arm(arm: &Arm) -> View {
-        if let Arm::Rpr(rpr) = arm {
-            // The report's x, y ∈ [−3, 3] m, z ∈ [0, 3] m for the default dimensions.
-            let d = rpr.dimensions();
-            let r = d.s_max + d.l2;
-            return View {
-                min: Point3::new(-r, -r, 0.0),
-                max: Point3::new(r, r, 1.5 * (d.l1 + d.l2)),
-                grid_spacing: nice_spacing(r / 6.0),
-            };
+    /// The volume `[min, max]` (metres) with a grid spacing to match.
+    pub fn new(min: Point3<f64>, max: Point3<f64>) -> Self {
+        View {
+            min,
+            max,
+            grid_spacing: nice_spacing(0.5 * (max.x - min.x).max(max.y - min.y) / 6.0),
         }
+    }
+
+    /// A box around the arm's reach: the largest distance of a link frame from
+    /// the base at 512 spread configurations, plus every box's half-diagonal, plus 10 %.
+    pub fn around_reach(arm: &(impl Kinematics + ?Sized)) -> View {
         let mut reach: f64 = 0.0;
         for q in sample_configurations(arm, 512) {
             for f in arm.fk_frames_unchecked(&q) {
@@ -42,24 +45,24 @@ impl View {
             .map(|b| 0.5 * b.size.iter().map(|s| s * s).sum::<f64>().sqrt())
             .fold(0.0, f64::max);
         let r = ((reach + pad) * 1.1).max(0.1);
-        let spacing = nice_spacing(r / 6.0);
-        View {
-            min: Point3::new(-r, -r, 0.0),
-            max: Point3::new(r, r, r),
-            grid_spacing: spacing,
-        }
+        View::new(Point3::new(-r, -r, 0.0), Point3::new(r, r, r))
     }
 
-    /// A three-quarter camera on this view for an image of `aspect` = width / height.
+    /// The three-quarter camera on this view for an image of `aspect` = width / height.
     pub fn camera(&self, aspect: f64) -> Camera {
-        Camera::framing(self.min, self.max, aspect, -0.55, 0.45)
+        Camera::framing(self.min, self.max, aspect, VIEW_AZIMUTH, VIEW_ELEVATION)
+    }
+
+    /// The larger horizontal side of the volume, metres.
+    fn extent(&self) -> f64 {
+        (self.max.x - self.min.x).max(self.max.y - self.min.y)
     }
 }
 
 /// `n` joint vectors spread over the joint space, deterministically: a Weyl
 /// sequence (joint i steps by the fractional part of √(i-th prime)) over the
-/// limits, continuous joints over [−π, π].
-pub fn sample_configurations(arm: &dyn Kinematics, n: usize) -> Vec<Vec<f64>> {
+/// limits, rotational joints over at most [−π, π].
+pub fn sample_configurations(arm: &(impl Kinematics + ?Sized), n: usize) -> Vec<Vec<f64>> {
     const STEPS: [f64; 8] = [2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0, 19.0];
     (0..n)
         .map(|k| {
@@ -118,19 +121,19 @@ fn skeleton(frames: &[Isometry3<f64>], width: f64) -> Vec<BoxInstance> {
 }
 
 /// The scene of `arm` at `q`: its link boxes posed by forward kinematics (or a
-/// skeleton of bars between link frames when it has none), the
-/// floor grid and world axes of `view`, and `overlay` as the text line.
+/// skeleton of bars between link frames when it has none), the floor grid and
+/// world axes of `view`, and `overlay` as the text line.
 ///
 /// # Errors
 /// The errors of [`Kinematics::validate`] for `q`.
 pub fn arm_scene(
-    arm: &dyn Kinematics,
+    arm: &(impl Kinematics + ?Sized),
     q: &[f64],
     view: &View,
     overlay: Option<String>,
 ) -> Result<Scene, KinError> {
     let frames = arm.fk_frames(q)?;
-    let extent = (view.max.x - view.min.x).max(view.max.y - view.min.y);
+    let extent = view.extent();
     let boxes = if arm.link_boxes().is_empty() {
         skeleton(&frames, extent / 80.0)
     } else {
@@ -159,4 +162,43 @@ pub fn arm_scene(
         }),
         overlay,
     })
+}
+
+/// A number with a true minus sign (U+2212), as the pictures print it.
+fn signed(text: String) -> String {
+    text.replace('-', "−")
+}
+
+/// One line of frame text: frame number, each joint by its display name in
+/// display units (degrees, metres), and the tool point.
+pub fn overlay(arm: &(impl Kinematics + ?Sized), k: usize, n: usize, q: &[f64]) -> String {
+    let mut s = format!("frame {}/{n}", k + 1);
+    for (j, v) in arm.joints().iter().zip(q) {
+        let unit = j.display_unit();
+        let digits = if j.kind.is_rotational() { 1 } else { 2 };
+        let value = signed(format!("{:.digits$}", unit.from_si(*v)));
+        s.push_str(&format!("  {} {value}{}", j.display_name(), unit.suffix()));
+    }
+    let c = arm.fk_point_unchecked(q);
+    s.push_str(&signed(format!(
+        "  C ({:.2}, {:.2}, {:.2}) m",
+        c.x, c.y, c.z
+    )));
+    s
+}
+
+/// The scene of every sample of a trajectory, with its overlay line.
+///
+/// # Errors
+/// The errors of [`Kinematics::validate`] for the first bad sample.
+pub fn trajectory_scenes(
+    arm: &(impl Kinematics + ?Sized),
+    q: &[Vec<f64>],
+    view: &View,
+) -> Result<Vec<Scene>, KinError> {
+    let n = q.len();
+    q.iter()
+        .enumerate()
+        .map(|(k, qk)| arm_scene(arm, qk, view, Some(overlay(arm, k, n, qk))))
+        .collect()
 }

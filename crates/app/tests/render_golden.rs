@@ -9,8 +9,8 @@
 
 use std::path::{Path, PathBuf};
 
-use rprkin::scene::{View, arm_scene};
-use rprkin_kin::{Arm, Arm4, Rpr};
+use rprkin_app::scene::arm_scene;
+use rprkin_app::{BuiltinArm, Robot};
 use rprkin_render::{Image, PngCompression, RenderOptions, Renderer};
 
 /// A channel may differ by this much (of 255) before the pixel counts as different.
@@ -23,7 +23,7 @@ fn golden_dir() -> PathBuf {
 }
 
 fn out_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/golden")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/golden")
 }
 
 fn compare(name: &str, actual: &Image, renderer: &Renderer) {
@@ -87,9 +87,9 @@ fn compare(name: &str, actual: &Image, renderer: &Renderer) {
     }
 }
 
-fn render(renderer: &mut Renderer, arm: &Arm, q: &[f64], overlay: &str) -> Image {
-    let view = View::for_arm(arm);
-    let scene = arm_scene(arm, q, &view, Some(overlay.to_owned())).unwrap();
+fn render(renderer: &mut Renderer, robot: &Robot, q: &[f64], overlay: &str) -> Image {
+    let view = robot.view();
+    let scene = arm_scene(robot.model(), q, &view, Some(overlay.to_owned())).unwrap();
     let o = renderer.options();
     renderer
         .render(
@@ -102,9 +102,9 @@ fn render(renderer: &mut Renderer, arm: &Arm, q: &[f64], overlay: &str) -> Image
 #[test]
 fn golden_images() {
     let mut renderer = Renderer::new(RenderOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-    let rpr = Arm::Rpr(Rpr::default());
-    let arm4 = Arm::Arm4(Arm4::default());
-    let cases: [(&str, &Arm, Vec<f64>, &str); 3] = [
+    let rpr = Robot::builtin(BuiltinArm::Rpr);
+    let arm4 = Robot::builtin(BuiltinArm::Arm4);
+    let cases: [(&str, &Robot, Vec<f64>, &str); 3] = [
         (
             "rpr_reach",
             &rpr,

@@ -4,8 +4,8 @@
 
 use std::time::Instant;
 
-use rprkin::scene::{View, arm_scene};
-use rprkin_kin::{Arm, Rpr};
+use rprkin_app::scene::arm_scene;
+use rprkin_app::{BuiltinArm, Robot};
 use rprkin_render::{RenderOptions, Renderer, Scene, SequenceOptions};
 
 const FRAMES: usize = 300;
@@ -14,8 +14,9 @@ fn main() {
     if std::env::args().any(|a| a == "--list") {
         return;
     }
-    let arm = Arm::Rpr(Rpr::default());
-    let view = View::for_arm(&arm);
+    let robot = Robot::builtin(BuiltinArm::Rpr);
+    let arm = robot.model();
+    let view = robot.view();
     let scenes: Vec<Scene> = (0..FRAMES)
         .map(|i| {
             let t = i as f64 / (FRAMES - 1) as f64;
@@ -27,7 +28,7 @@ fn main() {
                 q[1],
                 q[2].to_degrees()
             );
-            arm_scene(&arm, &q, &view, Some(text)).expect("in-limit pose")
+            arm_scene(arm, &q, &view, Some(text)).expect("in-limit pose")
         })
         .collect();
     let mut r = Renderer::new(RenderOptions::default()).expect("renderer");

@@ -1,0 +1,78 @@
+//! The one error type of `rprkin-app`.
+
+use std::path::PathBuf;
+
+/// Everything the application library can fail with.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AppError {
+    /// Invalid kinematic input: a joint value, an unreachable point, a bad URDF.
+    #[error(transparent)]
+    Kin(#[from] rprkin_kin::KinError),
+    /// Rendering failed (no adapter, bad size, …).
+    #[error(transparent)]
+    Render(#[from] rprkin_render::RenderError),
+    /// An option of a request had a value outside what it allows.
+    #[error("{option} = {value} is invalid: {allowed}")]
+    InvalidOption {
+        /// The option (`fps`, `frames`, `duration`, …).
+        option: &'static str,
+        /// The value given, as written.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+    /// A request that does not fit the arm (a motion of the wrong size, a missing motion).
+    #[error("{0}")]
+    Request(String),
+    /// A file could not be read or written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    #[error("MCAP: {0}")]
+    Mcap(String),
+}
+
+/// Result alias for `rprkin-app`.
+pub type Result<T, E = AppError> = std::result::Result<T, E>;
+
+impl AppError {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        AppError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    pub(crate) fn option(
+        option: &'static str,
+        value: impl ToString,
+        allowed: impl Into<String>,
+    ) -> Self {
+        AppError::InvalidOption {
+            option,
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+
+    /// Whether the error is the caller's input (exit status 2 on the command
+    /// line, `ValueError` in Python) rather than a failure of the machine (no
+    /// GPU adapter, a full disk).
+    pub fn is_input_error(&self) -> bool {
+        match self {
+            AppError::Kin(_) | AppError::InvalidOption { .. } | AppError::Request(_) => true,
+            AppError::Render(r) => matches!(
+                r,
+                rprkin_render::RenderError::InvalidScene { .. }
+                    | rprkin_render::RenderError::InvalidSize { .. }
+            ),
+            _ => false,
+        }
+    }
+}

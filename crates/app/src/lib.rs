@@ -1,0 +1,48 @@
+//! The rprkin application library: what every front end (the `rprkin`
+//! program, the Python package, the window) runs.
+//!
+//! One pipeline, in four steps, each a module:
+//!
+//! * [`robot`]: an arm to work on — a built-in arm, a URDF file, or any type
+//!   implementing [`Kinematics`](rprkin_kin::Kinematics) — with the URDF text
+//!   that recordings attach, its default motion and view.
+//! * [`plan`]: a [`MotionRequest`] (forward or inverse mode, joint or
+//!   Cartesian path, profile, timing) into a validated [`Plan`]; every timing
+//!   default and check lives here.
+//! * [`scene`]: a pose into the boxes, grid, axes and text the renderer draws,
+//!   and the camera that frames them.
+//! * [`outputs`]: frames, GIF and MCAP ([`record`]) written into staging and
+//!   committed at one point by the [`OutputWriter`].
+//!
+//! [`animate`] runs them all. The library takes typed values only: parsing
+//! command lines or Python arguments is the front ends' job.
+//!
+//! ```no_run
+//! use rprkin_app::{BuiltinArm, MotionRequest, OutputRequest, Robot, animate};
+//!
+//! let robot = Robot::builtin(BuiltinArm::Rpr);
+//! let request = MotionRequest::default_for(&robot)?;
+//! let report = animate(&robot, &request, &OutputRequest::new("out"), |_, _| {})?;
+//! assert_eq!(report.samples, 60);
+//! # Ok::<(), rprkin_app::AppError>(())
+//! ```
+#![warn(missing_docs)]
+
+mod error;
+pub mod outputs;
+pub mod plan;
+pub mod record;
+pub mod robot;
+pub mod scene;
+pub mod workspace;
+
+pub use error::{AppError, Result};
+pub use outputs::{
+    AnimateReport, OutputRequest, OutputWriter, Outputs, animate, file_stem, write_outputs,
+};
+pub use plan::{MAX_FPS, MAX_SAMPLES, Motion, MotionRequest, PathKind, Plan, TimingRequest, plan};
+pub use robot::{BuiltinArm, Model, Robot};
+pub use workspace::{WorkspaceReport, workspace};
+
+/// Largest image side, pixels.
+pub use rprkin_render::MAX_SIDE as MAX_IMAGE_SIDE;

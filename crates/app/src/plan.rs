@@ -1,0 +1,355 @@
+//! From a motion request to a validated trajectory: endpoints solved, timing
+//! resolved (every default and check in one place), every sample validated.
+
+use std::fmt;
+use std::str::FromStr;
+
+use rprkin_kin::nalgebra::Point3;
+use rprkin_kin::{
+    IkTarget, KinError, Profile, Timing, Trajectory, cartesian_trajectory, joint_trajectory,
+    trapezoid_duration, validate_trajectory,
+};
+use serde::Serialize;
+
+use crate::error::{AppError, Result};
+use crate::robot::Robot;
+
+/// Most samples (frames) a motion may have.
+pub const MAX_SAMPLES: usize = 100_000;
+/// Highest frame rate, frames/s (a GIF holds at most 100: its delays are hundredths of a second).
+pub const MAX_FPS: f64 = 100.0;
+/// Samples of a motion without `frames` or `duration` (except the trapezoidal profile).
+pub const DEFAULT_SAMPLES: usize = 60;
+/// Frames per second when none is given.
+pub const DEFAULT_FPS: f64 = 30.0;
+
+/// Forward mode (joint vectors, SI units) or inverse mode (tool points,
+/// metres; pitch in radians for arms with a tool pitch).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "mode", rename_all = "lowercase")]
+pub enum Motion {
+    /// From joint vector to joint vector.
+    Forward {
+        /// Start joint vector.
+        from: Vec<f64>,
+        /// Final joint vector.
+        to: Vec<f64>,
+    },
+    /// From tool point to tool point.
+    Inverse {
+        /// Start point Ps, metres.
+        from: [f64; 3],
+        /// Final point Pf, metres.
+        to: [f64; 3],
+        /// Start and final tool pitch, radians (arms with a tool pitch only).
+        pitch: Option<(f64, f64)>,
+    },
+}
+
+impl Motion {
+    /// Inverse mode from `from` to `to` (metres), with start and final pitch (radians) where the arm takes one.
+    pub fn inverse(from: [f64; 3], to: [f64; 3], pitch: Option<(f64, f64)>) -> Self {
+        Motion::Inverse { from, to, pitch }
+    }
+
+    /// `forward` or `inverse`.
+    pub fn mode(&self) -> &'static str {
+        match self {
+            Motion::Forward { .. } => "forward",
+            Motion::Inverse { .. } => "inverse",
+        }
+    }
+}
+
+/// Joint-space or Cartesian (straight tool line) motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum PathKind {
+    /// Interpolate joint values.
+    #[default]
+    Joint,
+    /// Move the tool point on a straight line, IK at every sample.
+    Cartesian,
+}
+
+impl PathKind {
+    /// The names [`FromStr`] accepts: `joint`, `cartesian`.
+    pub const NAMES: [&'static str; 2] = ["joint", "cartesian"];
+
+    /// The kind's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PathKind::Joint => "joint",
+            PathKind::Cartesian => "cartesian",
+        }
+    }
+}
+
+impl fmt::Display for PathKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for PathKind {
+    type Err = KinError;
+
+    fn from_str(s: &str) -> std::result::Result<Self, KinError> {
+        [PathKind::Joint, PathKind::Cartesian]
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| KinError::UnknownName {
+                what: "path",
+                name: s.to_owned(),
+                allowed: PathKind::NAMES.join(", "),
+            })
+    }
+}
+
+/// How many samples, over how long: at most two of frames, duration and fps decide.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimingRequest {
+    /// Samples, start and end included (2 to [`MAX_SAMPLES`]).
+    pub frames: Option<usize>,
+    /// Duration, seconds (> 0).
+    pub duration: Option<f64>,
+    /// Samples per second (0 to [`MAX_FPS`]). Default [`DEFAULT_FPS`].
+    pub fps: f64,
+}
+
+impl Default for TimingRequest {
+    fn default() -> Self {
+        TimingRequest {
+            frames: None,
+            duration: None,
+            fps: DEFAULT_FPS,
+        }
+    }
+}
+
+/// What to plan: the motion's ends, the path between them, the profile and the timing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotionRequest {
+    /// The motion's ends.
+    pub motion: Motion,
+    /// Joint or Cartesian path. Default joint.
+    pub path: PathKind,
+    /// Time profile. Default quintic.
+    pub profile: Profile,
+    /// Samples and duration.
+    pub timing: TimingRequest,
+    /// Inverse mode: the configuration the start point's solution is nearest
+    /// (default: the middle of the limits).
+    pub seed: Option<Vec<f64>>,
+}
+
+impl MotionRequest {
+    /// `motion` on a joint path with the quintic profile and default timing.
+    pub fn new(motion: Motion) -> Self {
+        MotionRequest {
+            motion,
+            path: PathKind::Joint,
+            profile: Profile::Quintic,
+            timing: TimingRequest::default(),
+            seed: None,
+        }
+    }
+
+    /// The robot's default motion with every other setting at its default.
+    ///
+    /// # Errors
+    /// [`AppError::Request`] when the robot has no default motion (a URDF arm).
+    pub fn default_for(robot: &Robot) -> Result<Self> {
+        robot
+            .default_motion()
+            .cloned()
+            .map(MotionRequest::new)
+            .ok_or_else(|| {
+                AppError::Request(format!(
+                    "arm \"{}\" has no default motion: give its start and final joints or points",
+                    robot.name()
+                ))
+            })
+    }
+}
+
+/// A planned motion: the validated trajectory and the request it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Times and joint vectors, every sample inside the limits.
+    pub trajectory: Trajectory,
+    /// The motion, as requested.
+    pub motion: Motion,
+    /// The path kind.
+    pub path: PathKind,
+    /// The profile.
+    pub profile: Profile,
+    /// Samples per second (the GIF's and the recording's rate).
+    pub fps: f64,
+}
+
+impl Plan {
+    /// A plan of a trajectory made elsewhere (validated against the robot's limits).
+    ///
+    /// # Errors
+    /// [`KinError::Trajectory`] naming the first bad sample; [`AppError::InvalidOption`] for a bad `fps`.
+    pub fn from_trajectory(
+        robot: &Robot,
+        trajectory: Trajectory,
+        motion: Motion,
+        path: PathKind,
+        profile: Profile,
+        fps: f64,
+    ) -> Result<Self> {
+        check_fps(fps)?;
+        validate_trajectory(robot.model(), &trajectory)?;
+        Ok(Plan {
+            trajectory,
+            motion,
+            path,
+            profile,
+            fps,
+        })
+    }
+
+    /// Duration, seconds.
+    pub fn duration(&self) -> f64 {
+        self.trajectory.t.last().copied().unwrap_or(0.0)
+    }
+}
+
+fn check_fps(fps: f64) -> Result<()> {
+    if fps.is_finite() && fps > 0.0 && fps <= MAX_FPS {
+        Ok(())
+    } else {
+        Err(AppError::option(
+            "fps",
+            fps,
+            format!("must be in (0, {MAX_FPS}] frames/s"),
+        ))
+    }
+}
+
+/// The joint vectors at both ends, and the points and pitches a Cartesian path runs between.
+struct Ends {
+    q0: Vec<f64>,
+    q1: Vec<f64>,
+    points: (Point3<f64>, Point3<f64>),
+    pitch: Option<(f64, f64)>,
+}
+
+fn solve_ends(robot: &Robot, req: &MotionRequest) -> Result<Ends> {
+    let arm = robot.model();
+    match &req.motion {
+        Motion::Forward { from, to } => {
+            let (p0, p1) = (arm.fk(from)?, arm.fk(to)?);
+            let pitch = arm.tool_pitch(from).zip(arm.tool_pitch(to));
+            Ok(Ends {
+                q0: from.clone(),
+                q1: to.clone(),
+                points: (p0, p1),
+                pitch,
+            })
+        }
+        Motion::Inverse { from, to, pitch } => {
+            let (ps, pf) = (Point3::from(*from), Point3::from(*to));
+            let seed = req.seed.clone().unwrap_or_else(|| arm.mid_configuration());
+            let q0 = arm.ik_nearest(&IkTarget::point(ps, pitch.map(|p| p.0)), &seed)?;
+            let q1 = arm.ik_nearest(&IkTarget::point(pf, pitch.map(|p| p.1)), &q0)?;
+            Ok(Ends {
+                q0,
+                q1,
+                points: (ps, pf),
+                pitch: *pitch,
+            })
+        }
+    }
+}
+
+/// Samples and duration: given, or the defaults ([`DEFAULT_SAMPLES`] at the
+/// frame rate; for the trapezoidal profile the shortest synchronised time at it).
+fn resolve_timing(robot: &Robot, req: &MotionRequest, ends: &Ends) -> Result<Timing> {
+    let TimingRequest {
+        frames,
+        duration,
+        fps,
+    } = req.timing;
+    check_fps(fps)?;
+    if let Some(d) = duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(AppError::option(
+            "duration",
+            d,
+            "must be a finite number of seconds > 0",
+        ));
+    }
+    let samples_for = |d: f64| (d * fps).round() + 1.0;
+    let (samples, duration) = match (frames, duration, &req.profile) {
+        (Some(n), Some(d), _) => (n as f64, d),
+        (Some(n), None, _) => (n as f64, (n.max(2) - 1) as f64 / fps),
+        (None, Some(d), _) => (samples_for(d), d),
+        (
+            None,
+            None,
+            Profile::Trapezoidal {
+                max_velocity,
+                max_acceleration,
+            },
+        ) => {
+            let d = trapezoid_duration(
+                robot.model(),
+                &ends.q0,
+                &ends.q1,
+                max_velocity,
+                max_acceleration,
+            )?
+            .max(1.0 / fps);
+            ((d * fps - 1e-9).ceil() + 1.0, d)
+        }
+        (None, None, _) => (DEFAULT_SAMPLES as f64, (DEFAULT_SAMPLES - 1) as f64 / fps),
+    };
+    if !(2.0..=MAX_SAMPLES as f64).contains(&samples) {
+        return Err(AppError::option(
+            "frames",
+            samples,
+            format!("a motion needs 2 to {MAX_SAMPLES} samples ({duration} s at {fps} frames/s)"),
+        ));
+    }
+    Ok(Timing {
+        samples: samples as usize,
+        duration,
+    })
+}
+
+/// Plans a request: both ends solved (inverse mode) and validated, the timing
+/// resolved, the trajectory sampled and every sample validated.
+///
+/// # Errors
+/// [`AppError::Kin`] naming the bad endpoint or the first bad sample (its
+/// index, time, joint, value and bound); [`AppError::InvalidOption`] for bad timing.
+pub fn plan(robot: &Robot, req: &MotionRequest) -> Result<Plan> {
+    let arm = robot.model();
+    let ends = solve_ends(robot, req)?;
+    let timing = resolve_timing(robot, req, &ends)?;
+    let trajectory = match req.path {
+        PathKind::Joint => joint_trajectory(arm, &ends.q0, &ends.q1, &req.profile, timing)?,
+        PathKind::Cartesian => cartesian_trajectory(
+            arm,
+            &ends.points.0,
+            &ends.points.1,
+            ends.pitch,
+            &ends.q0,
+            &req.profile,
+            timing,
+        )?,
+    };
+    validate_trajectory(arm, &trajectory)?;
+    Ok(Plan {
+        trajectory,
+        motion: req.motion.clone(),
+        path: req.path,
+        profile: req.profile.clone(),
+        fps: req.timing.fps,
+    })
+}

@@ -1,0 +1,202 @@
+//! The arm to work on: a model behind the [`Kinematics`] trait, with what the
+//! front ends need beside it (URDF text for recordings, a default motion, a view).
+
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+use std::sync::Arc;
+
+use rprkin_kin::nalgebra::Point3;
+use rprkin_kin::{Arm4, KinError, Kinematics, Rpr, SerialChain};
+
+use crate::error::Result;
+use crate::plan::Motion;
+use crate::scene::View;
+
+/// A kinematic model the application can share between threads.
+pub type Model = dyn Kinematics + Send + Sync;
+
+/// An arm with the URDF text recordings attach, its default motion and view.
+///
+/// Any type implementing [`Kinematics`] becomes one with [`Robot::new`]; the
+/// built-in arms come from [`Robot::builtin`], URDF files from
+/// [`Robot::from_urdf_file`]. Cheap to clone (the model is shared).
+#[derive(Clone)]
+pub struct Robot {
+    model: Arc<Model>,
+    urdf: Option<String>,
+    default_motion: Option<Motion>,
+    view: Option<View>,
+}
+
+impl fmt::Debug for Robot {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Robot")
+            .field("name", &self.model.name())
+            .field("joints", &self.model.joint_names())
+            .field("default_motion", &self.default_motion)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The arms that ship with rprkin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BuiltinArm {
+    /// The three-joint RPR arm of the first lab report.
+    Rpr,
+    /// The four-joint arm of the second lab report.
+    Arm4,
+}
+
+impl BuiltinArm {
+    /// The names [`FromStr`] accepts: `rpr`, `arm4`.
+    pub const NAMES: [&'static str; 2] = ["rpr", "arm4"];
+
+    /// The arm's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            BuiltinArm::Rpr => "rpr",
+            BuiltinArm::Arm4 => "arm4",
+        }
+    }
+}
+
+impl fmt::Display for BuiltinArm {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for BuiltinArm {
+    type Err = KinError;
+
+    fn from_str(s: &str) -> std::result::Result<Self, KinError> {
+        [BuiltinArm::Rpr, BuiltinArm::Arm4]
+            .into_iter()
+            .find(|a| a.name() == s)
+            .ok_or_else(|| KinError::UnknownName {
+                what: "arm",
+                name: s.to_owned(),
+                allowed: BuiltinArm::NAMES.join(", "),
+            })
+    }
+}
+
+/// The default demo's start point Ps and final point Pf of the RPR arm
+/// (metres): together they move all three joints.
+pub const RPR_DEMO: ([f64; 3], [f64; 3]) = ([1.5, 0.0, 1.5], [0.0, 2.0, 1.2]);
+/// The four-joint arm's default motion (metres), with tool pitch 0.
+pub const ARM4_DEMO: ([f64; 3], [f64; 3]) = ([0.35, 0.0, 0.25], [0.1, 0.3, 0.35]);
+
+impl Robot {
+    /// A robot from any model; its URDF is what the model writes ([`Kinematics::urdf`]).
+    pub fn new(model: impl Kinematics + Send + Sync + 'static) -> Self {
+        Robot::from_shared(Arc::new(model))
+    }
+
+    /// A robot from a shared model.
+    pub fn from_shared(model: Arc<Model>) -> Self {
+        Robot {
+            urdf: model.urdf(),
+            model,
+            default_motion: None,
+            view: None,
+        }
+    }
+
+    /// A built-in arm with its default dimensions, its demo motion and, for
+    /// the RPR arm, the lab report's view volume (x, y ∈ [−(s_max + l2), s_max + l2] m,
+    /// z ∈ [0, 1.5 (l1 + l2)] m: [−3, 3] and [0, 3] m by default).
+    pub fn builtin(kind: BuiltinArm) -> Self {
+        match kind {
+            BuiltinArm::Rpr => {
+                let arm = Rpr::default();
+                let d = arm.dimensions();
+                let r = d.s_max + d.l2;
+                let view = View::new(
+                    Point3::new(-r, -r, 0.0),
+                    Point3::new(r, r, 1.5 * (d.l1 + d.l2)),
+                );
+                Robot::new(arm)
+                    .with_default_motion(Motion::inverse(RPR_DEMO.0, RPR_DEMO.1, None))
+                    .with_view(view)
+            }
+            BuiltinArm::Arm4 => Robot::new(Arm4::default()).with_default_motion(Motion::inverse(
+                ARM4_DEMO.0,
+                ARM4_DEMO.1,
+                Some((0.0, 0.0)),
+            )),
+        }
+    }
+
+    /// A serial chain from a URDF file, root link to `tip` (default: its only
+    /// leaf); recordings attach the file's text.
+    ///
+    /// # Errors
+    /// [`AppError::Kin`](crate::AppError::Kin) with [`KinError::Urdf`] naming
+    /// the file (and line) for an unreadable or unsupported URDF.
+    pub fn from_urdf_file(path: &Path, tip: Option<&str>) -> Result<Self> {
+        let text = rprkin_kin::read_urdf_file(path)?;
+        let chain = SerialChain::from_urdf_text(&text, &path.display().to_string(), tip)?;
+        Ok(Robot::new(chain).with_urdf(text))
+    }
+
+    /// A serial chain from URDF text (see [`from_urdf_file`](Robot::from_urdf_file)).
+    ///
+    /// # Errors
+    /// As [`from_urdf_file`](Robot::from_urdf_file), with `<string>` as the source.
+    pub fn from_urdf_str(xml: &str, tip: Option<&str>) -> Result<Self> {
+        let chain = SerialChain::from_urdf_str(xml, tip)?;
+        Ok(Robot::new(chain).with_urdf(xml.to_owned()))
+    }
+
+    /// The same robot with this URDF text for recordings.
+    pub fn with_urdf(mut self, urdf: String) -> Self {
+        self.urdf = Some(urdf);
+        self
+    }
+
+    /// The same robot with a default motion (what a run without a motion animates).
+    pub fn with_default_motion(mut self, motion: Motion) -> Self {
+        self.default_motion = Some(motion);
+        self
+    }
+
+    /// The same robot with a fixed view volume instead of one around its reach.
+    pub fn with_view(mut self, view: View) -> Self {
+        self.view = Some(view);
+        self
+    }
+
+    /// The kinematic model.
+    pub fn model(&self) -> &Model {
+        &*self.model
+    }
+
+    /// The shared model.
+    pub fn shared_model(&self) -> Arc<Model> {
+        Arc::clone(&self.model)
+    }
+
+    /// The arm's name ([`Kinematics::name`]).
+    pub fn name(&self) -> &str {
+        self.model.name()
+    }
+
+    /// URDF text for recordings: the file it came from, or what the model writes.
+    pub fn urdf(&self) -> Option<&str> {
+        self.urdf.as_deref()
+    }
+
+    /// The motion a run without one animates, if the robot has one.
+    pub fn default_motion(&self) -> Option<&Motion> {
+        self.default_motion.as_ref()
+    }
+
+    /// The view volume: the fixed one, or a box around the arm's reach.
+    pub fn view(&self) -> View {
+        self.view
+            .unwrap_or_else(|| View::around_reach(self.model()))
+    }
+}

@@ -1,0 +1,550 @@
+//! The arm classes: `_Arm` (what every arm has), `Rpr`, `Arm4` and `SerialChain`.
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
+use pyo3::PyClassInitializer;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+use rprkin_app::Robot;
+use rprkin_kin::nalgebra::{Isometry3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion};
+use rprkin_kin::{
+    Arm4, Arm4Dimensions, DhConvention, DhParams, IkSolutions, IkTarget, JointKind, JointLimits,
+    Kinematics, NumericIkOptions, Rpr, RprDimensions, SerialChain,
+};
+
+use crate::convert::{Input, batch, ik_rows, limits_arg, mat2, point3, pose_rows, shape_str, vec1};
+use crate::errors::{Error, Result, row_error};
+
+fn array2(rows: usize, cols: usize, data: Vec<f64>) -> Result<Array2<f64>> {
+    Array2::from_shape_vec((rows, cols), data).map_err(|e| Error::Input(e.to_string()))
+}
+
+/// The methods every arm has. Not created directly: use `Rpr`, `Arm4` or `SerialChain`.
+#[pyclass(subclass, frozen, module = "rprkin._rprkin", name = "_Arm")]
+pub(crate) struct PyArm {
+    pub(crate) robot: Robot,
+}
+
+impl PyArm {
+    fn q(&self, q: &Input<'_>) -> Result<Vec<f64>> {
+        vec1(q, self.robot.model().dof(), "q")
+    }
+}
+
+#[pymethods]
+impl PyArm {
+    /// Number of joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.robot.model().dof()
+    }
+
+    /// Joint names in chain order.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.robot
+            .model()
+            .joints()
+            .iter()
+            .map(|j| j.name.clone())
+            .collect()
+    }
+
+    /// Joint limits, a (dof, 2) array of [lower, upper] in rad or m (±inf for continuous joints).
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let arm = self.robot.model();
+        let rows: Vec<f64> = arm
+            .joints()
+            .iter()
+            .flat_map(|j| [j.limits.lower, j.limits.upper])
+            .collect();
+        Ok(array2(arm.dof(), 2, rows)?.into_pyarray(py))
+    }
+
+    /// Joint kinds in chain order: "revolute", "continuous" or "prismatic".
+    #[getter]
+    fn joint_kinds(&self) -> Vec<&'static str> {
+        self.robot
+            .model()
+            .joints()
+            .iter()
+            .map(|j| j.kind.urdf_name())
+            .collect()
+    }
+
+    /// Names of the frames of `fk_frames`, base first, tool last.
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.robot.model().link_names().to_vec()
+    }
+
+    /// Tool point (3,) in metres.
+    fn fk<'py>(&self, py: Python<'py>, q: Input<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let p = self.robot.model().fk(&self.q(&q)?).map_err(Error::from)?;
+        Ok(PyArray1::from_slice(py, &[p.x, p.y, p.z]))
+    }
+
+    /// Tool pose, a (4, 4) homogeneous transform.
+    fn fk_pose<'py>(&self, py: Python<'py>, q: Input<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let t = self
+            .robot
+            .model()
+            .fk_pose(&self.q(&q)?)
+            .map_err(Error::from)?;
+        Ok(array2(4, 4, pose_rows(&t))?.into_pyarray(py))
+    }
+
+    /// Every link frame, a (k, 4, 4) array (see `link_names`).
+    fn fk_frames<'py>(
+        &self,
+        py: Python<'py>,
+        q: Input<'py>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let frames = self
+            .robot
+            .model()
+            .fk_frames(&self.q(&q)?)
+            .map_err(Error::from)?;
+        let flat: Vec<f64> = frames.iter().flat_map(pose_rows).collect();
+        Ok(Array3::from_shape_vec((frames.len(), 4, 4), flat)
+            .map_err(|e| Error::Input(e.to_string()))?
+            .into_pyarray(py))
+    }
+
+    /// Tool points of a batch: Q of shape (N, dof) gives (N, 3). Every row is validated; runs without the GIL, on all cores.
+    fn fk_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: Input<'py>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let arm = self.robot.model();
+        let n = arm.dof();
+        let (flat, rows) = mat2(&qs, n, "Q")?;
+        let out = py
+            .detach(|| {
+                batch(&flat, n, 3, |q, out| {
+                    arm.validate(q)?;
+                    let p = arm.fk_point_unchecked(q);
+                    out.copy_from_slice(&[p.x, p.y, p.z]);
+                    Ok(())
+                })
+            })
+            .map_err(|(row, e)| row_error(row, e))?;
+        Ok(array2(rows, 3, out)?.into_pyarray(py))
+    }
+
+    /// Geometric Jacobian (6, dof): rows 0-2 linear velocity, 3-5 angular velocity, base frame.
+    fn jacobian<'py>(&self, py: Python<'py>, q: Input<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let arm = self.robot.model();
+        let j = arm.jacobian(&self.q(&q)?).map_err(Error::from)?;
+        let n = arm.dof();
+        Ok(Array2::from_shape_fn((6, n), |(r, c)| j[(r, c)]).into_pyarray(py))
+    }
+
+    /// Returns None, or raises (JointLimitError, KinematicsError) naming the joint, value and bound.
+    fn validate(&self, q: Input<'_>) -> PyResult<()> {
+        Ok(self
+            .robot
+            .model()
+            .validate(&self.q(&q)?)
+            .map_err(Error::from)?)
+    }
+
+    /// URDF text of the arm.
+    fn to_urdf(&self) -> PyResult<String> {
+        self.robot.urdf().map(str::to_owned).ok_or_else(|| {
+            Error::Input("this chain was built from a DH table and has no URDF".into()).into()
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<rprkin {} arm, {} joints: {}>",
+            self.robot.name(),
+            self.dof(),
+            self.joint_names().join(", ")
+        )
+    }
+}
+
+/// The base-class initializer of an arm.
+fn base(robot: Robot) -> PyClassInitializer<PyArm> {
+    PyClassInitializer::from(PyArm { robot })
+}
+
+/// The current configuration argument, or the middle of the limits.
+fn current_or_mid(arm: &impl Kinematics, current: Option<Input<'_>>) -> Result<Vec<f64>> {
+    match current {
+        Some(c) => vec1(&c, arm.dof(), "current"),
+        None => Ok(arm.mid_configuration()),
+    }
+}
+
+fn solutions_list<'py>(py: Python<'py>, s: &[Vec<f64>]) -> PyResult<Bound<'py, PyList>> {
+    PyList::new(py, s.iter().map(|q| PyArray1::from_slice(py, q)))
+}
+
+/// `(Q, ok)` as a Python tuple.
+fn ik_batch_result<'py>(
+    py: Python<'py>,
+    (q, ok): (Vec<f64>, Vec<bool>),
+    n: usize,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let rows = ok.len();
+    let q = array2(rows, n, q)?.into_pyarray(py);
+    let ok = Array1::from_vec(ok).into_pyarray(py);
+    PyTuple::new(py, [q.into_any(), ok.into_any()])
+}
+
+/// The RPR arm: theta_a (rad) about z, s_a (m) along the rotated x axis at height l1, theta_b (rad) about the slider's +y.
+#[pyclass(extends = PyArm, frozen, module = "rprkin._rprkin", name = "Rpr")]
+pub(crate) struct PyRpr {
+    arm: Rpr,
+}
+
+#[pymethods]
+impl PyRpr {
+    #[new]
+    #[pyo3(signature = (l1=1.5, l2=0.5, s_max=2.5, limits=None))]
+    fn new(
+        l1: f64,
+        l2: f64,
+        s_max: f64,
+        limits: Option<Input<'_>>,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let mut arm = Rpr::new(RprDimensions { l1, l2, s_max }).map_err(Error::from)?;
+        if let Some(l) = limits_arg(limits.as_ref(), 3)? {
+            arm = arm.with_limits([l[0], l[1], l[2]]).map_err(Error::from)?;
+        }
+        Ok(base(Robot::new(arm.clone())).add_subclass(PyRpr { arm }))
+    }
+
+    /// Every in-limit joint vector that puts C at `point` (metres): a list of (3,) arrays, empty when unreachable.
+    fn ik_all<'py>(&self, py: Python<'py>, point: Input<'py>) -> PyResult<Bound<'py, PyList>> {
+        let all = self
+            .arm
+            .ik_all(&point3(&point, "point")?)
+            .map_err(Error::from)?;
+        let rows: Vec<Vec<f64>> = all.solutions.iter().map(|s| s.to_vec()).collect();
+        solutions_list(py, &rows)
+    }
+
+    /// The solution nearest `current` (default: the middle of the limits), or raises UnreachableError.
+    #[pyo3(signature = (point, current=None))]
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        point: Input<'py>,
+        current: Option<Input<'py>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let target = IkTarget::Position(point3(&point, "point")?);
+        let c = current_or_mid(&self.arm, current)?;
+        let q = self.arm.ik_nearest(&target, &c).map_err(Error::from)?;
+        Ok(PyArray1::from_slice(py, &q))
+    }
+
+    /// IK of a batch of points (N, 3): returns (Q (N, 3), ok (N,)), NaN rows where ok is False. Runs without the GIL.
+    #[pyo3(signature = (points, current=None))]
+    fn ik_batch<'py>(
+        &self,
+        py: Python<'py>,
+        points: Input<'py>,
+        current: Option<Input<'py>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (flat, rows) = mat2(&points, 3, "points")?;
+        let c = current_or_mid(&self.arm, current)?;
+        self.arm.validate(&c).map_err(Error::from)?;
+        let c = [c[0], c[1], c[2]];
+        let arm = &self.arm;
+        let result = py.detach(|| {
+            ik_rows(rows, 3, |s: &mut IkSolutions<3>, k, out| {
+                let p = Point3::new(flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]);
+                let found = arm
+                    .ik_all_into(&p, c[0], s)
+                    .ok()
+                    .and_then(|()| s.nearest(&c));
+                found.map(|q| out.copy_from_slice(&q)).is_some()
+            })
+        });
+        ik_batch_result(py, result, 3)
+    }
+}
+
+/// The four-joint arm: t1 about z (axis at x = -l1), t2..t4 pitch joints (positive raises), radians.
+#[pyclass(extends = PyArm, frozen, module = "rprkin._rprkin", name = "Arm4")]
+pub(crate) struct PyArm4 {
+    arm: Arm4,
+}
+
+#[pymethods]
+impl PyArm4 {
+    #[new]
+    #[pyo3(signature = (d1=0.15, l1=0.05, l2=0.20, l3=0.30, l4=0.0621, limits=None))]
+    fn new(
+        d1: f64,
+        l1: f64,
+        l2: f64,
+        l3: f64,
+        l4: f64,
+        limits: Option<Input<'_>>,
+    ) -> PyResult<PyClassInitializer<Self>> {
+        let mut arm = Arm4::new(Arm4Dimensions { d1, l1, l2, l3, l4 }).map_err(Error::from)?;
+        if let Some(l) = limits_arg(limits.as_ref(), 4)? {
+            arm = arm
+                .with_limits([l[0], l[1], l[2], l[3]])
+                .map_err(Error::from)?;
+        }
+        Ok(base(Robot::new(arm.clone())).add_subclass(PyArm4 { arm }))
+    }
+
+    /// Every in-limit joint vector for tool point `point` (m) and pitch t2+t3+t4 (rad).
+    fn ik_all<'py>(
+        &self,
+        py: Python<'py>,
+        point: Input<'py>,
+        pitch: f64,
+    ) -> PyResult<Bound<'py, PyList>> {
+        let all = self
+            .arm
+            .ik_all(&point3(&point, "point")?, pitch)
+            .map_err(Error::from)?;
+        let rows: Vec<Vec<f64>> = all.solutions.iter().map(|s| s.to_vec()).collect();
+        solutions_list(py, &rows)
+    }
+
+    /// The solution nearest `current` (default: the middle of the limits), or raises UnreachableError.
+    #[pyo3(signature = (point, pitch, current=None))]
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        point: Input<'py>,
+        pitch: f64,
+        current: Option<Input<'py>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let target = IkTarget::PositionPitch {
+            position: point3(&point, "point")?,
+            pitch,
+        };
+        let c = current_or_mid(&self.arm, current)?;
+        let q = self.arm.ik_nearest(&target, &c).map_err(Error::from)?;
+        Ok(PyArray1::from_slice(py, &q))
+    }
+
+    /// IK of a batch: points (N, 3) and pitches (N,) give (Q (N, 4), ok (N,)). Runs without the GIL.
+    #[pyo3(signature = (points, pitches, current=None))]
+    fn ik_batch<'py>(
+        &self,
+        py: Python<'py>,
+        points: Input<'py>,
+        pitches: Input<'py>,
+        current: Option<Input<'py>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (flat, rows) = mat2(&points, 3, "points")?;
+        let pitch = vec1(&pitches, rows, "pitches")?;
+        let c = current_or_mid(&self.arm, current)?;
+        self.arm.validate(&c).map_err(Error::from)?;
+        let c = [c[0], c[1], c[2], c[3]];
+        let arm = &self.arm;
+        let result = py.detach(|| {
+            ik_rows(rows, 4, |s: &mut IkSolutions<4>, k, out| {
+                let p = Point3::new(flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]);
+                let found = arm
+                    .ik_all_into(&p, pitch[k], c[0], s)
+                    .ok()
+                    .and_then(|()| s.nearest(&c));
+                found.map(|q| out.copy_from_slice(&q)).is_some()
+            })
+        });
+        ik_batch_result(py, result, 4)
+    }
+}
+
+/// Any serial arm, from URDF or a DH table, with numeric IK.
+#[pyclass(extends = PyArm, frozen, module = "rprkin._rprkin", name = "SerialChain")]
+pub(crate) struct PySerialChain {
+    chain: SerialChain,
+}
+
+fn dh_number(d: &Bound<'_, PyDict>, key: &str, default: Option<f64>, k: usize) -> Result<f64> {
+    match d.get_item(key)? {
+        Some(v) => Ok(v.extract::<f64>()?),
+        None => default.ok_or_else(|| Error::Input(format!("DH row {k}: missing \"{key}\""))),
+    }
+}
+
+fn dh_row(row: &Bound<'_, PyAny>, k: usize) -> Result<DhParams> {
+    use std::f64::consts::PI;
+    let bad = |m: String| Error::Input(format!("DH row {k}: {m}"));
+    if let Ok(d) = row.cast::<PyDict>() {
+        let kind = match d.get_item("kind")? {
+            Some(v) => v.extract::<String>()?,
+            None => "revolute".into(),
+        };
+        let kind = match kind.parse::<JointKind>() {
+            Ok(k @ (JointKind::Revolute | JointKind::Prismatic)) => k,
+            _ => {
+                return Err(bad(format!(
+                    "kind \"{kind}\" must be \"revolute\" or \"prismatic\""
+                )));
+            }
+        };
+        let name = match d.get_item("name")? {
+            Some(v) => v.extract::<String>()?,
+            None => format!("joint{}", k + 1),
+        };
+        return Ok(DhParams {
+            name,
+            kind,
+            a: dh_number(d, "a", None, k)?,
+            alpha: dh_number(d, "alpha", None, k)?,
+            d: dh_number(d, "d", None, k)?,
+            theta: dh_number(d, "theta", Some(0.0), k)?,
+            limits: JointLimits {
+                lower: dh_number(d, "lower", Some(-PI), k)?,
+                upper: dh_number(d, "upper", Some(PI), k)?,
+            },
+        });
+    }
+    let v: Vec<f64> = row.extract().map_err(|_| {
+        bad("must be a dict or a sequence (a, alpha, d, theta[, lower, upper])".into())
+    })?;
+    let (lower, upper) = match v.len() {
+        4 => (-PI, PI),
+        6 => (v[4], v[5]),
+        n => {
+            return Err(bad(format!(
+                "has {n} numbers, expected 4 (a, alpha, d, theta) or 6 (plus lower, upper)"
+            )));
+        }
+    };
+    Ok(DhParams::revolute(
+        &format!("joint{}", k + 1),
+        v[0],
+        v[1],
+        v[2],
+        v[3],
+        JointLimits { lower, upper },
+    ))
+}
+
+fn chain_object(py: Python<'_>, robot: Robot, chain: SerialChain) -> PyResult<Py<PySerialChain>> {
+    Py::new(py, base(robot).add_subclass(PySerialChain { chain }))
+}
+
+/// A numeric IK target from a (3,) point or a (4, 4) pose.
+fn chain_target(target: &Input<'_>, position_only: bool) -> Result<IkTarget> {
+    let a = target.as_array();
+    match a.shape() {
+        [3] => Ok(IkTarget::Position(Point3::new(a[[0]], a[[1]], a[[2]]))),
+        [4, 4] => {
+            let m = Matrix4::from_fn(|r, c| a[[r, c]]);
+            let rot = Rotation3::from_matrix_eps(
+                &m.fixed_view::<3, 3>(0, 0).into_owned(),
+                1e-12,
+                100,
+                Rotation3::identity(),
+            );
+            let t = Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);
+            Ok(if position_only {
+                IkTarget::Position(Point3::from(t.vector))
+            } else {
+                IkTarget::Pose(Isometry3::from_parts(
+                    t,
+                    UnitQuaternion::from_rotation_matrix(&rot),
+                ))
+            })
+        }
+        s => Err(Error::Input(format!(
+            "target must have shape (3,) or (4, 4), got {}",
+            shape_str(s)
+        ))),
+    }
+}
+
+#[pymethods]
+impl PySerialChain {
+    /// A chain from the URDF file at `path` (str or os.PathLike), root link to `tip` (default: the only leaf).
+    #[staticmethod]
+    #[pyo3(signature = (path, tip=None))]
+    fn from_urdf(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        tip: Option<String>,
+    ) -> PyResult<Py<PySerialChain>> {
+        let text = rprkin_kin::read_urdf_file(&path).map_err(Error::from)?;
+        let chain = SerialChain::from_urdf_text(&text, &path.display().to_string(), tip.as_deref())
+            .map_err(Error::from)?;
+        chain_object(py, Robot::new(chain.clone()).with_urdf(text), chain)
+    }
+
+    /// A chain from URDF text, root link to `tip` (default: the only leaf).
+    #[staticmethod]
+    #[pyo3(signature = (xml, tip=None))]
+    fn from_urdf_string(
+        py: Python<'_>,
+        xml: String,
+        tip: Option<String>,
+    ) -> PyResult<Py<PySerialChain>> {
+        let chain = SerialChain::from_urdf_str(&xml, tip.as_deref()).map_err(Error::from)?;
+        chain_object(py, Robot::new(chain.clone()).with_urdf(xml), chain)
+    }
+
+    /// A chain from DH rows: dicts {a, alpha, d, theta=0, lower=-pi, upper=pi, kind="revolute", name} or
+    /// sequences (a, alpha, d, theta[, lower, upper]); metres and radians. `modified` selects Craig's convention.
+    #[staticmethod]
+    #[pyo3(signature = (rows, modified=false))]
+    fn from_dh(
+        py: Python<'_>,
+        rows: &Bound<'_, PyAny>,
+        modified: bool,
+    ) -> PyResult<Py<PySerialChain>> {
+        let rows: Vec<DhParams> = rows
+            .try_iter()?
+            .enumerate()
+            .map(|(k, r)| dh_row(&r?, k))
+            .collect::<Result<_>>()?;
+        let conv = if modified {
+            DhConvention::Modified
+        } else {
+            DhConvention::Standard
+        };
+        let chain = SerialChain::from_dh(&rows, conv).map_err(Error::from)?;
+        chain_object(py, Robot::new(chain.clone()), chain)
+    }
+
+    /// Numeric IK for a (3,) point or a (4, 4) pose, from `seed` (default: mid-limits) with random restarts.
+    /// Returns the (dof,) solution, inside the limits, or raises NotConvergedError (with best_q). Runs without the GIL.
+    #[pyo3(signature = (target, *, seed=None, position_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=20, max_attempts=100, rng_seed=0))]
+    #[allow(clippy::too_many_arguments)]
+    fn ik<'py>(
+        &self,
+        py: Python<'py>,
+        target: Input<'py>,
+        seed: Option<Input<'py>>,
+        position_only: bool,
+        position_tolerance: f64,
+        orientation_tolerance: f64,
+        max_iterations: usize,
+        max_attempts: usize,
+        rng_seed: u64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let goal = chain_target(&target, position_only)?;
+        let seed = seed
+            .map(|s| vec1(&s, self.chain.dof(), "seed"))
+            .transpose()?;
+        let opts = NumericIkOptions {
+            position_tolerance,
+            orientation_tolerance,
+            max_iterations,
+            max_attempts,
+            rng_seed,
+            ..NumericIkOptions::default()
+        };
+        let chain = &self.chain;
+        let sol = py
+            .detach(|| chain.ik(&goal, seed.as_deref(), &opts))
+            .map_err(Error::from)?;
+        Ok(PyArray1::from_slice(py, &sol.q))
+    }
+}

@@ -1,0 +1,153 @@
+//! Array arguments in, arrays out: shapes checked, values copied into owned Rust values.
+
+use numpy::{AllowTypeChange, PyArrayLikeDyn};
+use rprkin_kin::JointLimits;
+use rprkin_kin::nalgebra::{Isometry3, Point3};
+
+use crate::errors::{Error, Result};
+
+/// A float array-like argument (lists, tuples, arrays).
+pub(crate) type Input<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+
+pub(crate) fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// A 1-D input of length `n`, copied.
+pub(crate) fn vec1(x: &Input<'_>, n: usize, what: &str) -> Result<Vec<f64>> {
+    let a = x.as_array();
+    if a.shape() != [n] {
+        return Err(Error::Input(format!(
+            "{what} must have shape ({n},), got {}",
+            shape_str(a.shape())
+        )));
+    }
+    Ok(a.iter().copied().collect())
+}
+
+/// A (3,) point, metres.
+pub(crate) fn point3(x: &Input<'_>, what: &str) -> Result<Point3<f64>> {
+    let v = vec1(x, 3, what)?;
+    Ok(Point3::new(v[0], v[1], v[2]))
+}
+
+/// A 2-D input with `cols` columns, copied row-major; returns the rows.
+pub(crate) fn mat2(x: &Input<'_>, cols: usize, what: &str) -> Result<(Vec<f64>, usize)> {
+    let a = x.as_array();
+    if a.ndim() != 2 || a.shape()[1] != cols {
+        return Err(Error::Input(format!(
+            "{what} must have shape (N, {cols}), got {}",
+            shape_str(a.shape())
+        )));
+    }
+    let flat = match a.as_slice() {
+        Some(s) => s.to_vec(),
+        None => a.iter().copied().collect(),
+    };
+    Ok((flat, a.shape()[0]))
+}
+
+/// Joint limits from a (n, 2) array of [lower, upper].
+pub(crate) fn limits_arg(limits: Option<&Input<'_>>, n: usize) -> Result<Option<Vec<JointLimits>>> {
+    let Some(l) = limits else { return Ok(None) };
+    let (flat, rows) = mat2(l, 2, "limits")?;
+    if rows != n {
+        return Err(Error::Input(format!(
+            "limits must have shape ({n}, 2), got ({rows}, 2)"
+        )));
+    }
+    Ok(Some(
+        flat.chunks(2)
+            .map(|c| JointLimits {
+                lower: c[0],
+                upper: c[1],
+            })
+            .collect(),
+    ))
+}
+
+/// A pose as the 16 values of its C-ordered (4, 4) homogeneous matrix.
+pub(crate) fn pose_rows(iso: &Isometry3<f64>) -> Vec<f64> {
+    let m = iso.to_homogeneous();
+    (0..4)
+        .flat_map(|r| (0..4).map(move |c| (r, c)))
+        .map(|(r, c)| m[(r, c)])
+        .collect()
+}
+
+/// Rows per parallel task of the batch calls.
+pub(crate) const BATCH_CHUNK: usize = 4096;
+
+/// Applies `f` to every `in_cols`-wide row of `input`, writing `out_cols`
+/// values per row, on all cores. On failure returns the first failing row
+/// (by index) and its error.
+pub(crate) fn batch<F>(
+    input: &[f64],
+    in_cols: usize,
+    out_cols: usize,
+    f: F,
+) -> std::result::Result<Vec<f64>, (usize, rprkin_kin::KinError)>
+where
+    F: Fn(&[f64], &mut [f64]) -> std::result::Result<(), rprkin_kin::KinError> + Sync,
+{
+    use rayon::prelude::*;
+    let rows = input.len() / in_cols.max(1);
+    let mut out = vec![0.0; rows * out_cols];
+    let run = |(k, (src, dst)): (usize, (&[f64], &mut [f64]))| {
+        for (r, (q, o)) in src
+            .chunks_exact(in_cols)
+            .zip(dst.chunks_exact_mut(out_cols))
+            .enumerate()
+        {
+            f(q, o).map_err(|e| (k * BATCH_CHUNK + r, e))?;
+        }
+        Ok(())
+    };
+    let errors: Vec<(usize, rprkin_kin::KinError)> = input
+        .par_chunks(BATCH_CHUNK * in_cols)
+        .zip(out.par_chunks_mut(BATCH_CHUNK * out_cols))
+        .enumerate()
+        .filter_map(|job| run(job).err())
+        .collect();
+    match errors.into_iter().min_by_key(|(row, _)| *row) {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
+/// Solves `rows` IK problems on all cores: `solve(scratch, row, out)` fills
+/// `out` (`n` values) and says whether row `row` has a solution; rows without
+/// one stay NaN. `scratch` is one reusable buffer per parallel task.
+pub(crate) fn ik_rows<S, F>(rows: usize, n: usize, solve: F) -> (Vec<f64>, Vec<bool>)
+where
+    S: Default,
+    F: Fn(&mut S, usize, &mut [f64]) -> bool + Sync,
+{
+    use rayon::prelude::*;
+    let mut q = vec![f64::NAN; rows * n];
+    let mut ok = vec![false; rows];
+    q.par_chunks_mut(BATCH_CHUNK * n.max(1))
+        .zip(ok.par_chunks_mut(BATCH_CHUNK))
+        .enumerate()
+        .for_each(|(chunk, (qc, okc))| {
+            let mut scratch = S::default();
+            for (r, (out, flag)) in qc.chunks_exact_mut(n).zip(okc.iter_mut()).enumerate() {
+                if !solve(&mut scratch, chunk * BATCH_CHUNK + r, out) {
+                    out.fill(f64::NAN);
+                } else {
+                    *flag = true;
+                }
+            }
+        });
+    (q, ok)
+}

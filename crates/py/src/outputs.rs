@@ -1,0 +1,92 @@
+//! Outputs: `render` (frames and GIF) and `record_mcap`, written by the
+//! application library's one output writer, exactly as `rprkin animate` writes them.
+
+use std::path::PathBuf;
+
+use pyo3::prelude::*;
+use rprkin_app::{OutputRequest, OutputWriter, Outputs, Plan, write_outputs};
+
+use crate::arms::PyArm;
+use crate::errors::{Error, Result};
+use crate::trajectory::PyTrajectory;
+
+/// The trajectory's plan at the frame rate `fps` (default: its own), validated against `arm`.
+fn plan_for(arm: &PyArm, trajectory: &PyTrajectory, fps: Option<f64>) -> Result<Plan> {
+    let p = &trajectory.plan;
+    Ok(Plan::from_trajectory(
+        &arm.robot,
+        p.trajectory.clone(),
+        p.motion.clone(),
+        p.path,
+        p.profile.clone(),
+        fps.unwrap_or(p.fps),
+    )?)
+}
+
+/// Renders a trajectory into out_dir/frames/frame_0000.png … (and out_dir/NAME.gif) at `size` (default
+/// (640, 480)) pixels, the GIF at `fps` (default: the trajectory's rate); returns the paths written.
+#[pyfunction]
+#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None))]
+pub(crate) fn render(
+    py: Python<'_>,
+    arm: &Bound<'_, PyArm>,
+    trajectory: &Bound<'_, PyTrajectory>,
+    out_dir: PathBuf,
+    size: Option<(u32, u32)>,
+    gif: bool,
+    fps: Option<f64>,
+) -> PyResult<Vec<String>> {
+    let a = arm.get();
+    let plan = plan_for(a, trajectory.get(), fps)?;
+    let req = OutputRequest {
+        dir: out_dir,
+        size: size.unwrap_or((640, 480)),
+        outputs: Outputs {
+            frames: true,
+            gif,
+            mcap: false,
+        },
+    };
+    let written = py
+        .detach(|| write_outputs(&a.robot, &plan, &req, |_, _| {}))
+        .map_err(Error::from)?;
+    let mut paths = Vec::new();
+    for f in &written.files {
+        if f.is_dir() {
+            let mut frames: Vec<PathBuf> = std::fs::read_dir(f)
+                .map_err(|e| Error::Input(format!("{}: {e}", f.display())))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .collect();
+            frames.sort();
+            paths.extend(frames.iter().map(|p| p.display().to_string()));
+        } else {
+            paths.push(f.display().to_string());
+        }
+    }
+    Ok(paths)
+}
+
+/// Writes a Foxglove-ready MCAP recording of the trajectory to `path`, with
+/// the same channels and metadata as `rprkin animate`.
+#[pyfunction]
+pub(crate) fn record_mcap(
+    py: Python<'_>,
+    arm: &Bound<'_, PyArm>,
+    trajectory: &Bound<'_, PyTrajectory>,
+    path: PathBuf,
+) -> PyResult<()> {
+    let a = arm.get();
+    let plan = plan_for(a, trajectory.get(), None)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| Error::Input(format!("path {} names no file", path.display())))?;
+    py.detach(|| -> rprkin_app::Result<()> {
+        let mut writer = OutputWriter::new(path.parent().unwrap_or(std::path::Path::new("")))?;
+        rprkin_app::record::write_mcap(&writer.stage(&name), &a.robot, &plan)?;
+        writer.commit()?;
+        Ok(())
+    })
+    .map_err(Error::from)?;
+    Ok(())
+}

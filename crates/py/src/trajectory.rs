@@ -1,0 +1,138 @@
+//! Trajectories: `Trajectory`, `joint_trajectory`, `cartesian_trajectory`,
+//! planned by the application library (one set of timing defaults and checks).
+
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use rprkin_app::{Motion, MotionRequest, PathKind, Plan, TimingRequest, plan};
+use rprkin_kin::{Profile, ProfileKind};
+
+use crate::arms::PyArm;
+use crate::convert::{Input, point3, vec1};
+use crate::errors::{Error, Result};
+
+/// Samples of a motion: `t` (N,) seconds, `q` (N, dof), `points` (N, 3) metres.
+#[pyclass(frozen, module = "rprkin._rprkin", name = "Trajectory")]
+pub(crate) struct PyTrajectory {
+    pub(crate) plan: Plan,
+    points: Vec<Vec<f64>>,
+}
+
+#[pymethods]
+impl PyTrajectory {
+    /// Sample times, seconds.
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.plan.trajectory.t)
+    }
+
+    /// Joint vectors, (N, dof).
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        PyArray2::from_vec2(py, &self.plan.trajectory.q)
+            .map_err(|e| Error::Input(e.to_string()).into())
+    }
+
+    /// Tool points, (N, 3).
+    #[getter]
+    fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        PyArray2::from_vec2(py, &self.points).map_err(|e| Error::Input(e.to_string()).into())
+    }
+
+    fn __len__(&self) -> usize {
+        self.plan.trajectory.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<rprkin Trajectory: {} samples over {:.3} s>",
+            self.plan.trajectory.len(),
+            self.plan.duration()
+        )
+    }
+}
+
+/// Plans `req` on `arm` without the GIL.
+fn planned(py: Python<'_>, arm: &PyArm, req: &MotionRequest) -> Result<PyTrajectory> {
+    let robot = &arm.robot;
+    let plan = py.detach(|| plan(robot, req))?;
+    let points = plan
+        .trajectory
+        .points(robot.model())
+        .iter()
+        .map(|p| vec![p.x, p.y, p.z])
+        .collect();
+    Ok(PyTrajectory { plan, points })
+}
+
+fn profile(name: &str, vmax: Option<Vec<f64>>, amax: Option<Vec<f64>>) -> Result<Profile> {
+    Ok(Profile::new(name.parse::<ProfileKind>()?, vmax, amax)?)
+}
+
+/// Joint-space motion from q0 to q1 (SI units) with a time profile; both ends and every sample validated.
+#[pyfunction]
+#[pyo3(signature = (arm, q0, q1, *, frames=None, duration=None, fps=30.0, profile="quintic", max_velocity=None, max_acceleration=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn joint_trajectory(
+    py: Python<'_>,
+    arm: &Bound<'_, PyArm>,
+    q0: Input<'_>,
+    q1: Input<'_>,
+    frames: Option<usize>,
+    duration: Option<f64>,
+    fps: f64,
+    profile: &str,
+    max_velocity: Option<Vec<f64>>,
+    max_acceleration: Option<Vec<f64>>,
+) -> PyResult<PyTrajectory> {
+    let a = arm.get();
+    let dof = a.robot.model().dof();
+    let req = MotionRequest {
+        motion: Motion::Forward {
+            from: vec1(&q0, dof, "q0")?,
+            to: vec1(&q1, dof, "q1")?,
+        },
+        path: PathKind::Joint,
+        profile: self::profile(profile, max_velocity, max_acceleration)?,
+        timing: TimingRequest {
+            frames,
+            duration,
+            fps,
+        },
+        seed: None,
+    };
+    Ok(planned(py, a, &req)?)
+}
+
+/// Straight-line motion of the tool point from p0 to p1 (m), IK at every sample on one branch
+/// (pitch = (start, end) radians for the four-joint arm). Raises naming the first bad sample.
+#[pyfunction]
+#[pyo3(signature = (arm, p0, p1, *, pitch=None, current=None, frames=None, duration=None, fps=30.0, profile="quintic"))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn cartesian_trajectory(
+    py: Python<'_>,
+    arm: &Bound<'_, PyArm>,
+    p0: Input<'_>,
+    p1: Input<'_>,
+    pitch: Option<(f64, f64)>,
+    current: Option<Input<'_>>,
+    frames: Option<usize>,
+    duration: Option<f64>,
+    fps: f64,
+    profile: &str,
+) -> PyResult<PyTrajectory> {
+    let a = arm.get();
+    let dof = a.robot.model().dof();
+    let (p0, p1) = (point3(&p0, "p0")?, point3(&p1, "p1")?);
+    let req = MotionRequest {
+        motion: Motion::inverse(p0.into(), p1.into(), pitch),
+        path: PathKind::Cartesian,
+        profile: self::profile(profile, None, None)?,
+        timing: TimingRequest {
+            frames,
+            duration,
+            fps,
+        },
+        seed: current.map(|c| vec1(&c, dof, "current")).transpose()?,
+    };
+    Ok(planned(py, a, &req)?)
+}

@@ -1,0 +1,362 @@
+//! The clap definitions, and the one conversion of raw values (degrees, comma
+//! lists, flags) into the application library's typed requests.
+
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use clap::builder::{PossibleValuesParser, TypedValueParser as _};
+use clap::{Args, Parser, Subcommand};
+use rprkin_app::{
+    BuiltinArm, Motion, MotionRequest, OutputRequest, Outputs, PathKind, Robot, TimingRequest,
+};
+use rprkin_kin::{KinError, Kinematics, Profile, ProfileKind};
+
+use super::CliError;
+
+/// A clap parser for a typed choice: its names listed in `--help`, parsed by its `FromStr`.
+fn choice<T>(names: &'static [&'static str]) -> impl clap::builder::TypedValueParser<Value = T>
+where
+    T: FromStr<Err = KinError> + Clone + Send + Sync + 'static,
+{
+    PossibleValuesParser::new(names).try_map(|s| s.parse::<T>())
+}
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "rprkin",
+    version,
+    about = "Animate robot arms from a start to a final pose, validated, into PNG frames, a GIF and a Foxglove MCAP.",
+    long_about = "Animate robot arms from a start to a final pose, validated, into PNG frames, a GIF and a Foxglove MCAP.\n\nWith no subcommand it runs the default demo: the RPR arm in inverse mode from (1.5, 0, 1.5) m to (0, 2, 1.2) m, 60 frames at 30 frames/s, 640x480, into out/.\n\nUnits on the command line: degrees for revolute joints and pitch (radians with --radians), metres for prismatic joints and points."
+)]
+pub(super) struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Print a machine-readable JSON result on standard output.
+    #[arg(long, global = true)]
+    pub json: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub(super) enum Command {
+    /// Animate an arm from a start to a final pose (forward or inverse mode).
+    Animate(AnimateArgs),
+    /// Forward kinematics: tool point, tool pose and every link frame.
+    Fk(JointsArgs),
+    /// Inverse kinematics: every solution (closed form), the nearest marked.
+    Ik(IkArgs),
+    /// Check a joint vector against the limits.
+    Validate(JointsArgs),
+    /// Print (or write) an arm's URDF.
+    Urdf(UrdfArgs),
+    /// Sample the reachable workspace, print its bounds and render the point cloud.
+    Workspace(WorkspaceArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub(super) struct ArmArgs {
+    /// Built-in arm.
+    #[arg(long, value_parser = choice::<BuiltinArm>(&BuiltinArm::NAMES), conflicts_with = "urdf")]
+    pub arm: Option<BuiltinArm>,
+    /// A serial arm from a URDF file.
+    #[arg(long, value_name = "FILE")]
+    pub urdf: Option<PathBuf>,
+    /// Tip link of the URDF chain (default: its only leaf).
+    #[arg(long, requires = "urdf", value_name = "LINK")]
+    pub tip: Option<String>,
+    /// Revolute joint values and pitch in radians instead of degrees.
+    #[arg(long)]
+    pub radians: bool,
+}
+
+#[derive(Args, Debug)]
+pub(super) struct AnimateArgs {
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// Forward mode: start joint values, comma-separated (degrees for revolute joints, metres for prismatic).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, requires = "to_joints", conflicts_with_all = ["from_point", "to_point"])]
+    pub from_joints: Option<Vec<f64>>,
+    /// Forward mode: final joint values.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "from_joints"
+    )]
+    pub to_joints: Option<Vec<f64>>,
+    /// Inverse mode: start point x,y,z in metres.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "to_point"
+    )]
+    pub from_point: Option<Vec<f64>>,
+    /// Inverse mode: final point x,y,z in metres.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "from_point"
+    )]
+    pub to_point: Option<Vec<f64>>,
+    /// Four-joint arm, inverse mode: tool pitch t2+t3+t4 at the start (degrees).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub from_pitch: f64,
+    /// Four-joint arm, inverse mode: tool pitch at the end (degrees).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub to_pitch: f64,
+    /// Interpolate joints, or move the tool on a straight line.
+    #[arg(long, value_parser = choice::<PathKind>(&PathKind::NAMES), default_value = "joint")]
+    pub path: PathKind,
+    /// Time profile.
+    #[arg(long, value_parser = choice::<ProfileKind>(&ProfileKind::NAMES), default_value = "quintic")]
+    pub profile: ProfileKind,
+    /// Trapezoidal profile: velocity limit per joint (deg/s or m/s), comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub max_velocity: Option<Vec<f64>>,
+    /// Trapezoidal profile: acceleration limit per joint (deg/s² or m/s²).
+    #[arg(long, value_delimiter = ',')]
+    pub max_acceleration: Option<Vec<f64>>,
+    /// Frames (samples, start and end included); default 60, or with --profile trapezoidal
+    /// as many as the shortest synchronised motion takes at --fps.
+    #[arg(long, conflicts_with = "duration")]
+    pub frames: Option<usize>,
+    /// Duration in seconds (frames = duration × fps + 1).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Frames per second.
+    #[arg(long, default_value_t = rprkin_app::plan::DEFAULT_FPS)]
+    pub fps: f64,
+    /// Image size, WIDTHxHEIGHT pixels.
+    #[arg(long, default_value = "640x480", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Output folder (frames/, NAME.gif, NAME.mcap).
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Do not write the GIF.
+    #[arg(long)]
+    pub no_gif: bool,
+    /// Do not write the MCAP recording.
+    #[arg(long)]
+    pub no_mcap: bool,
+    /// Do not render (no frames, no GIF): plan, validate and record only.
+    #[arg(long)]
+    pub no_render: bool,
+}
+
+#[derive(Args, Debug)]
+pub(super) struct JointsArgs {
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// Joint values, comma-separated (degrees for revolute joints unless --radians, metres for prismatic).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        required = true
+    )]
+    pub joints: Vec<f64>,
+}
+
+#[derive(Args, Debug)]
+pub(super) struct IkArgs {
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// Target tool point x,y,z in metres.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        required = true
+    )]
+    pub point: Vec<f64>,
+    /// Four-joint arm: tool pitch t2+t3+t4 (degrees).
+    #[arg(long, allow_hyphen_values = true)]
+    pub pitch: Option<f64>,
+    /// Current joint values (the nearest solution is marked); default the middle of the limits.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub current: Option<Vec<f64>>,
+}
+
+#[derive(Args, Debug)]
+pub(super) struct UrdfArgs {
+    /// Built-in arm.
+    #[arg(long, value_parser = choice::<BuiltinArm>(&BuiltinArm::NAMES), default_value = "rpr")]
+    pub arm: BuiltinArm,
+    /// Write to this file instead of standard output.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub(super) struct WorkspaceArgs {
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// Random configurations to sample (the limit corners are added).
+    #[arg(long, default_value_t = 4000)]
+    pub samples: usize,
+    /// PNG of the point cloud.
+    #[arg(long, default_value = "out/workspace.png")]
+    pub out: PathBuf,
+    /// Image size, WIDTHxHEIGHT pixels.
+    #[arg(long, default_value = "640x480", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Do not render the point cloud.
+    #[arg(long)]
+    pub no_render: bool,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("size \"{s}\" is not WIDTHxHEIGHT"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("size \"{s}\": \"{v}\" is not a whole number of pixels"))
+    };
+    let (w, h) = (p(w)?, p(h)?);
+    let max = rprkin_app::MAX_IMAGE_SIDE;
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(format!("size {w}x{h} px: each side must be 1 to {max} px"));
+    }
+    Ok((w, h))
+}
+
+impl ArmArgs {
+    /// The robot: the URDF file, or the built-in arm (default RPR).
+    pub fn load(&self) -> Result<Robot, CliError> {
+        Ok(match &self.urdf {
+            Some(path) => Robot::from_urdf_file(path, self.tip.as_deref())?,
+            None => Robot::builtin(self.arm.unwrap_or(BuiltinArm::Rpr)),
+        })
+    }
+
+    /// Joint values from the command line's units (degrees unless
+    /// `--radians`, metres) to SI; `what` names the option in errors.
+    pub fn joints_si(
+        &self,
+        arm: &(impl Kinematics + ?Sized),
+        values: &[f64],
+        what: &str,
+    ) -> Result<Vec<f64>, CliError> {
+        if values.len() != arm.dof() {
+            return Err(CliError::Usage(format!(
+                "{what} has {} values, the arm has {} joints ({})",
+                values.len(),
+                arm.dof(),
+                arm.joint_names().join(", ")
+            )));
+        }
+        Ok(arm
+            .joints()
+            .iter()
+            .zip(values)
+            .map(|(j, v)| {
+                if self.radians {
+                    *v
+                } else {
+                    j.display_unit().to_si(*v)
+                }
+            })
+            .collect())
+    }
+
+    /// An angle from the command line's unit to radians.
+    pub fn angle_si(&self, v: f64) -> f64 {
+        if self.radians { v } else { v.to_radians() }
+    }
+}
+
+/// Three numbers x,y,z in metres.
+pub(super) fn point(values: &[f64], what: &str) -> Result<[f64; 3], CliError> {
+    match values {
+        [x, y, z] => Ok([*x, *y, *z]),
+        _ => Err(CliError::Usage(format!(
+            "{what} needs three numbers x,y,z in metres, got {}",
+            values.len()
+        ))),
+    }
+}
+
+impl AnimateArgs {
+    /// `rprkin animate` with every argument at its default.
+    pub fn defaults() -> Result<AnimateArgs, CliError> {
+        match Cli::try_parse_from(["rprkin", "animate"]) {
+            Ok(Cli {
+                command: Some(Command::Animate(a)),
+                ..
+            }) => Ok(a),
+            Ok(_) => Err(CliError::Usage(
+                "the default animation did not parse as `animate`".into(),
+            )),
+            Err(e) => Err(CliError::Usage(e.to_string())),
+        }
+    }
+
+    /// The motion's ends in SI units: given joints or points, else the robot's
+    /// default motion (with `--from-pitch`/`--to-pitch` for an arm with a tool pitch).
+    fn motion(&self, robot: &Robot) -> Result<Motion, CliError> {
+        let arm = robot.model();
+        let pitch = arm.has_tool_pitch().then(|| {
+            (
+                self.arm.angle_si(self.from_pitch),
+                self.arm.angle_si(self.to_pitch),
+            )
+        });
+        match (&self.from_joints, &self.to_joints, &self.from_point, &self.to_point) {
+            (Some(f), Some(t), _, _) => Ok(Motion::Forward {
+                from: self.arm.joints_si(arm, f, "--from-joints")?,
+                to: self.arm.joints_si(arm, t, "--to-joints")?,
+            }),
+            (_, _, Some(f), Some(t)) => Ok(Motion::inverse(
+                point(f, "--from-point")?,
+                point(t, "--to-point")?,
+                pitch,
+            )),
+            _ => match robot.default_motion() {
+                Some(Motion::Inverse { from, to, .. }) => Ok(Motion::inverse(*from, *to, pitch)),
+                Some(m) => Ok(m.clone()),
+                None => Err(CliError::Usage(
+                    "give the motion of a URDF arm: --from-joints/--to-joints or --from-point/--to-point".into(),
+                )),
+            },
+        }
+    }
+
+    /// The typed requests: what to plan and what to write.
+    pub fn requests(&self, robot: &Robot) -> Result<(MotionRequest, OutputRequest), CliError> {
+        let arm = robot.model();
+        let limits = |v: &Option<Vec<f64>>, what| {
+            v.as_ref()
+                .map(|v| self.arm.joints_si(arm, v, what))
+                .transpose()
+        };
+        let profile = Profile::new(
+            self.profile,
+            limits(&self.max_velocity, "--max-velocity")?,
+            limits(&self.max_acceleration, "--max-acceleration")?,
+        )?;
+        let motion = MotionRequest {
+            motion: self.motion(robot)?,
+            path: self.path,
+            profile,
+            timing: TimingRequest {
+                frames: self.frames,
+                duration: self.duration,
+                fps: self.fps,
+            },
+            seed: None,
+        };
+        let out = OutputRequest {
+            dir: self.out.clone(),
+            size: self.size,
+            outputs: Outputs {
+                frames: !self.no_render,
+                gif: !self.no_render && !self.no_gif,
+                mcap: !self.no_mcap,
+            },
+        };
+        Ok((motion, out))
+    }
+}
