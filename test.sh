@@ -28,6 +28,12 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 step "cargo doc (warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
+step "the Python bindings depend on the libraries, not on the program"
+if cargo tree -p rprkin-py -e normal --prefix none --locked | grep -E '^(clap|indicatif|rprkin) v'; then
+  echo "rprkin-py must not depend on the program or its command-line crates" >&2
+  exit 1
+fi
+
 step "cargo test (workspace: unit, integration, property and doc tests)"
 cargo test --workspace --locked
 

@@ -230,10 +230,11 @@ fn check_fps(fps: f64) -> Result<()> {
     }
 }
 
-/// The joint vectors at both ends, and the points and pitches a Cartesian path runs between.
+/// The joint vectors at both ends (a Cartesian path solves its end with the
+/// other samples), and the points and pitches a Cartesian path runs between.
 struct Ends {
     q0: Vec<f64>,
-    q1: Vec<f64>,
+    q1: Option<Vec<f64>>,
     points: (Point3<f64>, Point3<f64>),
     pitch: Option<(f64, f64)>,
 }
@@ -246,7 +247,7 @@ fn solve_ends(robot: &Robot, req: &MotionRequest) -> Result<Ends> {
             let pitch = arm.tool_pitch(from).zip(arm.tool_pitch(to));
             Ok(Ends {
                 q0: from.clone(),
-                q1: to.clone(),
+                q1: Some(to.clone()),
                 points: (p0, p1),
                 pitch,
             })
@@ -255,7 +256,13 @@ fn solve_ends(robot: &Robot, req: &MotionRequest) -> Result<Ends> {
             let (ps, pf) = (Point3::from(*from), Point3::from(*to));
             let seed = req.seed.clone().unwrap_or_else(|| arm.mid_configuration());
             let q0 = arm.ik_nearest(&IkTarget::point(ps, pitch.map(|p| p.0)), &seed)?;
-            let q1 = arm.ik_nearest(&IkTarget::point(pf, pitch.map(|p| p.1)), &q0)?;
+            // A Cartesian path meets an unreachable end at the first sample that leaves the workspace.
+            let q1 = match req.path {
+                PathKind::Joint => {
+                    Some(arm.ik_nearest(&IkTarget::point(pf, pitch.map(|p| p.1)), &q0)?)
+                }
+                PathKind::Cartesian => None,
+            };
             Ok(Ends {
                 q0,
                 q1,
@@ -297,14 +304,10 @@ fn resolve_timing(robot: &Robot, req: &MotionRequest, ends: &Ends) -> Result<Tim
                 max_acceleration,
             },
         ) => {
-            let d = trapezoid_duration(
-                robot.model(),
-                &ends.q0,
-                &ends.q1,
-                max_velocity,
-                max_acceleration,
-            )?
-            .max(1.0 / fps);
+            let q1 = ends.q1.as_deref().unwrap_or(&ends.q0);
+            let d =
+                trapezoid_duration(robot.model(), &ends.q0, q1, max_velocity, max_acceleration)?
+                    .max(1.0 / fps);
             ((d * fps - 1e-9).ceil() + 1.0, d)
         }
         (None, None, _) => (DEFAULT_SAMPLES as f64, (DEFAULT_SAMPLES - 1) as f64 / fps),
@@ -330,11 +333,18 @@ fn resolve_timing(robot: &Robot, req: &MotionRequest, ends: &Ends) -> Result<Tim
 /// index, time, joint, value and bound); [`AppError::InvalidOption`] for bad timing.
 pub fn plan(robot: &Robot, req: &MotionRequest) -> Result<Plan> {
     let arm = robot.model();
+    if req.path == PathKind::Cartesian && matches!(req.profile, Profile::Trapezoidal { .. }) {
+        return Err(AppError::option(
+            "profile",
+            "trapezoidal",
+            "the trapezoidal profile times joint-space paths only (use linear, cubic or quintic with a Cartesian path)",
+        ));
+    }
     let ends = solve_ends(robot, req)?;
     let timing = resolve_timing(robot, req, &ends)?;
-    let trajectory = match req.path {
-        PathKind::Joint => joint_trajectory(arm, &ends.q0, &ends.q1, &req.profile, timing)?,
-        PathKind::Cartesian => cartesian_trajectory(
+    let trajectory = match (&ends.q1, req.path) {
+        (Some(q1), PathKind::Joint) => joint_trajectory(arm, &ends.q0, q1, &req.profile, timing)?,
+        _ => cartesian_trajectory(
             arm,
             &ends.points.0,
             &ends.points.1,

@@ -105,29 +105,36 @@ impl Robot {
         }
     }
 
-    /// A built-in arm with its default dimensions, its demo motion and, for
-    /// the RPR arm, the lab report's view volume (x, y ∈ [−(s_max + l2), s_max + l2] m,
-    /// z ∈ [0, 1.5 (l1 + l2)] m: [−3, 3] and [0, 3] m by default).
+    /// A built-in arm with its default dimensions (see [`Robot::rpr`], [`Robot::arm4`]).
     pub fn builtin(kind: BuiltinArm) -> Self {
         match kind {
-            BuiltinArm::Rpr => {
-                let arm = Rpr::default();
-                let d = arm.dimensions();
-                let r = d.s_max + d.l2;
-                let view = View::new(
-                    Point3::new(-r, -r, 0.0),
-                    Point3::new(r, r, 1.5 * (d.l1 + d.l2)),
-                );
-                Robot::new(arm)
-                    .with_default_motion(Motion::inverse(RPR_DEMO.0, RPR_DEMO.1, None))
-                    .with_view(view)
-            }
-            BuiltinArm::Arm4 => Robot::new(Arm4::default()).with_default_motion(Motion::inverse(
-                ARM4_DEMO.0,
-                ARM4_DEMO.1,
-                Some((0.0, 0.0)),
-            )),
+            BuiltinArm::Rpr => Robot::rpr(Rpr::default()),
+            BuiltinArm::Arm4 => Robot::arm4(Arm4::default()),
         }
+    }
+
+    /// An RPR arm with its demo motion and the lab report's view volume,
+    /// scaled with its dimensions: x, y ∈ [−(s_max + l2), s_max + l2] m,
+    /// z ∈ [0, 1.5 (l1 + l2)] m ([−3, 3] and [0, 3] m by default).
+    pub fn rpr(arm: Rpr) -> Self {
+        let d = arm.dimensions();
+        let r = d.s_max + d.l2;
+        let view = View::new(
+            Point3::new(-r, -r, 0.0),
+            Point3::new(r, r, 1.5 * (d.l1 + d.l2)),
+        );
+        Robot::new(arm)
+            .with_default_motion(Motion::inverse(RPR_DEMO.0, RPR_DEMO.1, None))
+            .with_view(view)
+    }
+
+    /// A four-joint arm with its demo motion (tool pitch 0).
+    pub fn arm4(arm: Arm4) -> Self {
+        Robot::new(arm).with_default_motion(Motion::inverse(
+            ARM4_DEMO.0,
+            ARM4_DEMO.1,
+            Some((0.0, 0.0)),
+        ))
     }
 
     /// A serial chain from a URDF file, root link to `tip` (default: its only

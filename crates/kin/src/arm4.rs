@@ -1,6 +1,6 @@
 //! The four-joint arm: a base yaw joint and three parallel pitch joints.
 //!
-//! Geometry follows the project specification (`SPEC.md`, "Arm 2"). Joint 1's
+//! Geometry follows the project specification (`docs/conventions.md`, "Arm 2"). Joint 1's
 //! axis stands at x = −l1 in the base frame; t2, t3, t4 pitch about
 //! horizontal axes, positive raising the link. With
 //! `R = l2 cos t2 + l3 cos(t2+t3) + l4 cos(t2+t3+t4)`:

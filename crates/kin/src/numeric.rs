@@ -283,24 +283,16 @@ impl SerialChain {
     }
 }
 
-/// Numeric IK on any arm (see the module docs): a joint vector that puts the
-/// tool at `target`, starting from `seed` (or the middle of the limits), with
-/// random restarts. Every iterate, and so the answer, lies inside the joint limits.
-///
-/// # Errors
-/// [`KinError::NonFiniteTarget`] for a NaN or infinite target;
-/// [`KinError::UnsupportedTarget`] for a pitch target (a generic arm has no
-/// pitch); the errors of [`Kinematics::validate`] for the seed;
-/// [`KinError::InvalidParameter`] for bad options; and
-/// [`KinError::NotConverged`] with the best joint vector and its residuals
-/// when no attempt reached the tolerances.
-pub fn solve_numeric<K: Kinematics + ?Sized>(
-    arm: &K,
-    target: &IkTarget,
-    seed: Option<&[f64]>,
-    opts: &NumericIkOptions,
-) -> Result<NumericIkSolution> {
-    opts.validated()?;
+/// Scratch space of one numeric IK solve, reused across attempts.
+struct Scratch {
+    jac: Matrix6xX<f64>,
+    dq: Vec<f64>,
+    trial: Vec<f64>,
+    active: Vec<bool>,
+}
+
+/// Checks the target: a kind numeric IK takes, every number finite; returns whether it is position-only.
+fn check_numeric_target(arm: &(impl Kinematics + ?Sized), target: &IkTarget) -> Result<bool> {
     let (position_only, finite) = match target {
         IkTarget::PositionPitch { .. } => {
             return Err(KinError::UnsupportedTarget {
@@ -319,12 +311,94 @@ pub fn solve_numeric<K: Kinematics + ?Sized>(
                 .all(|v| v.is_finite()),
         ),
     };
-    if !finite {
-        return Err(KinError::NonFiniteTarget {
+    if finite {
+        Ok(position_only)
+    } else {
+        Err(KinError::NonFiniteTarget {
             what: "pose",
             value: f64::NAN,
-        });
+        })
     }
+}
+
+/// One attempt: damped least-squares steps from `q` (updated in place) until
+/// the tolerances are met, the damping passes its ceiling or the iterations
+/// run out. Returns the position and orientation errors and the iterations spent.
+fn descend(
+    arm: &(impl Kinematics + ?Sized),
+    target: &IkTarget,
+    position_only: bool,
+    opts: &NumericIkOptions,
+    q: &mut Vec<f64>,
+    s: &mut Scratch,
+) -> (f64, f64, usize) {
+    let converged =
+        |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
+    let mut boost = 1.0;
+    let pose = arm.jacobian_into(q, &mut s.jac);
+    let (mut e, mut pe, mut oe) = error(target, &pose);
+    let mut cost = e.norm_squared();
+    let mut iterations = 0;
+    for _ in 0..opts.max_iterations {
+        if converged(pe, oe) {
+            break;
+        }
+        iterations += 1;
+        let lambda = boost * (ERROR_DAMPING * cost + opts.damping);
+        if !limited_step(
+            arm.joints(),
+            q,
+            (&s.jac, &e, lambda, position_only),
+            &mut s.active,
+            &mut s.dq,
+        ) {
+            boost *= 10.0;
+            continue;
+        }
+        for ((t, qi), (d, joint)) in s
+            .trial
+            .iter_mut()
+            .zip(q.iter())
+            .zip(s.dq.iter().zip(arm.joints()))
+        {
+            *t = joint.limits.clamp(qi + d);
+        }
+        let (te, tpe, toe) = error(target, &arm.fk_pose_unchecked(&s.trial));
+        let tcost = te.norm_squared();
+        if tcost < cost {
+            std::mem::swap(q, &mut s.trial);
+            (e, pe, oe, cost) = (te, tpe, toe, tcost);
+            boost = (boost * 0.1).max(1.0);
+            arm.jacobian_into(q, &mut s.jac);
+        } else {
+            boost *= 10.0;
+            if lambda > opts.max_damping {
+                break;
+            }
+        }
+    }
+    (pe, oe, iterations)
+}
+
+/// Numeric IK on any arm (see the module docs): a joint vector that puts the
+/// tool at `target`, starting from `seed` (or the middle of the limits), with
+/// random restarts. Every iterate, and so the answer, lies inside the joint limits.
+///
+/// # Errors
+/// [`KinError::NonFiniteTarget`] for a NaN or infinite target;
+/// [`KinError::UnsupportedTarget`] for a pitch target (a generic arm has no
+/// pitch); the errors of [`Kinematics::validate`] for the seed;
+/// [`KinError::InvalidParameter`] for bad options; and
+/// [`KinError::NotConverged`] with the best joint vector and its residuals
+/// when no attempt reached the tolerances.
+pub fn solve_numeric<K: Kinematics + ?Sized>(
+    arm: &K,
+    target: &IkTarget,
+    seed: Option<&[f64]>,
+    opts: &NumericIkOptions,
+) -> Result<NumericIkSolution> {
+    opts.validated()?;
+    let position_only = check_numeric_target(arm, target)?;
     let n = arm.dof();
     let mut q: Vec<f64> = match seed {
         Some(s) => {
@@ -334,64 +408,26 @@ pub fn solve_numeric<K: Kinematics + ?Sized>(
         None => arm.mid_configuration(),
     };
     let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
-    let mut jac = Matrix6xX::zeros(n);
-    let mut dq = vec![0.0; n];
-    let mut trial = vec![0.0; n];
-    let mut active = vec![true; n];
+    let mut scratch = Scratch {
+        jac: Matrix6xX::zeros(n),
+        dq: vec![0.0; n],
+        trial: vec![0.0; n],
+        active: vec![true; n],
+    };
     let mut best: (f64, Vec<f64>, f64, f64) =
         (f64::INFINITY, q.clone(), f64::INFINITY, f64::INFINITY);
     let mut iterations = 0;
-    let converged =
-        |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
-
     for attempt in 1..=opts.max_attempts {
         if attempt > 1 {
             q = crate::joint::random_configuration(arm.joints(), &mut rng);
         }
-        let mut boost = 1.0;
-        let pose = arm.jacobian_into(&q, &mut jac);
-        let (mut e, mut pe, mut oe) = error(target, &pose);
-        let mut cost = e.norm_squared();
-        for _ in 0..opts.max_iterations {
-            if converged(pe, oe) {
-                break;
-            }
-            iterations += 1;
-            let lambda = boost * (ERROR_DAMPING * cost + opts.damping);
-            if !limited_step(
-                arm.joints(),
-                &q,
-                (&jac, &e, lambda, position_only),
-                &mut active,
-                &mut dq,
-            ) {
-                boost *= 10.0;
-                continue;
-            }
-            for ((t, qi), (d, joint)) in trial.iter_mut().zip(&q).zip(dq.iter().zip(arm.joints())) {
-                *t = joint.limits.clamp(qi + d);
-            }
-            let tpose = arm.fk_pose_unchecked(&trial);
-            let (te, tpe, toe) = error(target, &tpose);
-            let tcost = te.norm_squared();
-            if tcost < cost {
-                std::mem::swap(&mut q, &mut trial);
-                (e, pe, oe, cost) = (te, tpe, toe, tcost);
-                boost = (boost * 0.1).max(1.0);
-                arm.jacobian_into(&q, &mut jac);
-            } else {
-                boost *= 10.0;
-                if lambda > opts.max_damping {
-                    break;
-                }
-            }
-        }
+        let (pe, oe, spent) = descend(arm, target, position_only, opts, &mut q, &mut scratch);
+        iterations += spent;
         let score = pe / opts.position_tolerance + oe / opts.orientation_tolerance;
         if score < best.0 {
             best = (score, q.clone(), pe, oe);
         }
-        if converged(pe, oe) {
-            let mut q = q;
+        if pe <= opts.position_tolerance && oe <= opts.orientation_tolerance {
             for (v, j) in q.iter_mut().zip(arm.joints()) {
                 if j.kind == JointKind::Continuous {
                     *v = wrap_to_pi(*v);

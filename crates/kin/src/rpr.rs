@@ -1,7 +1,7 @@
 //! The RPR arm: revolute column, prismatic slider, revolute link.
 //!
 //! Geometry and sign conventions follow the project specification
-//! (`SPEC.md`, "Arm 1"), which corrects the source lab report's printed
+//! (`docs/conventions.md`, "Arm 1"), which corrects the source lab report's printed
 //! forward formula (`+ l2 sin θB`) to the sign its own drawing code and
 //! inverse formula use. The tool point C is
 //!

@@ -229,14 +229,50 @@ impl SerialChain {
         if robot.links.is_empty() {
             return Err(err(None, "the robot has no <link>".into()));
         }
-        let line_of_joint = |name: &str| scanned.get(name).map(|s| s.line);
+        let tree = Tree::new(&robot, &scanned, &err)?;
+        let tip = tree.tip(tip, &err)?;
+        let chain = tree.joints_to(tip, &err)?;
+        let mut links = vec![tree.root.to_owned()];
+        let mut segments = Vec::with_capacity(chain.len());
+        for j in chain {
+            segments.push(segment(j, &scanned, &err)?);
+            links.push(j.child.link.clone());
+        }
+        let boxes = link_boxes(&robot, &links);
+        let chain =
+            SerialChain::from_segments(&robot.name, links, segments).map_err(|e| match e {
+                KinError::InvalidParameter { .. } => err(None, e.to_string()),
+                other => other,
+            })?;
+        Ok(chain.with_boxes(boxes))
+    }
+}
 
+/// An error of the file being read, at a line where known.
+type UrdfErr<'a> = dyn Fn(Option<usize>, String) -> KinError + 'a;
+
+/// The link tree of a URDF: each link's parent joint, which links have children, the root.
+struct Tree<'r> {
+    links: Vec<&'r str>,
+    parent_joint: HashMap<&'r str, &'r urdf_rs::Joint>,
+    has_children: HashMap<&'r str, bool>,
+    root: &'r str,
+    joint_count: usize,
+}
+
+impl<'r> Tree<'r> {
+    fn new(
+        robot: &'r urdf_rs::Robot,
+        scanned: &HashMap<String, JointScan>,
+        err: &UrdfErr<'_>,
+    ) -> Result<Self> {
+        let line_of_joint = |name: &str| scanned.get(name).map(|s| s.line);
         let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
         let mut has_children: HashMap<&str, bool> = HashMap::new();
-        let link_names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+        let links: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
         for j in &robot.joints {
             for l in [&j.parent.link, &j.child.link] {
-                if !link_names.contains(&l.as_str()) {
+                if !links.contains(&l.as_str()) {
                     return Err(err(
                         line_of_joint(&j.name),
                         format!("joint \"{}\" names unknown link \"{l}\"", j.name),
@@ -251,12 +287,12 @@ impl SerialChain {
             }
             has_children.insert(j.parent.link.as_str(), true);
         }
-        let roots: Vec<&str> = link_names
+        let roots: Vec<&str> = links
             .iter()
             .copied()
             .filter(|l| !parent_joint.contains_key(l))
             .collect();
-        if roots.len() != 1 {
+        let [root] = roots[..] else {
             return Err(err(
                 None,
                 format!(
@@ -265,107 +301,116 @@ impl SerialChain {
                     roots.join(", ")
                 ),
             ));
-        }
-        let root = roots[0];
-        let tip = match tip {
-            Some(t) => {
-                if !link_names.contains(&t) {
-                    return Err(err(
-                        None,
-                        format!(
-                            "unknown tip link \"{t}\" (links: {})",
-                            link_names.join(", ")
-                        ),
-                    ));
-                }
-                t
-            }
+        };
+        Ok(Tree {
+            links,
+            parent_joint,
+            has_children,
+            root,
+            joint_count: robot.joints.len(),
+        })
+    }
+
+    /// The tip link: the one asked for, or the only leaf.
+    fn tip<'t>(&self, tip: Option<&'t str>, err: &UrdfErr<'_>) -> Result<&'t str>
+    where
+        'r: 't,
+    {
+        match tip {
+            Some(t) if self.links.contains(&t) => Ok(t),
+            Some(t) => Err(err(
+                None,
+                format!(
+                    "unknown tip link \"{t}\" (links: {})",
+                    self.links.join(", ")
+                ),
+            )),
             None => {
-                let leaves: Vec<&str> = link_names
+                let leaves: Vec<&str> = self
+                    .links
                     .iter()
                     .copied()
-                    .filter(|l| !has_children.contains_key(l))
+                    .filter(|l| !self.has_children.contains_key(l))
                     .collect();
-                if leaves.len() != 1 {
-                    return Err(err(
+                match leaves[..] {
+                    [leaf] => Ok(leaf),
+                    _ => Err(err(
                         None,
                         format!(
                             "the tree has {} leaf links ({}): choose the tip link",
                             leaves.len(),
                             leaves.join(", ")
                         ),
-                    ));
+                    )),
                 }
-                leaves[0]
             }
-        };
-        // Walk from the tip up to the root.
-        let mut chain: Vec<&urdf_rs::Joint> = Vec::new();
+        }
+    }
+
+    /// The joints from the root down to `tip`, in chain order.
+    fn joints_to(&self, tip: &str, err: &UrdfErr<'_>) -> Result<Vec<&'r urdf_rs::Joint>> {
+        let mut chain = Vec::new();
         let mut link = tip;
-        while link != root {
-            let Some(j) = parent_joint.get(link) else {
+        while link != self.root {
+            let Some(j) = self.parent_joint.get(link) else {
                 break;
             };
-            if chain.len() > robot.joints.len() {
+            if chain.len() > self.joint_count {
                 return Err(err(None, "the joints form a cycle".into()));
             }
-            chain.push(j);
+            chain.push(*j);
             link = j.parent.link.as_str();
         }
         chain.reverse();
-
-        let mut links = vec![root.to_owned()];
-        let mut segments = Vec::with_capacity(chain.len());
-        for j in chain {
-            let line = line_of_joint(&j.name);
-            let kind = match j.joint_type {
-                urdf_rs::JointType::Revolute => JointKind::Revolute,
-                urdf_rs::JointType::Continuous => JointKind::Continuous,
-                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-                urdf_rs::JointType::Fixed => JointKind::Fixed,
-                ref other => {
-                    return Err(KinError::UnsupportedJoint {
-                        joint: j.name.clone(),
-                        kind: format!("{other:?}").to_lowercase(),
-                        reason: "supported: revolute, continuous, prismatic, fixed",
-                    });
-                }
-            };
-            let limits = match kind {
-                JointKind::Revolute | JointKind::Prismatic => {
-                    if !scanned.get(&j.name).is_some_and(|s| s.has_limit) {
-                        return Err(err(
-                            line,
-                            format!(
-                                "{} joint \"{}\" has no <limit lower=.. upper=..> element",
-                                kind.urdf_name(),
-                                j.name
-                            ),
-                        ));
-                    }
-                    JointLimits::new(&j.name, j.limit.lower, j.limit.upper)
-                        .map_err(|e| err(line, format!("joint \"{}\": {e}", j.name)))?
-                }
-                _ => JointLimits::UNBOUNDED,
-            };
-            let [ax, ay, az] = j.axis.xyz.0;
-            segments.push((
-                j.name.clone(),
-                Segment {
-                    origin: pose(&j.origin),
-                    kind,
-                    axis: Unit::new_unchecked(Vector3::new(ax, ay, az)),
-                },
-                limits,
-            ));
-            links.push(j.child.link.clone());
-        }
-        let boxes = link_boxes(&robot, &links);
-        let chain =
-            SerialChain::from_segments(&robot.name, links, segments).map_err(|e| match e {
-                KinError::InvalidParameter { .. } => err(None, e.to_string()),
-                other => other,
-            })?;
-        Ok(chain.with_boxes(boxes))
+        Ok(chain)
     }
+}
+
+/// One joint of the chain as a segment: its kind, limits (checked), origin and axis.
+fn segment(
+    j: &urdf_rs::Joint,
+    scanned: &HashMap<String, JointScan>,
+    err: &UrdfErr<'_>,
+) -> Result<(String, Segment, JointLimits)> {
+    let line = scanned.get(&j.name).map(|s| s.line);
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Revolute => JointKind::Revolute,
+        urdf_rs::JointType::Continuous => JointKind::Continuous,
+        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+        urdf_rs::JointType::Fixed => JointKind::Fixed,
+        ref other => {
+            return Err(KinError::UnsupportedJoint {
+                joint: j.name.clone(),
+                kind: format!("{other:?}").to_lowercase(),
+                reason: "supported: revolute, continuous, prismatic, fixed",
+            });
+        }
+    };
+    let limits = match kind {
+        JointKind::Revolute | JointKind::Prismatic => {
+            if !scanned.get(&j.name).is_some_and(|s| s.has_limit) {
+                return Err(err(
+                    line,
+                    format!(
+                        "{} joint \"{}\" has no <limit lower=.. upper=..> element",
+                        kind.urdf_name(),
+                        j.name
+                    ),
+                ));
+            }
+            JointLimits::new(&j.name, j.limit.lower, j.limit.upper)
+                .map_err(|e| err(line, format!("joint \"{}\": {e}", j.name)))?
+        }
+        _ => JointLimits::UNBOUNDED,
+    };
+    let [ax, ay, az] = j.axis.xyz.0;
+    Ok((
+        j.name.clone(),
+        Segment {
+            origin: pose(&j.origin),
+            kind,
+            axis: Unit::new_unchecked(Vector3::new(ax, ay, az)),
+        },
+        limits,
+    ))
 }

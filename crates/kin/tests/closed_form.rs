@@ -10,14 +10,14 @@ use nalgebra::Point3;
 use proptest::prelude::*;
 use rprkin_kin::{Arm4, JointKind, JointLimits, KinError, Kinematics, Rpr, SerialChain};
 
-/// SPEC's RPR formula, written out independently of the crate.
+/// The RPR formula of docs/conventions.md, written out independently of the crate.
 fn rpr_formula(q: &[f64]) -> [f64; 3] {
     let (l1, l2) = (1.5, 0.5);
     let reach = q[1] + l2 * q[2].cos();
     [q[0].cos() * reach, q[0].sin() * reach, l1 - l2 * q[2].sin()]
 }
 
-/// SPEC's four-joint formula, written out independently of the crate.
+/// The four-joint formula of docs/conventions.md, written out independently of the crate.
 fn arm4_formula(q: &[f64]) -> [f64; 3] {
     let (d1, l1, l2, l3, l4) = (0.15, 0.05, 0.20, 0.30, 0.0621);
     let r = l2 * q[1].cos() + l3 * (q[1] + q[2]).cos() + l4 * (q[1] + q[2] + q[3]).cos();

@@ -217,7 +217,7 @@ impl PyRpr {
         if let Some(l) = limits_arg(limits.as_ref(), 3)? {
             arm = arm.with_limits([l[0], l[1], l[2]]).map_err(Error::from)?;
         }
-        Ok(base(Robot::new(arm.clone())).add_subclass(PyRpr { arm }))
+        Ok(base(Robot::rpr(arm.clone())).add_subclass(PyRpr { arm }))
     }
 
     /// Every in-limit joint vector that puts C at `point` (metres): a list of (3,) arrays, empty when unreachable.
@@ -295,7 +295,7 @@ impl PyArm4 {
                 .with_limits([l[0], l[1], l[2], l[3]])
                 .map_err(Error::from)?;
         }
-        Ok(base(Robot::new(arm.clone())).add_subclass(PyArm4 { arm }))
+        Ok(base(Robot::arm4(arm.clone())).add_subclass(PyArm4 { arm }))
     }
 
     /// Every in-limit joint vector for tool point `point` (m) and pitch t2+t3+t4 (rad).

@@ -3,6 +3,7 @@ shapes, NaN/inf, threads, and the README's and docstrings' examples."""
 
 import doctest
 import math
+import os
 import re
 import threading
 from pathlib import Path
@@ -97,7 +98,7 @@ def test_urdf_arm_and_numeric_ik():
     np.testing.assert_allclose(chain.fk(p), goal[:3, 3], atol=1e-9)
     # The built-in arms' URDF loads back and agrees with the closed form.
     for arm in (rprkin.Rpr(), rprkin.Arm4()):
-        c = rprkin.SerialChain.from_urdf(arm.to_urdf())
+        c = rprkin.SerialChain.from_urdf_string(arm.to_urdf())
         for q in random_q(arm, 50):
             np.testing.assert_allclose(c.fk_pose(q), arm.fk_pose(q), atol=1e-12)
             np.testing.assert_allclose(c.jacobian(q), arm.jacobian(q), atol=1e-12)
@@ -133,7 +134,7 @@ def test_every_exception_type_and_message():
     assert e.value.best_q.shape == (7,) and e.value.position_error > 1.0
     chain.validate(e.value.best_q)
     with pytest.raises(rprkin.UrdfError, match=r"URDF <string> line 2: malformed XML"):
-        rprkin.SerialChain.from_urdf('<robot name="r">\n<link name="a"></robot>')
+        rprkin.SerialChain.from_urdf_string('<robot name="r">\n<link name="a"></robot>')
     with pytest.raises(rprkin.UrdfError, match="cannot read the file"):
         rprkin.SerialChain.from_urdf("/no/such.urdf")
     with pytest.raises(rprkin.KinematicsError, match=r'parameter "l2" = -1 is invalid'):
@@ -176,7 +177,7 @@ def test_trajectories():
     for p in tr.points:
         d = np.linalg.norm(np.cross(p - [1.5, 0, 1.5], line)) / np.linalg.norm(line)
         assert d < 1e-9
-    with pytest.raises(rprkin.KinematicsError, match='profile "smooth" must be one of'):
+    with pytest.raises(rprkin.KinematicsError, match='profile "smooth" is not one of: linear, cubic, quintic, trapezoidal'):
         rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], profile="smooth")
 
 
@@ -229,3 +230,39 @@ def test_readme_python_examples():
     assert blocks, "the README has a Python example"
     for block in blocks:
         exec(compile(block, "README.md", "exec"), {"__name__": "readme"})
+
+
+def test_urdf_paths_and_text_are_told_apart_by_the_call(tmp_path):
+    text = rprkin.Rpr().to_urdf()
+    # A byte-order mark and leading white space are text, never a file name.
+    chain = rprkin.SerialChain.from_urdf_string("\ufeff\n  " + text.lstrip("\ufeff"))
+    assert chain.dof == 3
+    path = tmp_path / "rpr.urdf"
+    path.write_text(text)
+    assert rprkin.SerialChain.from_urdf(path).joint_names == chain.joint_names
+    assert rprkin.SerialChain.from_urdf(str(path)).dof == 3
+    with pytest.raises(rprkin.UrdfError, match="not a regular file"):
+        rprkin.SerialChain.from_urdf(tmp_path)
+
+
+def test_python_and_the_program_write_the_same_outputs(tmp_path):
+    """The same request from Python and from `rprkin animate` gives byte-identical frames, GIF and MCAP."""
+    import subprocess
+
+    exe = os.environ.get("RPRKIN_BIN") or str(ROOT / "target/debug/rprkin")
+    cli_out = tmp_path / "cli"
+    subprocess.run(
+        [exe, "animate", "--arm", "rpr", "--radians", "--from-joints", "0,1,0", "--to-joints", "1,2,0.5",
+         "--frames", "5", "--size", "160x120", "--out", str(cli_out)],
+        check=True, capture_output=True,
+    )
+    arm = rprkin.Rpr()
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=5)
+    py_out = tmp_path / "py"
+    rprkin.render(arm, tr, py_out, size=(160, 120))
+    rprkin.record_mcap(arm, tr, py_out / "rpr.mcap")
+    cli_files = sorted(p.relative_to(cli_out) for p in cli_out.rglob("*") if p.is_file())
+    py_files = sorted(p.relative_to(py_out) for p in py_out.rglob("*") if p.is_file())
+    assert cli_files == py_files and len(cli_files) == 7
+    for rel in cli_files:
+        assert (cli_out / rel).read_bytes() == (py_out / rel).read_bytes(), rel

@@ -158,192 +158,76 @@ fn remedy() -> &'static str {
     "install Mesa's software drivers (Debian/Ubuntu: `apt-get install mesa-vulkan-drivers libegl-mesa0 libgl1-mesa-dri`), or pick a backend with WGPU_BACKEND=vulkan|gl"
 }
 
-impl Gpu {
-    /// Finds an adapter (honouring `WGPU_BACKEND`), opens a device and builds
-    /// the pipelines and targets for `width` × `height` with `samples` MSAA
-    /// (4 where the adapter supports it, else 1).
-    pub fn new(width: u32, height: u32, samples: u32) -> Result<Self> {
-        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-        let backends = desc.backends;
-        let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            apply_limit_buckets: false,
-        }))
-        .map_err(|e| RenderError::NoAdapter {
-            backends: format!("{backends:?}"),
-            cause: e.to_string(),
-            remedy: remedy(),
-        })?;
-        let info = adapter.get_info();
-        let summary = AdapterSummary {
-            name: info.name.clone(),
-            backend: format!("{:?}", info.backend),
-            driver: format!("{} {}", info.driver, info.driver_info)
-                .trim()
-                .to_owned(),
-            device_type: format!("{:?}", info.device_type),
-        };
-        let limits = adapter.limits();
-        let max = limits.max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(RenderError::InvalidSize { width, height, max });
-        }
-        let samples = if samples > 1
-            && adapter
-                .get_texture_format_features(COLOR_FORMAT)
-                .flags
-                .sample_count_supported(samples)
-            && adapter
-                .get_texture_format_features(DEPTH_FORMAT)
-                .flags
-                .sample_count_supported(samples)
-        {
-            samples
-        } else {
-            1
-        };
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("rprkin"),
-            required_features: wgpu::Features::empty(),
-            required_limits: limits,
-            experimental_features: wgpu::ExperimentalFeatures::disabled(),
-            memory_hints: wgpu::MemoryHints::Performance,
-            trace: wgpu::Trace::Off,
-        }))
-        .map_err(|e| RenderError::Device(format!("{} ({}): {e}", summary.name, summary.backend)))?;
+/// What one render pipeline differs in: its shader entry points, vertex buffers and primitives.
+struct PipelineSpec<'a> {
+    label: &'static str,
+    vertex_entry: &'static str,
+    fragment_entry: &'static str,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    primitive: wgpu::PrimitiveState,
+}
 
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("rprkin shader"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-        });
-        let globals = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("globals"),
-            size: std::mem::size_of::<Globals>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("globals layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("globals"),
-            layout: &layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: globals.as_entire_binding(),
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("rprkin layout"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let depth_stencil = Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: wgpu::StencilState::default(),
-            bias: wgpu::DepthBiasState::default(),
-        });
-        let multisample = wgpu::MultisampleState {
-            count: samples,
-            mask: !0,
-            alpha_to_coverage_enabled: false,
-        };
+/// What every pipeline shares: the shader, layout, depth test, MSAA and colour target.
+struct PipelineBase<'a> {
+    device: &'a wgpu::Device,
+    shader: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    samples: u32,
+}
+
+impl PipelineBase<'_> {
+    fn build(&self, spec: &PipelineSpec<'_>) -> wgpu::RenderPipeline {
         let target = [Some(wgpu::ColorTargetState {
             format: COLOR_FORMAT,
             blend: None,
             write_mask: wgpu::ColorWrites::ALL,
         })];
-        let cube_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let inst_attrs = wgpu::vertex_attr_array![
-            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32
-        ];
-        let box_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("boxes"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_box"),
-                compilation_options: Default::default(),
-                buffers: &[
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<CubeVertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &cube_attrs,
-                    }),
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<Instance>() as u64,
-                        step_mode: wgpu::VertexStepMode::Instance,
-                        attributes: &inst_attrs,
-                    }),
-                ],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: depth_stencil.clone(),
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_box"),
-                compilation_options: Default::default(),
-                targets: &target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
-        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("lines"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_line"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<LineVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &line_attrs,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::LineList,
-                ..Default::default()
-            },
-            depth_stencil,
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_line"),
-                compilation_options: Default::default(),
-                targets: &target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let cube_vertices = cube();
-        let cube = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("cube"),
-            contents: bytemuck::cast_slice(&cube_vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
+        self.device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(spec.label),
+                layout: Some(&self.layout),
+                vertex: wgpu::VertexState {
+                    module: &self.shader,
+                    entry_point: Some(spec.vertex_entry),
+                    compilation_options: Default::default(),
+                    buffers: spec.buffers,
+                },
+                primitive: spec.primitive,
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: wgpu::StencilState::default(),
+                    bias: wgpu::DepthBiasState::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: self.samples,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.shader,
+                    entry_point: Some(spec.fragment_entry),
+                    compilation_options: Default::default(),
+                    targets: &target,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+    }
+}
+
+/// The render targets of one image size: MSAA colour (when multisampled), resolved colour, depth, readback.
+struct Targets {
+    msaa_view: Option<wgpu::TextureView>,
+    resolve: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+}
+
+impl Targets {
+    fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Self {
         let extent = wgpu::Extent3d {
             width,
             height,
@@ -361,35 +245,208 @@ impl Gpu {
                 view_formats: &[],
             })
         };
+        let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
         let msaa_view = (samples > 1).then(|| {
-            texture(
-                "msaa colour",
-                COLOR_FORMAT,
-                samples,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-            )
-            .create_view(&Default::default())
+            texture("msaa colour", COLOR_FORMAT, samples, attachment)
+                .create_view(&Default::default())
         });
         let resolve = texture(
             "colour",
             COLOR_FORMAT,
             1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            attachment | wgpu::TextureUsages::COPY_SRC,
         );
         let resolve_view = resolve.create_view(&Default::default());
-        let depth_view = texture(
-            "depth",
-            DEPTH_FORMAT,
-            samples,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        )
-        .create_view(&Default::default());
+        let depth_view =
+            texture("depth", DEPTH_FORMAT, samples, attachment).create_view(&Default::default());
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: u64::from(padded_bytes_per_row(width)) * u64::from(height),
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
+        Targets {
+            msaa_view,
+            resolve,
+            resolve_view,
+            depth_view,
+            readback,
+        }
+    }
+}
+
+/// Finds an adapter, honouring `WGPU_BACKEND`.
+fn open_adapter() -> Result<(wgpu::Adapter, AdapterSummary)> {
+    let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    let backends = desc.backends;
+    let instance = wgpu::Instance::new(desc);
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        force_fallback_adapter: false,
+        compatible_surface: None,
+        apply_limit_buckets: false,
+    }))
+    .map_err(|e| RenderError::NoAdapter {
+        backends: format!("{backends:?}"),
+        cause: e.to_string(),
+        remedy: remedy(),
+    })?;
+    let info = adapter.get_info();
+    let summary = AdapterSummary {
+        name: info.name.clone(),
+        backend: format!("{:?}", info.backend),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_owned(),
+        device_type: format!("{:?}", info.device_type),
+    };
+    Ok((adapter, summary))
+}
+
+/// `samples` where the adapter supports that MSAA count for both colour and depth, else 1.
+fn supported_samples(adapter: &wgpu::Adapter, samples: u32) -> u32 {
+    let supports = |format| {
+        adapter
+            .get_texture_format_features(format)
+            .flags
+            .sample_count_supported(samples)
+    };
+    if samples > 1 && supports(COLOR_FORMAT) && supports(DEPTH_FORMAT) {
+        samples
+    } else {
+        1
+    }
+}
+
+/// The globals uniform buffer, its bind group and the pipeline layout that binds it.
+fn globals_binding(device: &wgpu::Device) -> (wgpu::Buffer, wgpu::BindGroup, wgpu::PipelineLayout) {
+    let globals = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("globals"),
+        size: std::mem::size_of::<Globals>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("globals layout"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("globals"),
+        layout: &layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: globals.as_entire_binding(),
+        }],
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("rprkin layout"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    (globals, bind_group, pipeline_layout)
+}
+
+/// The lit-box pipeline (cube vertices and per-box instances) and the line pipeline (grid, axes).
+fn pipelines(base: &PipelineBase<'_>) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
+    let cube_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    let inst_attrs = wgpu::vertex_attr_array![
+        2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32
+    ];
+    let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+    let boxes = base.build(&PipelineSpec {
+        label: "boxes",
+        vertex_entry: "vs_box",
+        fragment_entry: "fs_box",
+        buffers: &[
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<CubeVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &cube_attrs,
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Instance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &inst_attrs,
+            }),
+        ],
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+    });
+    let lines = base.build(&PipelineSpec {
+        label: "lines",
+        vertex_entry: "vs_line",
+        fragment_entry: "fs_line",
+        buffers: &[Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<LineVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &line_attrs,
+        })],
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::LineList,
+            ..Default::default()
+        },
+    });
+    (boxes, lines)
+}
+
+impl Gpu {
+    /// Finds an adapter (honouring `WGPU_BACKEND`), opens a device and builds
+    /// the pipelines and targets for `width` × `height` with `samples` MSAA
+    /// (4 where the adapter supports it, else 1).
+    pub fn new(width: u32, height: u32, samples: u32) -> Result<Self> {
+        let (adapter, summary) = open_adapter()?;
+        let limits = adapter.limits();
+        let max = limits.max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::InvalidSize { width, height, max });
+        }
+        let samples = supported_samples(&adapter, samples);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("rprkin"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits,
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| RenderError::Device(format!("{} ({}): {e}", summary.name, summary.backend)))?;
+        let (globals, bind_group, layout) = globals_binding(&device);
+        let base = PipelineBase {
+            device: &device,
+            shader: device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("rprkin shader"),
+                source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+            }),
+            layout,
+            samples,
+        };
+        let (box_pipeline, line_pipeline) = pipelines(&base);
+        let cube_vertices = cube();
+        let cube = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("cube"),
+            contents: bytemuck::cast_slice(&cube_vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let Targets {
+            msaa_view,
+            resolve,
+            resolve_view,
+            depth_view,
+            readback,
+        } = Targets::new(&device, width, height, samples);
         let instances = vertex_buffer::<Instance>(&device, "instances", 64);
         let lines = vertex_buffer::<LineVertex>(&device, "lines", 256);
         Ok(Gpu {
