@@ -500,6 +500,20 @@ impl Gpu {
         background: [f64; 4],
         out: &mut Vec<u8>,
     ) -> Result<()> {
+        self.upload(globals, instances, lines);
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        self.draw(&mut encoder, instances.len(), lines.len(), background);
+        self.copy_to_readback(&mut encoder);
+        self.queue.submit([encoder.finish()]);
+        self.read_back(out)
+    }
+
+    /// Writes the frame's uniforms, instances and line vertices, growing the buffers as needed.
+    fn upload(&mut self, globals: &Globals, instances: &[Instance], lines: &[LineVertex]) {
         self.ensure_capacity(instances.len(), lines.len());
         self.queue
             .write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
@@ -511,57 +525,60 @@ impl Gpu {
             self.queue
                 .write_buffer(&self.lines, 0, bytemuck::cast_slice(lines));
         }
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("frame"),
-            });
-        {
-            let (view, resolve_target) = match &self.msaa_view {
-                Some(msaa) => (msaa, Some(&self.resolve_view)),
-                None => (&self.resolve_view, None),
-            };
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("frame"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: background[0],
-                            g: background[1],
-                            b: background[2],
-                            a: background[3],
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
+    }
+
+    /// The render pass: clear, the lines (grid, axes), then the lit boxes.
+    fn draw(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        instances: usize,
+        lines: usize,
+        background: [f64; 4],
+    ) {
+        let (view, resolve_target) = match &self.msaa_view {
+            Some(msaa) => (msaa, Some(&self.resolve_view)),
+            None => (&self.resolve_view, None),
+        };
+        let [r, g, b, a] = background;
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("frame"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
                 }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_bind_group(0, &self.bind_group, &[]);
-            if !lines.is_empty() {
-                pass.set_pipeline(&self.line_pipeline);
-                pass.set_vertex_buffer(0, self.lines.slice(..));
-                pass.draw(0..lines.len() as u32, 0..1);
-            }
-            if !instances.is_empty() {
-                pass.set_pipeline(&self.box_pipeline);
-                pass.set_vertex_buffer(0, self.cube.slice(..));
-                pass.set_vertex_buffer(1, self.instances.slice(..));
-                pass.draw(0..self.cube_len, 0..instances.len() as u32);
-            }
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        if lines > 0 {
+            pass.set_pipeline(&self.line_pipeline);
+            pass.set_vertex_buffer(0, self.lines.slice(..));
+            pass.draw(0..lines as u32, 0..1);
         }
+        if instances > 0 {
+            pass.set_pipeline(&self.box_pipeline);
+            pass.set_vertex_buffer(0, self.cube.slice(..));
+            pass.set_vertex_buffer(1, self.instances.slice(..));
+            pass.draw(0..self.cube_len, 0..instances as u32);
+        }
+    }
+
+    /// Copies the resolved colour into the readback buffer, rows padded to the copy alignment.
+    fn copy_to_readback(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.resolve,
@@ -583,7 +600,10 @@ impl Gpu {
                 depth_or_array_layers: 1,
             },
         );
-        self.queue.submit([encoder.finish()]);
+    }
+
+    /// Waits for the frame, maps the readback buffer and unpads its rows into `out`.
+    fn read_back(&self, out: &mut Vec<u8>) -> Result<()> {
         let (tx, rx) = mpsc::channel();
         self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = tx.send(r);

@@ -181,7 +181,9 @@ impl Camera {
     /// and elevation `elevation` (radians; azimuth 0 looks along −x… from +x).
     ///
     /// The camera stands as near as it can with all eight corners inside 95 % of
-    /// the frame, shifted sideways so that they are centred in it.
+    /// the frame, shifted sideways so that they are centred in it. (One
+    /// algorithm, bisect the distance then re-centre, four rounds; its closures
+    /// share the corners and the view direction, so it stays one function.)
     ///
     /// ```
     /// use nalgebra::Point3;

@@ -155,102 +155,144 @@ impl Renderer {
         } else {
             std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
         };
-        let want_gif = gif_path.is_some();
-        let delay = (100.0 / opts.fps).round().clamp(2.0, 65_535.0) as u16;
+        let encoder = FrameEncoder {
+            scenes,
+            camera,
+            dir,
+            png: opts.png,
+            gif_delay: gif_path
+                .is_some()
+                .then(|| (100.0 / opts.fps).round().clamp(2.0, 65_535.0) as u16),
+        };
         let failed = AtomicBool::new(false);
         let (job_tx, job_rx) = mpsc::sync_channel::<Job>(2 * workers);
         let job_rx = Arc::new(Mutex::new(job_rx));
         let (done_tx, done_rx) = mpsc::channel::<Result<(usize, Option<GifFrame>)>>();
-        let total = scenes.len();
-
         std::thread::scope(|s| -> Result<()> {
             for _ in 0..workers {
-                let job_rx = Arc::clone(&job_rx);
-                let done_tx = done_tx.clone();
-                let failed = &failed;
-                s.spawn(move || {
-                    loop {
-                        let job = match job_rx.lock() {
-                            Ok(rx) => rx.recv(),
-                            Err(_) => return,
-                        };
-                        let Ok(mut job) = job else { return };
-                        let r = (|| {
-                            annotate(&mut job.image, &scenes[job.scene_index], camera);
-                            let path = dir.join(frame_name(job.index, total));
-                            let file = std::fs::File::create(&path)
-                                .map_err(|e| RenderError::io(&path, e))?;
-                            job.image
-                                .write_png(std::io::BufWriter::new(file), opts.png)?;
-                            let gif = want_gif.then(|| {
-                                let mut frame = gif::Frame {
-                                    width: job.image.width as u16,
-                                    height: job.image.height as u16,
-                                    buffer: Cow::Owned(gif_indices(&job.image)),
-                                    delay,
-                                    ..gif::Frame::default()
-                                };
-                                frame.make_lzw_pre_encoded();
-                                frame
-                            });
-                            Ok((job.index, gif))
-                        })();
-                        if r.is_err() {
-                            failed.store(true, Ordering::Relaxed);
-                        }
-                        if done_tx.send(r).is_err() {
-                            return;
-                        }
-                    }
-                });
+                let (job_rx, done_tx) = (Arc::clone(&job_rx), done_tx.clone());
+                let (failed, encoder) = (&failed, &encoder);
+                s.spawn(move || encoder.serve(&job_rx, &done_tx, failed));
             }
             drop(done_tx);
-            let mut render_error = None;
-            for (i, scene) in scenes.iter().enumerate() {
-                if failed.load(Ordering::Relaxed) {
-                    break;
-                }
-                match self.render_raw(scene, camera) {
-                    Ok(image) => {
-                        if job_tx
-                            .send(Job {
-                                index: i,
-                                image,
-                                scene_index: i,
-                            })
-                            .is_err()
-                        {
-                            break;
-                        }
-                        progress(i + 1);
-                    }
-                    Err(e) => {
-                        render_error = Some(e);
-                        break;
-                    }
-                }
-            }
+            let render_error = self.feed(scenes, camera, &job_tx, &failed, progress);
             drop(job_tx);
-            let mut gif_frames: Vec<Option<GifFrame>> = (0..total).map(|_| None).collect();
-            let mut first_error = render_error;
-            for r in done_rx {
-                match r {
-                    Ok((i, f)) => gif_frames[i] = f,
-                    Err(e) => {
-                        if first_error.is_none() {
-                            first_error = Some(e);
-                        }
-                    }
-                }
-            }
-            if let Some(e) = first_error {
-                return Err(e);
-            }
+            let gif_frames = collect(done_rx, scenes.len(), render_error)?;
             if let Some(path) = gif_path {
                 write_gif(path, &gif_frames, self.opts.width, self.opts.height)?;
             }
             Ok(())
         })
+    }
+
+    /// Renders each scene and hands it to the encoders, calling `progress`;
+    /// stops at the first render error (returned) or when an encoder failed.
+    fn feed(
+        &mut self,
+        scenes: &[Scene],
+        camera: &Camera,
+        jobs: &mpsc::SyncSender<Job>,
+        failed: &AtomicBool,
+        progress: &mut impl FnMut(usize),
+    ) -> Option<RenderError> {
+        for (i, scene) in scenes.iter().enumerate() {
+            if failed.load(Ordering::Relaxed) {
+                return None;
+            }
+            match self.render_raw(scene, camera) {
+                Ok(image) => {
+                    let job = Job {
+                        index: i,
+                        image,
+                        scene_index: i,
+                    };
+                    if jobs.send(job).is_err() {
+                        return None;
+                    }
+                    progress(i + 1);
+                }
+                Err(e) => return Some(e),
+            }
+        }
+        None
+    }
+}
+
+/// What the encoder threads share: the scenes (for their text), where and how to write.
+struct FrameEncoder<'a> {
+    scenes: &'a [Scene],
+    camera: &'a Camera,
+    dir: &'a Path,
+    png: PngCompression,
+    /// The GIF frame delay in hundredths of a second, when a GIF is written.
+    gif_delay: Option<u16>,
+}
+
+impl FrameEncoder<'_> {
+    /// An encoder thread: takes rendered frames until the queue closes.
+    fn serve(
+        &self,
+        jobs: &Mutex<mpsc::Receiver<Job>>,
+        done: &mpsc::Sender<Result<(usize, Option<GifFrame>)>>,
+        failed: &AtomicBool,
+    ) {
+        loop {
+            let job = match jobs.lock() {
+                Ok(rx) => rx.recv(),
+                Err(_) => return,
+            };
+            let Ok(job) = job else { return };
+            let r = self.encode(job);
+            if r.is_err() {
+                failed.store(true, Ordering::Relaxed);
+            }
+            if done.send(r).is_err() {
+                return;
+            }
+        }
+    }
+
+    /// Draws a frame's text, writes its PNG and, for the GIF, its palette frame.
+    fn encode(&self, mut job: Job) -> Result<(usize, Option<GifFrame>)> {
+        annotate(&mut job.image, &self.scenes[job.scene_index], self.camera);
+        let path = self.dir.join(frame_name(job.index, self.scenes.len()));
+        let file = std::fs::File::create(&path).map_err(|e| RenderError::io(&path, e))?;
+        job.image
+            .write_png(std::io::BufWriter::new(file), self.png)?;
+        let gif = self.gif_delay.map(|delay| {
+            let mut frame = gif::Frame {
+                width: job.image.width as u16,
+                height: job.image.height as u16,
+                buffer: Cow::Owned(gif_indices(&job.image)),
+                delay,
+                ..gif::Frame::default()
+            };
+            frame.make_lzw_pre_encoded();
+            frame
+        });
+        Ok((job.index, gif))
+    }
+}
+
+/// Gathers the encoders' results in frame order; the first error (the render's first) wins.
+fn collect(
+    done: mpsc::Receiver<Result<(usize, Option<GifFrame>)>>,
+    total: usize,
+    render_error: Option<RenderError>,
+) -> Result<Vec<Option<GifFrame>>> {
+    let mut gif_frames: Vec<Option<GifFrame>> = (0..total).map(|_| None).collect();
+    let mut first_error = render_error;
+    for r in done {
+        match r {
+            Ok((i, f)) => gif_frames[i] = f,
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    match first_error {
+        Some(e) => Err(e),
+        None => Ok(gif_frames),
     }
 }
 
