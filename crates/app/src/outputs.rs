@@ -13,13 +13,13 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use rprkin_render::{RenderOptions, Renderer, SequenceOptions};
+use rprkin_render::SequenceOptions;
 use serde::Serialize;
 
 use crate::error::{AppError, Result};
 use crate::plan::{Motion, MotionRequest, PathKind, Plan, plan};
 use crate::robot::Robot;
-use crate::scene::trajectory_scenes;
+use crate::scene::{open_view, trajectory_scenes};
 
 /// Outputs staged by a writer and committed together.
 #[derive(Debug)]
@@ -259,31 +259,20 @@ pub fn write_outputs(
 fn render_frames(
     robot: &Robot,
     plan: &Plan,
-    (width, height): (u32, u32),
+    size: (u32, u32),
     frames_dir: PathBuf,
     gif: Option<PathBuf>,
     progress: &mut impl FnMut(usize, usize),
 ) -> Result<String> {
-    let arm = robot.model();
-    let mut renderer = Renderer::new(RenderOptions {
-        width,
-        height,
-        ..RenderOptions::default()
-    })?;
-    let view = robot.view();
-    let scenes = trajectory_scenes(arm, &plan.trajectory.q, &view)?;
+    let (mut renderer, view, camera) = open_view(robot, size)?;
+    let scenes = trajectory_scenes(robot.model(), &plan.trajectory.q, &view)?;
     let opts = SequenceOptions {
         gif,
         fps: plan.fps,
         ..SequenceOptions::new(frames_dir)
     };
     let n = scenes.len();
-    renderer.render_sequence(
-        &scenes,
-        &view.camera(f64::from(width) / f64::from(height)),
-        &opts,
-        |k| progress(k, n),
-    )?;
+    renderer.render_sequence(&scenes, &camera, &opts, |k| progress(k, n))?;
     Ok(renderer.adapter().name.clone())
 }
 

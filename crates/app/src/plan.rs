@@ -95,14 +95,12 @@ impl FromStr for PathKind {
     type Err = KinError;
 
     fn from_str(s: &str) -> std::result::Result<Self, KinError> {
-        [PathKind::Joint, PathKind::Cartesian]
-            .into_iter()
-            .find(|p| p.name() == s)
-            .ok_or_else(|| KinError::UnknownName {
-                what: "path",
-                name: s.to_owned(),
-                allowed: PathKind::NAMES.join(", "),
-            })
+        rprkin_kin::parse_choice(
+            "path",
+            s,
+            &[PathKind::Joint, PathKind::Cartesian],
+            PathKind::name,
+        )
     }
 }
 

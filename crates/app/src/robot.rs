@@ -72,14 +72,12 @@ impl FromStr for BuiltinArm {
     type Err = KinError;
 
     fn from_str(s: &str) -> std::result::Result<Self, KinError> {
-        [BuiltinArm::Rpr, BuiltinArm::Arm4]
-            .into_iter()
-            .find(|a| a.name() == s)
-            .ok_or_else(|| KinError::UnknownName {
-                what: "arm",
-                name: s.to_owned(),
-                allowed: BuiltinArm::NAMES.join(", "),
-            })
+        rprkin_kin::parse_choice(
+            "arm",
+            s,
+            &[BuiltinArm::Rpr, BuiltinArm::Arm4],
+            BuiltinArm::name,
+        )
     }
 }
 

@@ -2,7 +2,9 @@
 
 use rprkin_kin::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rprkin_kin::{KinError, Kinematics};
-use rprkin_render::{Axes, BoxInstance, Camera, Grid, Scene};
+use rprkin_render::{Axes, BoxInstance, Camera, Grid, RenderOptions, Renderer, Scene};
+
+use crate::robot::Robot;
 
 /// Azimuth of the three-quarter view, radians (the lab report's view, from the front right).
 pub const VIEW_AZIMUTH: f64 = -0.55;
@@ -57,6 +59,24 @@ impl View {
     fn extent(&self) -> f64 {
         (self.max.x - self.min.x).max(self.max.y - self.min.y)
     }
+}
+
+/// A renderer for images of `(width, height)` pixels, the robot's view and the camera on it.
+///
+/// # Errors
+/// The errors of [`Renderer::new`] (no adapter, a bad size).
+pub fn open_view(
+    robot: &Robot,
+    (width, height): (u32, u32),
+) -> rprkin_render::Result<(Renderer, View, Camera)> {
+    let renderer = Renderer::new(RenderOptions {
+        width,
+        height,
+        ..RenderOptions::default()
+    })?;
+    let view = robot.view();
+    let camera = view.camera(f64::from(width) / f64::from(height));
+    Ok((renderer, view, camera))
 }
 
 /// `n` joint vectors spread over the joint space, deterministically: a Weyl

@@ -5,13 +5,13 @@ use std::path::PathBuf;
 
 use rprkin_kin::Kinematics;
 use rprkin_kin::nalgebra::{Isometry3, Point3};
-use rprkin_render::{BoxInstance, PngCompression, RenderOptions, Renderer};
+use rprkin_render::{BoxInstance, PngCompression};
 use serde::Serialize;
 
 use crate::error::{AppError, Result};
 use crate::outputs::OutputWriter;
 use crate::robot::Robot;
-use crate::scene::{arm_scene, sample_configurations};
+use crate::scene::{arm_scene, open_view, sample_configurations};
 
 /// Most random configurations a workspace run samples.
 pub const MAX_WORKSPACE_SAMPLES: usize = 1_000_000;
@@ -131,15 +131,10 @@ fn render_cloud(
     points: &[Point3<f64>],
     b: &Bounds,
     path: PathBuf,
-    (width, height): (u32, u32),
+    size: (u32, u32),
 ) -> Result<PathBuf> {
     let arm = robot.model();
-    let mut renderer = Renderer::new(RenderOptions {
-        width,
-        height,
-        ..RenderOptions::default()
-    })?;
-    let view = robot.view();
+    let (mut renderer, view, camera) = open_view(robot, size)?;
     let text = format!(
         "workspace of {}: {} points, z [{:.3}, {:.3}] m, r <= {:.3} m",
         arm.name(),
@@ -159,7 +154,7 @@ fn render_cloud(
             color: [0.15 + 0.8 * t, 0.35, 0.95 - 0.8 * t, 1.0],
         }
     }));
-    let img = renderer.render(&scene, &view.camera(f64::from(width) / f64::from(height)))?;
+    let img = renderer.render(&scene, &camera)?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

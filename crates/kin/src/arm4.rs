@@ -530,20 +530,13 @@ impl Kinematics for Arm4 {
 
     fn parameters(&self) -> Vec<Parameter> {
         let d = self.dims;
-        [
+        Parameter::lengths(&[
             ("d1", d.d1),
             ("l1", d.l1),
             ("l2", d.l2),
             ("l3", d.l3),
             ("l4", d.l4),
-        ]
-        .into_iter()
-        .map(|(name, value)| Parameter {
-            name,
-            value,
-            unit: crate::Unit::Metre,
-        })
-        .collect()
+        ])
     }
 
     fn urdf(&self) -> Option<String> {

@@ -39,14 +39,12 @@ impl std::str::FromStr for DhConvention {
     type Err = KinError;
 
     fn from_str(s: &str) -> Result<Self> {
-        [DhConvention::Standard, DhConvention::Modified]
-            .into_iter()
-            .find(|c| c.name() == s)
-            .ok_or_else(|| KinError::UnknownName {
-                what: "DH convention",
-                name: s.to_owned(),
-                allowed: DhConvention::NAMES.join(", "),
-            })
+        crate::error::parse_choice(
+            "DH convention",
+            s,
+            &[DhConvention::Standard, DhConvention::Modified],
+            DhConvention::name,
+        )
     }
 }
 

@@ -240,3 +240,38 @@ impl KinError {
         }
     }
 }
+
+/// The choice among `choices` whose `name_of` is `name`, or
+/// [`KinError::UnknownName`] listing them: the one parser behind every
+/// named choice's `FromStr` (profiles, joint kinds, DH conventions, and the
+/// application's arms and paths).
+///
+/// ```
+/// use rprkin_kin::{ProfileKind, parse_choice};
+/// let k = parse_choice("profile", "cubic", &ProfileKind::ALL, ProfileKind::name)?;
+/// assert_eq!(k, ProfileKind::Cubic);
+/// # Ok::<(), rprkin_kin::KinError>(())
+/// ```
+///
+/// # Errors
+/// [`KinError::UnknownName`] naming `what`, the name and every allowed name.
+pub fn parse_choice<T: Copy>(
+    what: &'static str,
+    name: &str,
+    choices: &[T],
+    name_of: impl Fn(T) -> &'static str,
+) -> Result<T> {
+    choices
+        .iter()
+        .copied()
+        .find(|c| name_of(*c) == name)
+        .ok_or_else(|| KinError::UnknownName {
+            what,
+            name: name.to_owned(),
+            allowed: choices
+                .iter()
+                .map(|c| name_of(*c))
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
+}

@@ -72,14 +72,7 @@ impl std::str::FromStr for JointKind {
     /// # Ok::<(), rprkin_kin::KinError>(())
     /// ```
     fn from_str(s: &str) -> Result<Self> {
-        JointKind::ALL
-            .into_iter()
-            .find(|k| k.urdf_name() == s)
-            .ok_or_else(|| KinError::UnknownName {
-                what: "joint kind",
-                name: s.to_owned(),
-                allowed: JointKind::NAMES.join(", "),
-            })
+        crate::error::parse_choice("joint kind", s, &JointKind::ALL, JointKind::urdf_name)
     }
 }
 

@@ -40,6 +40,20 @@ pub struct Parameter {
     pub unit: Unit,
 }
 
+impl Parameter {
+    /// Lengths in metres, by name.
+    pub fn lengths(named: &[(&'static str, f64)]) -> Vec<Parameter> {
+        named
+            .iter()
+            .map(|&(name, value)| Parameter {
+                name,
+                value,
+                unit: Unit::Metre,
+            })
+            .collect()
+    }
+}
+
 /// A closed-form bound of the tool point's workspace, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorkspaceEnvelope {

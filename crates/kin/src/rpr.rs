@@ -523,14 +523,7 @@ impl Kinematics for Rpr {
 
     fn parameters(&self) -> Vec<Parameter> {
         let d = self.dims;
-        [("l1", d.l1), ("l2", d.l2), ("s_max", d.s_max)]
-            .into_iter()
-            .map(|(name, value)| Parameter {
-                name,
-                value,
-                unit: crate::Unit::Metre,
-            })
-            .collect()
+        Parameter::lengths(&[("l1", d.l1), ("l2", d.l2), ("s_max", d.s_max)])
     }
 
     fn urdf(&self) -> Option<String> {

@@ -85,14 +85,7 @@ impl FromStr for ProfileKind {
     /// # Ok::<(), rprkin_kin::KinError>(())
     /// ```
     fn from_str(s: &str) -> Result<Self> {
-        ProfileKind::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| KinError::UnknownName {
-                what: "profile",
-                name: s.to_owned(),
-                allowed: ProfileKind::NAMES.join(", "),
-            })
+        crate::error::parse_choice("profile", s, &ProfileKind::ALL, ProfileKind::name)
     }
 }
 
