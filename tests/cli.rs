@@ -77,7 +77,7 @@ fn forward_mode_rpr_writes_frames_gif_and_mcap() {
         (q_end[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-12 && (q_end[1] - 2.0).abs() < 1e-12
     );
     let out = tmp.path().join("out");
-    let frames: Vec<_> = std::fs::read_dir(out.join("frames")).unwrap().collect();
+    let frames: Vec<_> = std::fs::read_dir(out.join("rpr_frames")).unwrap().collect();
     assert_eq!(frames.len(), 5);
     assert!(out.join("rpr.gif").is_file() && out.join("rpr.mcap").is_file());
 }
@@ -113,7 +113,7 @@ fn inverse_mode_arm4_and_cartesian_paths() {
     assert!(tmp.path().join("o/arm4.mcap").is_file());
     assert!(!tmp.path().join("o/arm4.gif").exists());
     assert_eq!(
-        std::fs::read_dir(tmp.path().join("o/frames"))
+        std::fs::read_dir(tmp.path().join("o/arm4_frames"))
             .unwrap()
             .count(),
         6

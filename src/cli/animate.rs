@@ -24,9 +24,47 @@ fn progress_bar(json: bool) -> indicatif::ProgressBar {
     bar
 }
 
+/// While alive, SIGINT and SIGTERM ask the run to stop (it then cleans up and
+/// exits 130 or 143) instead of killing the process mid-write.
+struct SignalGuard {
+    #[cfg(unix)]
+    ids: Vec<signal_hook::SigId>,
+}
+
+impl SignalGuard {
+    fn new(cancel: &rprkin_app::Cancel) -> Self {
+        #[cfg(unix)]
+        {
+            use signal_hook::consts::{SIGINT, SIGTERM};
+            let ids = [SIGINT, SIGTERM]
+                .into_iter()
+                .filter_map(|sig| {
+                    signal_hook::flag::register_usize(sig, cancel.flag(), sig as usize).ok()
+                })
+                .collect();
+            SignalGuard { ids }
+        }
+        #[cfg(not(unix))]
+        {
+            let _ = cancel;
+            SignalGuard {}
+        }
+    }
+}
+
+impl Drop for SignalGuard {
+    fn drop(&mut self) {
+        #[cfg(unix)]
+        for id in self.ids.drain(..) {
+            signal_hook::low_level::unregister(id);
+        }
+    }
+}
+
 pub(super) fn run(a: &AnimateArgs, json: bool) -> Result<(), CliError> {
     let robot = a.arm.load()?;
     let (motion, out) = a.requests(&robot)?;
+    let _signals = SignalGuard::new(&out.cancel);
     let bar = progress_bar(json);
     let report = animate(&robot, &motion, &out, |done, total| {
         bar.set_length(total as u64);

@@ -356,6 +356,7 @@ impl AnimateArgs {
                 gif: !self.no_render && !self.no_gif,
                 mcap: !self.no_mcap,
             },
+            cancel: rprkin_app::Cancel::new(),
         };
         Ok((motion, out))
     }

@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 
 use rprkin_app::workspace::workspace as sample_workspace;
-use rprkin_app::{OutputWriter, Robot};
+use rprkin_app::{OutputKind, OutputWriter, Robot};
 use rprkin_kin::IkTarget;
 use rprkin_kin::nalgebra::{Point3, UnitQuaternion};
 use serde::Serialize;
@@ -159,14 +159,8 @@ pub(super) fn urdf(a: &UrdfArgs, json: bool) -> Result<(), CliError> {
     let text = robot.urdf().unwrap_or_default();
     match &a.out {
         Some(path) => {
-            let name = path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .ok_or_else(|| {
-                    CliError::Usage(format!("--out {} names no file", path.display()))
-                })?;
-            let mut writer = OutputWriter::new(path.parent().unwrap_or(std::path::Path::new("")))?;
-            let staged = writer.stage(&name);
+            let (mut writer, name) = OutputWriter::for_file(path)?;
+            let staged = writer.stage(&name, OutputKind::File)?;
             std::fs::write(&staged, text).map_err(|e| rprkin_app::AppError::Io {
                 path: path.clone(),
                 source: e,

@@ -41,6 +41,9 @@ impl CliError {
     /// The exit status: 2 for invalid input, 1 for failures of the machine (no GPU adapter, disk).
     pub fn exit_code(&self) -> u8 {
         match self {
+            CliError::App(AppError::Interrupted { signal }) => {
+                u8::try_from(128 + signal).unwrap_or(1)
+            }
             CliError::App(e) if !e.is_input_error() => 1,
             CliError::Stdout(_) => 1,
             _ => 2,

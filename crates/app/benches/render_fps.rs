@@ -47,8 +47,10 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("rprkin-bench-{}", std::process::id()));
     let opts = SequenceOptions::new(dir.join("frames"));
     let t = Instant::now();
-    r.render_sequence(&scenes, &camera, &opts, |_| {})
-        .expect("sequence");
+    r.render_sequence(&scenes, &camera, &opts, |_| {
+        std::ops::ControlFlow::Continue(())
+    })
+    .expect("sequence");
     let b = FRAMES as f64 / t.elapsed().as_secs_f64();
     println!("(b) end to end into PNG files: {b:.0} frames/s");
 
@@ -57,8 +59,10 @@ fn main() {
         ..opts
     };
     let t = Instant::now();
-    r.render_sequence(&scenes, &camera, &opts, |_| {})
-        .expect("sequence");
+    r.render_sequence(&scenes, &camera, &opts, |_| {
+        std::ops::ControlFlow::Continue(())
+    })
+    .expect("sequence");
     let c = FRAMES as f64 / t.elapsed().as_secs_f64();
     println!("(c) end to end into PNG files and a GIF: {c:.0} frames/s");
     let _ = std::fs::remove_dir_all(&dir);

@@ -33,6 +33,28 @@ pub enum AppError {
         /// The cause.
         source: std::io::Error,
     },
+    /// Another run (process `pid`) is writing into the same output folder.
+    #[error("{} is in use by another rprkin run (process {pid}); wait for it or choose another --out", dir.display())]
+    InUse {
+        /// The output folder.
+        dir: PathBuf,
+        /// The process holding it.
+        pid: u32,
+    },
+    /// An output would replace or remove something rprkin did not write.
+    #[error("{} {reason}, which rprkin did not write: move it or choose another output", path.display())]
+    Foreign {
+        /// The path in the way.
+        path: PathBuf,
+        /// What is there.
+        reason: String,
+    },
+    /// The run was interrupted (SIGINT or SIGTERM); nothing was written.
+    #[error("interrupted by signal {signal}; nothing was written")]
+    Interrupted {
+        /// The signal number (2 for SIGINT, 15 for SIGTERM).
+        signal: i32,
+    },
     /// The MCAP writer failed.
     #[error("MCAP: {0}")]
     Mcap(String),
@@ -66,7 +88,10 @@ impl AppError {
     /// GPU adapter, a full disk).
     pub fn is_input_error(&self) -> bool {
         match self {
-            AppError::Kin(_) | AppError::InvalidOption { .. } | AppError::Request(_) => true,
+            AppError::Kin(_)
+            | AppError::InvalidOption { .. }
+            | AppError::Request(_)
+            | AppError::Foreign { .. } => true,
             AppError::Render(r) => matches!(
                 r,
                 rprkin_render::RenderError::InvalidScene { .. }

@@ -12,7 +12,7 @@
 //! * [`scene`]: a pose into the boxes, grid, axes and text the renderer draws,
 //!   and the camera that frames them.
 //! * [`outputs`]: frames, GIF and MCAP ([`record`]) written into staging and
-//!   committed at one point by the [`OutputWriter`].
+//!   committed at one point by the [`OutputWriter`] ([`writer`]).
 //!
 //! [`animate`] runs them all. The library takes typed values only: parsing
 //! command lines or Python arguments is the front ends' job.
@@ -35,14 +35,16 @@ pub mod record;
 pub mod robot;
 pub mod scene;
 pub mod workspace;
+pub mod writer;
 
 pub use error::{AppError, Result};
 pub use outputs::{
-    AnimateReport, OutputRequest, OutputWriter, Outputs, animate, file_stem, write_outputs,
+    AnimateReport, Cancel, OutputRequest, Outputs, animate, file_stem, write_outputs,
 };
 pub use plan::{MAX_FPS, MAX_SAMPLES, Motion, MotionRequest, PathKind, Plan, TimingRequest, plan};
 pub use robot::{BuiltinArm, Model, Robot};
 pub use workspace::{WorkspaceReport, workspace};
+pub use writer::{OutputKind, OutputWriter};
 
 /// Largest image side, pixels.
 pub use rprkin_render::MAX_SIDE as MAX_IMAGE_SIDE;

@@ -1,15 +1,9 @@
-//! Writing a run's outputs — PNG frames, GIF, MCAP — through one writer with
-//! one commit point.
-//!
-//! Every output is written into a staging folder inside the output folder
-//! (`.rprkin-staging-PID-N`); [`OutputWriter::commit`] then moves each into
-//! place by renames, in the order they were staged, moving an earlier output
-//! of the same name aside first and putting it back if a later rename fails.
-//! Dropping a writer that was not committed removes its staging folder (and
-//! the output folder, when the writer created it and it is still empty), so a
-//! failed run leaves an earlier output folder as it was.
+//! Writing a run's outputs — PNG frames, GIF, MCAP — all of them or none,
+//! through the [`OutputWriter`](crate::OutputWriter).
 
-use std::path::{Path, PathBuf};
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -20,124 +14,7 @@ use crate::error::{AppError, Result};
 use crate::plan::{Motion, MotionRequest, PathKind, Plan, plan};
 use crate::robot::Robot;
 use crate::scene::{open_view, trajectory_scenes};
-
-/// Outputs staged by a writer and committed together.
-#[derive(Debug)]
-pub struct OutputWriter {
-    dir: PathBuf,
-    staging: PathBuf,
-    staged: Vec<String>,
-    created_dir: bool,
-}
-
-impl OutputWriter {
-    /// A writer of outputs into the folder `dir` (created if missing).
-    ///
-    /// # Errors
-    /// [`AppError::Io`] when `dir` or its staging folder cannot be made.
-    pub fn new(dir: &Path) -> Result<Self> {
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let dir = if dir.as_os_str().is_empty() {
-            PathBuf::from(".")
-        } else {
-            dir.to_path_buf()
-        };
-        let created_dir = !dir.exists();
-        std::fs::create_dir_all(&dir).map_err(|e| AppError::io(&dir, e))?;
-        let staging = dir.join(format!(
-            ".rprkin-staging-{}-{}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let writer = OutputWriter {
-            staged: Vec::new(),
-            created_dir,
-            staging,
-            dir,
-        };
-        std::fs::create_dir(&writer.staging).map_err(|e| AppError::io(&writer.staging, e))?;
-        Ok(writer)
-    }
-
-    /// The staging path of the output `name` (a file or a folder directly in
-    /// the output folder); write it there, and [`commit`](OutputWriter::commit)
-    /// moves it to `dir/name`.
-    pub fn stage(&mut self, name: &str) -> PathBuf {
-        if !self.staged.iter().any(|s| s == name) {
-            self.staged.push(name.to_owned());
-        }
-        self.staging.join(name)
-    }
-
-    /// Leaves the output `name` out of the commit (it was staged only as a step).
-    pub fn discard(&mut self, name: &str) {
-        self.staged.retain(|s| s != name);
-    }
-
-    /// Moves every staged output into the output folder, in the order staged,
-    /// and returns their final paths. An earlier output of the same name is
-    /// replaced; if a rename fails, the outputs moved so far are put back.
-    ///
-    /// # Errors
-    /// [`AppError::Io`] naming the output that could not be moved.
-    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
-        let old = self.staging.join(".old");
-        std::fs::create_dir(&old).map_err(|e| AppError::io(&old, e))?;
-        let mut done: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
-        for name in self.staged.clone() {
-            let (src, dst) = (self.staging.join(&name), self.dir.join(&name));
-            let aside = old.join(&name);
-            let moved_aside = match std::fs::symlink_metadata(&dst) {
-                Ok(_) => match std::fs::rename(&dst, &aside) {
-                    Ok(()) => Some(aside),
-                    Err(e) => {
-                        roll_back(&done);
-                        return Err(AppError::io(&dst, e));
-                    }
-                },
-                Err(_) => None,
-            };
-            if let Err(e) = std::fs::rename(&src, &dst) {
-                if let Some(a) = &moved_aside {
-                    let _ = std::fs::rename(a, &dst);
-                }
-                roll_back(&done);
-                return Err(AppError::io(&dst, e));
-            }
-            done.push((dst, moved_aside));
-        }
-        self.created_dir = false;
-        Ok(done.into_iter().map(|(dst, _)| dst).collect())
-    }
-}
-
-/// Puts back what a failed commit moved: each new output out, the earlier one in.
-fn roll_back(done: &[(PathBuf, Option<PathBuf>)]) {
-    for (dst, aside) in done.iter().rev() {
-        let _ = remove_any(dst);
-        if let Some(a) = aside {
-            let _ = std::fs::rename(a, dst);
-        }
-    }
-}
-
-fn remove_any(path: &Path) -> std::io::Result<()> {
-    if path.is_dir() {
-        std::fs::remove_dir_all(path)
-    } else {
-        std::fs::remove_file(path)
-    }
-}
-
-impl Drop for OutputWriter {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.staging);
-        if self.created_dir {
-            // Fails, harmlessly, when anything else is in it.
-            let _ = std::fs::remove_dir(&self.dir);
-        }
-    }
-}
+use crate::writer::{OutputKind, OutputWriter};
 
 /// A file-name-safe version of an arm name: ASCII letters, digits, `-` and
 /// `_` kept, anything else `_` (`arm` when nothing is left).
@@ -158,7 +35,7 @@ pub fn file_stem(name: &str) -> String {
 /// Which outputs a run writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Outputs {
-    /// PNG frames, `frames/frame_0000.png …`.
+    /// PNG frames, `NAME_frames/frame_0000.png …`.
     pub frames: bool,
     /// The animated GIF, `NAME.gif`.
     pub gif: bool,
@@ -173,8 +50,47 @@ impl Outputs {
     }
 }
 
+/// A flag another thread (a signal handler, a window's Cancel button) sets
+/// to stop a run before it commits: the value is the reason (a signal number).
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(Arc<AtomicUsize>);
+
+impl Cancel {
+    /// A flag nobody has set.
+    pub fn new() -> Self {
+        Cancel::default()
+    }
+
+    /// The shared atomic, for a signal handler to store the signal number in (0 = go on).
+    pub fn flag(&self) -> Arc<AtomicUsize> {
+        Arc::clone(&self.0)
+    }
+
+    /// Asks the run to stop, for `reason` (a signal number; not 0).
+    pub fn request(&self, reason: i32) {
+        self.0
+            .store(reason.unsigned_abs() as usize, Ordering::SeqCst);
+    }
+
+    /// The reason a stop was asked for, if one was.
+    pub fn requested(&self) -> Option<i32> {
+        match self.0.load(Ordering::SeqCst) {
+            0 => None,
+            r => Some(i32::try_from(r).unwrap_or(i32::MAX)),
+        }
+    }
+
+    /// `Err(Interrupted)` once a stop was asked for.
+    fn check(&self) -> Result<()> {
+        match self.requested() {
+            Some(signal) => Err(AppError::Interrupted { signal }),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Where a run writes and at what image size.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct OutputRequest {
     /// The output folder.
     pub dir: PathBuf,
@@ -182,6 +98,8 @@ pub struct OutputRequest {
     pub size: (u32, u32),
     /// What to write. Default everything.
     pub outputs: Outputs,
+    /// Set to stop the run before it commits (nothing is then written).
+    pub cancel: Cancel,
 }
 
 impl OutputRequest {
@@ -195,6 +113,7 @@ impl OutputRequest {
                 gif: true,
                 mcap: true,
             },
+            cancel: Cancel::new(),
         }
     }
 }
@@ -228,27 +147,41 @@ pub fn write_outputs(
         ));
     }
     let stem = file_stem(robot.name());
+    let frames_name = format!("{stem}_frames");
     let mut writer = OutputWriter::new(&req.dir)?;
     // Staged (and so committed) in the order frames, GIF, MCAP.
-    let frames_dir = (frames || gif).then(|| writer.stage("frames"));
-    let gif_path = gif.then(|| writer.stage(&format!("{stem}.gif")));
-    if mcap {
-        crate::record::write_mcap(&writer.stage(&format!("{stem}.mcap")), robot, plan)?;
+    let frames_dir = (frames || gif)
+        .then(|| writer.stage(&frames_name, OutputKind::Frames))
+        .transpose()?;
+    let gif_path = gif
+        .then(|| writer.stage(&format!("{stem}.gif"), OutputKind::File))
+        .transpose()?;
+    let mcap_path = mcap
+        .then(|| writer.stage(&format!("{stem}.mcap"), OutputKind::File))
+        .transpose()?;
+    if let Some(path) = mcap_path {
+        crate::record::write_mcap(&path, robot, plan)?;
     }
+    req.cancel.check()?;
     let mut adapter = None;
     if let Some(dir) = frames_dir {
-        adapter = Some(render_frames(
-            robot,
-            plan,
-            req.size,
-            dir,
-            gif_path,
-            &mut progress,
-        )?);
+        let mut progress = |done, total| {
+            progress(done, total);
+            match req.cancel.requested() {
+                Some(_) => ControlFlow::Break(()),
+                None => ControlFlow::Continue(()),
+            }
+        };
+        let rendered = render_frames(robot, plan, req.size, dir, gif_path, &mut progress);
+        adapter = Some(rendered.map_err(|e| match req.cancel.requested() {
+            Some(signal) => AppError::Interrupted { signal },
+            None => e,
+        })?);
         if !frames {
-            writer.discard("frames");
+            writer.discard(&frames_name);
         }
     }
+    req.cancel.check()?;
     Ok(Written {
         files: writer.commit()?,
         adapter,
@@ -262,7 +195,7 @@ fn render_frames(
     size: (u32, u32),
     frames_dir: PathBuf,
     gif: Option<PathBuf>,
-    progress: &mut impl FnMut(usize, usize),
+    progress: &mut impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<String> {
     let (mut renderer, view, camera) = open_view(robot, size)?;
     let scenes = trajectory_scenes(robot.model(), &plan.trajectory.q, &view)?;

@@ -9,9 +9,9 @@ use rprkin_render::{BoxInstance, PngCompression};
 use serde::Serialize;
 
 use crate::error::{AppError, Result};
-use crate::outputs::OutputWriter;
 use crate::robot::Robot;
 use crate::scene::{arm_scene, open_view, sample_configurations};
+use crate::writer::{OutputKind, OutputWriter};
 
 /// Most random configurations a workspace run samples.
 pub const MAX_WORKSPACE_SAMPLES: usize = 1_000_000;
@@ -112,6 +112,15 @@ pub fn workspace(
         max: e.max.into(),
         max_radius: e.max_radius,
     });
+    if let Some((path, _)) = &image
+        && path.extension().is_none_or(|e| e != "png")
+    {
+        return Err(AppError::option(
+            "out",
+            path.display(),
+            "the workspace picture is a PNG: its name must end in .png",
+        ));
+    }
     let image = match image {
         Some((path, size)) => Some(render_cloud(robot, &points, &sampled, path, size)?),
         None => None,
@@ -155,11 +164,7 @@ fn render_cloud(
         }
     }));
     let img = renderer.render(&scene, &camera)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| AppError::option("out", path.display(), "must name a file"))?;
-    let mut writer = OutputWriter::new(path.parent().unwrap_or(std::path::Path::new("")))?;
-    img.save_png(writer.stage(&name), PngCompression::Fast)?;
+    let (mut writer, name) = OutputWriter::for_file(&path)?;
+    img.save_png(writer.stage(&name, OutputKind::File)?, PngCompression::Fast)?;
     Ok(writer.commit()?.swap_remove(0))
 }

@@ -149,9 +149,11 @@ fn a_planar_arm_animates_into_frames_gif_and_mcap() {
         .iter()
         .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names, ["frames", "planar2.gif", "planar2.mcap"]);
+    assert_eq!(names, ["planar2_frames", "planar2.gif", "planar2.mcap"]);
     assert_eq!(
-        std::fs::read_dir(out.dir.join("frames")).unwrap().count(),
+        std::fs::read_dir(out.dir.join("planar2_frames"))
+            .unwrap()
+            .count(),
         4
     );
     // Only the outputs are left: no staging folder.

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use rprkin_app::{OutputRequest, OutputWriter, Outputs, Plan, write_outputs};
+use rprkin_app::{OutputKind, OutputRequest, OutputWriter, Outputs, Plan, write_outputs};
 
 use crate::arms::PyArm;
 use crate::errors::{Error, Result};
@@ -23,7 +23,7 @@ fn plan_for(arm: &PyArm, trajectory: &PyTrajectory, fps: Option<f64>) -> Result<
     )?)
 }
 
-/// Renders a trajectory into out_dir/frames/frame_0000.png … (and out_dir/NAME.gif) at `size` (default
+/// Renders a trajectory into out_dir/NAME_frames/frame_0000.png … (and out_dir/NAME.gif) at `size` (default
 /// (640, 480)) pixels, the GIF at `fps` (default: the trajectory's rate); returns the paths written.
 #[pyfunction]
 #[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None))]
@@ -46,6 +46,7 @@ pub(crate) fn render(
             gif,
             mcap: false,
         },
+        cancel: rprkin_app::Cancel::new(),
     };
     let written = py
         .detach(|| write_outputs(&a.robot, &plan, &req, |_, _| {}))
@@ -77,13 +78,9 @@ pub(crate) fn record_mcap(
 ) -> PyResult<()> {
     let a = arm.get();
     let plan = plan_for(a, trajectory.get(), None)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| Error::Input(format!("path {} names no file", path.display())))?;
     py.detach(|| -> rprkin_app::Result<()> {
-        let mut writer = OutputWriter::new(path.parent().unwrap_or(std::path::Path::new("")))?;
-        rprkin_app::record::write_mcap(&writer.stage(&name), &a.robot, &plan)?;
+        let (mut writer, name) = OutputWriter::for_file(&path)?;
+        rprkin_app::record::write_mcap(&writer.stage(&name, OutputKind::File)?, &a.robot, &plan)?;
         writer.commit()?;
         Ok(())
     })

@@ -39,6 +39,9 @@ pub enum RenderError {
     /// The GPU device failed.
     #[error("GPU device error: {0}")]
     Device(String),
+    /// The caller's progress callback asked to stop.
+    #[error("the sequence was cancelled")]
+    Cancelled,
     /// Writing an output failed; nothing partial is left behind.
     #[error("cannot write {path}: {source}")]
     Io {

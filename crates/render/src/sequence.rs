@@ -3,6 +3,7 @@
 //! writing aside and committing the set is the caller's (the application's) job.
 
 use std::borrow::Cow;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, mpsc};
@@ -97,9 +98,10 @@ struct Job {
 impl Renderer {
     /// Renders `scenes` with `camera` into numbered PNG files in
     /// `frames_dir` (and a GIF), calling `progress(done)` after each frame the
-    /// GPU finishes. Every scene is checked before anything is written; a
-    /// failure later on may leave some frames written (write into a staging
-    /// folder and commit it when this returns `Ok`).
+    /// GPU finishes; `progress` returning `ControlFlow::Break` stops the
+    /// sequence with [`RenderError::Cancelled`]. Every scene is checked before
+    /// anything is written; a failure later on may leave some frames written
+    /// (write into a staging folder and commit it when this returns `Ok`).
     ///
     /// # Errors
     /// Every scene is validated before anything is written
@@ -110,7 +112,7 @@ impl Renderer {
         scenes: &[Scene],
         camera: &Camera,
         opts: &SequenceOptions,
-        mut progress: impl FnMut(usize),
+        mut progress: impl FnMut(usize) -> ControlFlow<()>,
     ) -> Result<SequenceOutput> {
         for s in scenes {
             s.validate()?;
@@ -148,7 +150,7 @@ impl Renderer {
         opts: &SequenceOptions,
         dir: &Path,
         gif_path: Option<&Path>,
-        progress: &mut impl FnMut(usize),
+        progress: &mut impl FnMut(usize) -> ControlFlow<()>,
     ) -> Result<()> {
         let workers = if opts.workers > 0 {
             opts.workers
@@ -193,7 +195,7 @@ impl Renderer {
         camera: &Camera,
         jobs: &mpsc::SyncSender<Job>,
         failed: &AtomicBool,
-        progress: &mut impl FnMut(usize),
+        progress: &mut impl FnMut(usize) -> ControlFlow<()>,
     ) -> Option<RenderError> {
         for (i, scene) in scenes.iter().enumerate() {
             if failed.load(Ordering::Relaxed) {
@@ -209,7 +211,9 @@ impl Renderer {
                     if jobs.send(job).is_err() {
                         return None;
                     }
-                    progress(i + 1);
+                    if progress(i + 1).is_break() {
+                        return Some(RenderError::Cancelled);
+                    }
                 }
                 Err(e) => return Some(e),
             }

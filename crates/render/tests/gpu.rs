@@ -155,7 +155,10 @@ fn sequences_are_written_whole_with_a_gif() {
     };
     let mut seen = Vec::new();
     let out = r
-        .render_sequence(&scenes, &cam, &opts, |n| seen.push(n))
+        .render_sequence(&scenes, &cam, &opts, |n| {
+            seen.push(n);
+            std::ops::ControlFlow::Continue(())
+        })
         .unwrap();
     assert_eq!(seen, vec![1, 2, 3, 4, 5]);
     assert_eq!(out.frames.len(), 5);
@@ -193,7 +196,7 @@ fn a_failing_sequence_leaves_the_earlier_output_alone() {
         &[scene.clone(), scene.clone()],
         &cam,
         &SequenceOptions::new(&frames_dir),
-        |_| {},
+        |_| std::ops::ControlFlow::Continue(()),
     )
     .unwrap();
     let before: Vec<_> = std::fs::read_dir(&frames_dir)
@@ -210,7 +213,7 @@ fn a_failing_sequence_leaves_the_earlier_output_alone() {
             &[scene.clone(), scene.clone(), bad],
             &cam,
             &SequenceOptions::new(&frames_dir),
-            |_| {},
+            |_| std::ops::ControlFlow::Continue(()),
         )
         .unwrap_err();
     assert!(matches!(e, RenderError::InvalidScene { .. }), "{e}");
@@ -222,7 +225,7 @@ fn a_failing_sequence_leaves_the_earlier_output_alone() {
             std::slice::from_ref(&scene),
             &cam,
             &SequenceOptions::new(blocker.join("frames")),
-            |_| {},
+            |_| std::ops::ControlFlow::Continue(()),
         )
         .unwrap_err();
     assert!(matches!(e, RenderError::Io { .. }), "{e}");
