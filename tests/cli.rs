@@ -334,7 +334,7 @@ fn invalid_input_exits_2_names_the_problem_and_writes_nothing() {
         (vec!["animate", "--size", "0x480"], "each side must be 1 to"),
         (
             vec!["validate", "--arm", "arm4", "--joints", "0,200,0,0"],
-            "joint \"t2\" (index 1) = 3.491 rad outside [0.000, 3.142] rad",
+            "joint \"t2\" (index 1) = 200.000° outside [0.000°, 180.000°]",
         ),
         (
             vec!["fk", "--arm", "rpr", "--joints", "1,2"],
@@ -359,4 +359,129 @@ fn invalid_input_exits_2_names_the_problem_and_writes_nothing() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
+}
+
+#[test]
+fn messages_speak_the_users_units_and_options_that_do_not_apply_are_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        // Degrees in, degrees out, with the digits that show the excess.
+        (
+            vec!["fk", "--arm", "rpr", "--joints", "180.0000001,1,0"],
+            "180.0000001° outside [-180.0000000°, 180.0000000°]",
+        ),
+        (
+            vec!["validate", "--arm", "rpr", "--joints", "0,2.500001,0"],
+            "2.500001 m outside [0.000000, 2.500000] m",
+        ),
+        (
+            vec![
+                "validate",
+                "--arm",
+                "rpr",
+                "--radians",
+                "--joints",
+                "0,1,1.7",
+            ],
+            "1.700 rad outside [-1.571, 1.571] rad",
+        ),
+        // Negative numbers are values, not flags.
+        (vec!["animate", "--fps", "-1"], "fps = -1 is invalid"),
+        (vec!["animate", "--fps", "1e-300"], "fps = 0.000"),
+        (
+            vec!["animate", "--duration", "-1"],
+            "duration = -1 is invalid",
+        ),
+        (
+            vec!["animate", "--duration", "0.01"],
+            "duration = 0.01 is invalid",
+        ),
+        (
+            vec!["animate", "--frames", "-3"],
+            "--frames -3 must be a whole number",
+        ),
+        (
+            vec![
+                "animate",
+                "--profile",
+                "trapezoidal",
+                "--max-velocity",
+                "-60,1,60",
+                "--max-acceleration",
+                "1,1,1",
+            ],
+            "max_velocity",
+        ),
+        // Options that do not apply.
+        (
+            vec!["ik", "--arm", "rpr", "--point", "1,1,1.5", "--pitch", "30"],
+            "takes a position (no pitch, no orientation) as an IK target",
+        ),
+        (
+            vec![
+                "animate",
+                "--from-point",
+                "1.5,0,1.5",
+                "--to-point",
+                "0,2,1.2",
+                "--from-pitch",
+                "10",
+            ],
+            "has no tool pitch",
+        ),
+        (
+            vec!["animate", "--max-velocity", "1,1,1"],
+            "only the trapezoidal profile takes limits",
+        ),
+        (
+            vec!["animate", "--no-render", "--no-mcap"],
+            "nothing to write",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = rprkin(&args, p);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
+    }
+    assert!(!p.join("out").exists(), "an invalid run wrote out/");
+}
+
+#[test]
+fn json_errors_are_json_on_stdout() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path();
+    let out = rprkin(&["fk", "--arm", "rpr", "--joints", "0,3,0", "--json"], p);
+    assert_eq!(out.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let e = &v["error"];
+    assert_eq!(e["kind"], "joint_limit");
+    assert_eq!(e["joint"], "s_a");
+    assert_eq!(
+        (e["index"].as_u64(), e["value"].as_f64()),
+        (Some(1), Some(3.0))
+    );
+    assert_eq!(
+        (e["upper"].as_f64(), e["unit"].as_str()),
+        (Some(2.5), Some("m"))
+    );
+    let out = rprkin(
+        &["validate", "--arm", "rpr", "--joints", "0,1,100", "--json"],
+        p,
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["valid"], false);
+    assert_eq!(v["error"]["joint"], "theta_b");
+    assert_eq!(v["error"]["unit"], "°");
+    assert_eq!(v["units"]["revolute"], "rad");
+    let out = rprkin(&["animate", "--frames", "1", "--json"], p);
+    assert_eq!(out.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["error"]["kind"], "invalid_option");
+    assert_eq!(v["error"]["option"], "frames");
+    let out = rprkin(&["animate", "--arm", "scara", "--json"], p);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["error"]["kind"], "usage");
 }

@@ -52,6 +52,19 @@ pub(super) enum Command {
     Workspace(WorkspaceArgs),
 }
 
+impl Command {
+    /// Whether the user typed radians (`--radians`).
+    pub fn radians(&self) -> bool {
+        match self {
+            Command::Animate(a) => a.arm.radians,
+            Command::Fk(a) | Command::Validate(a) => a.arm.radians,
+            Command::Ik(a) => a.arm.radians,
+            Command::Workspace(a) => a.arm.radians,
+            Command::Urdf(_) => false,
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 pub(super) struct ArmArgs {
     /// Built-in arm.
@@ -99,12 +112,12 @@ pub(super) struct AnimateArgs {
         requires = "from_point"
     )]
     pub to_point: Option<Vec<f64>>,
-    /// Four-joint arm, inverse mode: tool pitch t2+t3+t4 at the start (degrees).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub from_pitch: f64,
-    /// Four-joint arm, inverse mode: tool pitch at the end (degrees).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub to_pitch: f64,
+    /// Four-joint arm, inverse mode: tool pitch t2+t3+t4 at the start (degrees; default 0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub from_pitch: Option<f64>,
+    /// Four-joint arm, inverse mode: tool pitch at the end (degrees; default 0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub to_pitch: Option<f64>,
     /// Interpolate joints, or move the tool on a straight line.
     #[arg(long, value_parser = choice::<PathKind>(&PathKind::NAMES), default_value = "joint")]
     pub path: PathKind,
@@ -112,20 +125,20 @@ pub(super) struct AnimateArgs {
     #[arg(long, value_parser = choice::<ProfileKind>(&ProfileKind::NAMES), default_value = "quintic")]
     pub profile: ProfileKind,
     /// Trapezoidal profile: velocity limit per joint (deg/s or m/s), comma-separated.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub max_velocity: Option<Vec<f64>>,
     /// Trapezoidal profile: acceleration limit per joint (deg/s² or m/s²).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub max_acceleration: Option<Vec<f64>>,
     /// Frames (samples, start and end included); default 60, or with --profile trapezoidal
     /// as many as the shortest synchronised motion takes at --fps.
-    #[arg(long, conflicts_with = "duration")]
-    pub frames: Option<usize>,
+    #[arg(long, conflicts_with = "duration", allow_negative_numbers = true)]
+    pub frames: Option<i64>,
     /// Duration in seconds (frames = duration × fps + 1).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Frames per second.
-    #[arg(long, default_value_t = rprkin_app::plan::DEFAULT_FPS)]
+    #[arg(long, default_value_t = rprkin_app::plan::DEFAULT_FPS, allow_negative_numbers = true)]
     pub fps: f64,
     /// Image size, WIDTHxHEIGHT pixels.
     #[arg(long, default_value = "640x480", value_parser = parse_size)]
@@ -142,6 +155,9 @@ pub(super) struct AnimateArgs {
     /// Do not render (no frames, no GIF): plan, validate and record only.
     #[arg(long)]
     pub no_render: bool,
+    /// Start of the recording's clock, seconds since the Unix epoch (default: now).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub start_time: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -193,8 +209,8 @@ pub(super) struct WorkspaceArgs {
     #[command(flatten)]
     pub arm: ArmArgs,
     /// Random configurations to sample (the limit corners are added).
-    #[arg(long, default_value_t = 4000)]
-    pub samples: usize,
+    #[arg(long, default_value_t = 4000, allow_negative_numbers = true)]
+    pub samples: i64,
     /// PNG of the point cloud.
     #[arg(long, default_value = "out/workspace.png")]
     pub out: PathBuf,
@@ -268,6 +284,18 @@ impl ArmArgs {
     }
 }
 
+/// Seconds since the Unix epoch as nanoseconds (0 to year 2554).
+pub(super) fn epoch_ns(seconds: f64) -> Result<u64, CliError> {
+    let ns = seconds * 1e9;
+    if ns.is_finite() && ns >= 0.0 && ns < u64::MAX as f64 {
+        Ok(ns.round() as u64)
+    } else {
+        Err(CliError::Usage(format!(
+            "--start-time {seconds} must be seconds since 1970 (0 to 1.8e10)"
+        )))
+    }
+}
+
 /// Three numbers x,y,z in metres.
 pub(super) fn point(values: &[f64], what: &str) -> Result<[f64; 3], CliError> {
     match values {
@@ -298,10 +326,22 @@ impl AnimateArgs {
     /// default motion (with `--from-pitch`/`--to-pitch` for an arm with a tool pitch).
     fn motion(&self, robot: &Robot) -> Result<Motion, CliError> {
         let arm = robot.model();
+        let given = self.from_pitch.is_some() || self.to_pitch.is_some();
+        if given && !arm.has_tool_pitch() {
+            return Err(CliError::Usage(format!(
+                "arm \"{}\" has no tool pitch: --from-pitch and --to-pitch are for the four-joint arm",
+                arm.name()
+            )));
+        }
+        if given && self.from_joints.is_some() {
+            return Err(CliError::Usage(
+                "--from-pitch and --to-pitch are for inverse mode (--from-point/--to-point); forward mode sets every joint".into(),
+            ));
+        }
         let pitch = arm.has_tool_pitch().then(|| {
             (
-                self.arm.angle_si(self.from_pitch),
-                self.arm.angle_si(self.to_pitch),
+                self.arm.angle_si(self.from_pitch.unwrap_or(0.0)),
+                self.arm.angle_si(self.to_pitch.unwrap_or(0.0)),
             )
         });
         match (&self.from_joints, &self.to_joints, &self.from_point, &self.to_point) {
@@ -342,7 +382,17 @@ impl AnimateArgs {
             path: self.path,
             profile,
             timing: TimingRequest {
-                frames: self.frames,
+                frames: self
+                    .frames
+                    .map(|n| {
+                        usize::try_from(n).map_err(|_| {
+                            CliError::Usage(format!(
+                                "--frames {n} must be a whole number from 2 to {}",
+                                rprkin_app::MAX_SAMPLES
+                            ))
+                        })
+                    })
+                    .transpose()?,
                 duration: self.duration,
                 fps: self.fps,
             },
@@ -357,6 +407,7 @@ impl AnimateArgs {
                 mcap: !self.no_mcap,
             },
             cancel: rprkin_app::Cancel::new(),
+            start_time_ns: self.start_time.map(epoch_ns).transpose()?,
         };
         Ok((motion, out))
     }

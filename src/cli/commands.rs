@@ -147,7 +147,19 @@ pub(super) fn validate(a: &JointsArgs, json: bool) -> Result<(), CliError> {
     let robot = a.arm.load()?;
     let arm = robot.model();
     let q = a.arm.joints_si(arm, &a.joints, "--joints")?;
-    arm.validate(&q)?;
+    if let Err(e) = arm.validate(&q) {
+        let e = CliError::from(e);
+        let e = if a.arm.radians { e } else { e.in_degrees() };
+        if json {
+            let mut v = serde_json::json!({ "arm": arm.name(), "q": q, "valid": false });
+            if let (Some(obj), Some(err)) = (v.as_object_mut(), e.to_json().get("error")) {
+                obj.insert("error".into(), err.clone());
+            }
+            emit_json(&v)?;
+            return Err(CliError::Reported(e.exit_code()));
+        }
+        return Err(e);
+    }
     if json {
         return emit_json(&serde_json::json!({ "arm": arm.name(), "q": q, "valid": true }));
     }
@@ -180,7 +192,14 @@ pub(super) fn urdf(a: &UrdfArgs, json: bool) -> Result<(), CliError> {
 pub(super) fn workspace(a: &WorkspaceArgs, json: bool) -> Result<(), CliError> {
     let robot = a.arm.load()?;
     let image = (!a.no_render).then(|| (a.out.clone(), a.size));
-    let report = sample_workspace(&robot, a.samples, image)?;
+    let samples = usize::try_from(a.samples).map_err(|_| {
+        CliError::Usage(format!(
+            "--samples {} must be a whole number from 1 to {}",
+            a.samples,
+            rprkin_app::workspace::MAX_WORKSPACE_SAMPLES
+        ))
+    })?;
+    let report = sample_workspace(&robot, samples, image)?;
     if json {
         return emit_json(&report);
     }

@@ -41,7 +41,9 @@ pub use error::{AppError, Result};
 pub use outputs::{
     AnimateReport, Cancel, OutputRequest, Outputs, animate, file_stem, write_outputs,
 };
-pub use plan::{MAX_FPS, MAX_SAMPLES, Motion, MotionRequest, PathKind, Plan, TimingRequest, plan};
+pub use plan::{
+    MAX_FPS, MAX_SAMPLES, MIN_FPS, Motion, MotionRequest, PathKind, Plan, TimingRequest, plan,
+};
 pub use robot::{BuiltinArm, Model, Robot};
 pub use workspace::{WorkspaceReport, workspace};
 pub use writer::{OutputKind, OutputWriter};

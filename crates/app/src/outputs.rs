@@ -100,6 +100,9 @@ pub struct OutputRequest {
     pub outputs: Outputs,
     /// Set to stop the run before it commits (nothing is then written).
     pub cancel: Cancel,
+    /// When the recording's clock starts, nanoseconds since the Unix epoch;
+    /// `None` (default): the moment it is written.
+    pub start_time_ns: Option<u64>,
 }
 
 impl OutputRequest {
@@ -114,6 +117,7 @@ impl OutputRequest {
                 mcap: true,
             },
             cancel: Cancel::new(),
+            start_time_ns: None,
         }
     }
 }
@@ -160,7 +164,8 @@ pub fn write_outputs(
         .then(|| writer.stage(&format!("{stem}.mcap"), OutputKind::File))
         .transpose()?;
     if let Some(path) = mcap_path {
-        crate::record::write_mcap(&path, robot, plan)?;
+        let start = req.start_time_ns.unwrap_or_else(crate::record::now_ns);
+        crate::record::write_mcap(&path, robot, plan, start)?;
     }
     req.cancel.check()?;
     let mut adapter = None;

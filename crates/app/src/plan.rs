@@ -18,6 +18,8 @@ use crate::robot::Robot;
 pub const MAX_SAMPLES: usize = 100_000;
 /// Highest frame rate, frames/s (a GIF holds at most 100: its delays are hundredths of a second).
 pub const MAX_FPS: f64 = 100.0;
+/// Lowest frame rate, frames/s (one frame every 100 s).
+pub const MIN_FPS: f64 = 0.01;
 /// Samples of a motion without `frames` or `duration` (except the trapezoidal profile).
 pub const DEFAULT_SAMPLES: usize = 60;
 /// Frames per second when none is given.
@@ -217,13 +219,13 @@ impl Plan {
 }
 
 fn check_fps(fps: f64) -> Result<()> {
-    if fps.is_finite() && fps > 0.0 && fps <= MAX_FPS {
+    if (MIN_FPS..=MAX_FPS).contains(&fps) {
         Ok(())
     } else {
         Err(AppError::option(
             "fps",
             fps,
-            format!("must be in (0, {MAX_FPS}] frames/s"),
+            format!("must be {MIN_FPS} to {MAX_FPS} frames/s"),
         ))
     }
 }
@@ -311,9 +313,18 @@ fn resolve_timing(robot: &Robot, req: &MotionRequest, ends: &Ends) -> Result<Tim
         (None, None, _) => (DEFAULT_SAMPLES as f64, (DEFAULT_SAMPLES - 1) as f64 / fps),
     };
     if !(2.0..=MAX_SAMPLES as f64).contains(&samples) {
+        let option = if frames.is_none() && req.timing.duration.is_some() {
+            "duration"
+        } else {
+            "frames"
+        };
+        let value = match (option, req.timing.duration) {
+            ("duration", Some(d)) => d.to_string(),
+            _ => samples.to_string(),
+        };
         return Err(AppError::option(
-            "frames",
-            samples,
+            option,
+            value,
             format!("a motion needs 2 to {MAX_SAMPLES} samples ({duration} s at {fps} frames/s)"),
         ));
     }

@@ -34,9 +34,20 @@ use crate::robot::Robot;
 /// The root frame of every recording.
 pub const WORLD_FRAME: &str = "world";
 
-fn timestamp(t: f64) -> Timestamp {
-    let ns = (t * 1e9).round() as u64;
+/// Nanoseconds since the Unix epoch of the moment `t` seconds into a recording that starts at `start_ns`.
+fn nanos(start_ns: u64, t: f64) -> u64 {
+    start_ns.saturating_add((t * 1e9).round() as u64)
+}
+
+fn timestamp(ns: u64) -> Timestamp {
     Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
+}
+
+/// Now, in nanoseconds since the Unix epoch (a recording's default start).
+pub fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
 fn pose(iso: &Isometry3<f64>) -> Pose {
@@ -102,6 +113,7 @@ struct Channels {
 struct Recorder<W: Write + Seek> {
     writer: mcap::Writer<W>,
     sequence: u32,
+    start_ns: u64,
 }
 
 impl<W: Write + Seek> Recorder<W> {
@@ -131,7 +143,7 @@ impl<W: Write + Seek> Recorder<W> {
         let mut buf = Vec::with_capacity(msg.encoded_len().unwrap_or(256));
         msg.encode(&mut buf)
             .map_err(|e| AppError::Mcap(e.to_string()))?;
-        let time = (t * 1e9).round() as u64;
+        let time = nanos(self.start_ns, t);
         self.sequence += 1;
         self.writer
             .write_to_known_channel(
@@ -148,7 +160,7 @@ impl<W: Write + Seek> Recorder<W> {
 }
 
 /// The arm's geometry, one frame-locked entity per link with its cubes.
-fn scene_update(arm: &(impl Kinematics + ?Sized), t0: f64) -> SceneUpdate {
+fn scene_update(arm: &(impl Kinematics + ?Sized), t0: u64) -> SceneUpdate {
     let entities = arm
         .link_names()
         .iter()
@@ -187,7 +199,7 @@ fn scene_update(arm: &(impl Kinematics + ?Sized), t0: f64) -> SceneUpdate {
 }
 
 /// Every link frame in its parent link's frame (the first in [`WORLD_FRAME`]).
-fn frame_transforms(arm: &(impl Kinematics + ?Sized), q: &[f64], t: f64) -> FrameTransforms {
+fn frame_transforms(arm: &(impl Kinematics + ?Sized), q: &[f64], t: u64) -> FrameTransforms {
     let links = arm.link_names();
     let frames = arm.fk_frames_unchecked(q);
     let transforms = frames
@@ -212,7 +224,7 @@ fn frame_transforms(arm: &(impl Kinematics + ?Sized), q: &[f64], t: f64) -> Fram
     FrameTransforms { transforms }
 }
 
-fn joint_states(arm: &(impl Kinematics + ?Sized), q: &[f64], t: f64) -> JointStates {
+fn joint_states(arm: &(impl Kinematics + ?Sized), q: &[f64], t: u64) -> JointStates {
     JointStates {
         timestamp: Some(timestamp(t)),
         joints: arm
@@ -229,11 +241,12 @@ fn joint_states(arm: &(impl Kinematics + ?Sized), q: &[f64], t: f64) -> JointSta
 }
 
 /// Writes the recording of `plan` on `robot` to `path` (a new file; commit it
-/// with the [`OutputWriter`](crate::OutputWriter)).
+/// with the [`OutputWriter`](crate::OutputWriter)); its clock starts at
+/// `start_ns`, nanoseconds since the Unix epoch ([`now_ns`] for a live run).
 ///
 /// # Errors
 /// [`AppError::Io`] or [`AppError::Mcap`].
-pub fn write_mcap(path: &Path, robot: &Robot, plan: &Plan) -> Result<()> {
+pub fn write_mcap(path: &Path, robot: &Robot, plan: &Plan, start_ns: u64) -> Result<()> {
     let file = std::fs::File::create(path).map_err(|e| AppError::io(path, e))?;
     let writer = mcap::WriteOptions::new()
         .compression(None)
@@ -243,14 +256,15 @@ pub fn write_mcap(path: &Path, robot: &Robot, plan: &Plan) -> Result<()> {
     let mut rec = Recorder {
         writer,
         sequence: 0,
+        start_ns,
     };
     let ch = rec.channels()?;
     let arm = robot.model();
     let traj = &plan.trajectory;
     let t0 = traj.t.first().copied().unwrap_or(0.0);
-    rec.write(ch.scene, t0, &scene_update(arm, t0))?;
+    rec.write(ch.scene, t0, &scene_update(arm, nanos(start_ns, t0)))?;
     let path_msg = PosesInFrame {
-        timestamp: Some(timestamp(t0)),
+        timestamp: Some(timestamp(nanos(start_ns, t0))),
         frame_id: WORLD_FRAME.into(),
         poses: traj
             .q
@@ -260,20 +274,21 @@ pub fn write_mcap(path: &Path, robot: &Robot, plan: &Plan) -> Result<()> {
     };
     rec.write(ch.path, t0, &path_msg)?;
     for (t, q) in traj.t.iter().zip(&traj.q) {
-        rec.write(ch.tf, *t, &frame_transforms(arm, q, *t))?;
+        let ns = nanos(start_ns, *t);
+        rec.write(ch.tf, *t, &frame_transforms(arm, q, ns))?;
         let tool = PoseInFrame {
-            timestamp: Some(timestamp(*t)),
+            timestamp: Some(timestamp(ns)),
             frame_id: WORLD_FRAME.into(),
             pose: Some(pose(&arm.fk_pose_unchecked(q))),
         };
         rec.write(ch.tool, *t, &tool)?;
-        rec.write(ch.joints, *t, &joint_states(arm, q, *t))?;
+        rec.write(ch.joints, *t, &joint_states(arm, q, ns))?;
     }
     let urdf = robot.urdf().unwrap_or_default();
     rec.writer
         .attach(&mcap::Attachment {
-            log_time: 0,
-            create_time: 0,
+            log_time: start_ns,
+            create_time: start_ns,
             name: format!("{}.urdf", arm.name()),
             media_type: "application/xml".into(),
             data: std::borrow::Cow::Borrowed(urdf.as_bytes()),

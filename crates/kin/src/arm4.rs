@@ -26,7 +26,7 @@ use nalgebra::{
 
 use crate::closed::{
     ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
-    nearest_violation, positive_length, push_branch,
+    nearest_violation, positive_length, push_branch, retain_on_target,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -316,6 +316,9 @@ impl Arm4 {
         for raw in &branches[..n] {
             push_branch(&self.joints, *raw, self.tol.limit, &mut out.solutions);
         }
+        retain_on_target(&mut out.solutions, target, self.tol.reach, |q| {
+            self.tool_point(q)
+        });
         Ok(())
     }
 

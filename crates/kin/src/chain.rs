@@ -137,6 +137,14 @@ impl SerialChain {
                 ),
             ));
         }
+        let mut seen = std::collections::HashSet::new();
+        if let Some((dup, ..)) = segments.iter().find(|(n, ..)| !seen.insert(n.as_str())) {
+            return Err(KinError::parameter(
+                format!("{dup}.name"),
+                f64::NAN,
+                "two joints of the chain have this name; joint names must be unique",
+            ));
+        }
         let mut joints = Vec::new();
         let mut segs = Vec::with_capacity(segments.len());
         let mut folded = Vec::new();

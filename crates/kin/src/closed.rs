@@ -127,6 +127,20 @@ pub(crate) fn check_target(p: &Point3<f64>) -> Result<()> {
     Ok(())
 }
 
+/// Keeps the solutions whose tool point (`fk`) lies within `reach` of
+/// `target` (plus rounding): a value clamped onto a limit can move the tool
+/// further than that on a long lever, and such a solution is no solution.
+#[inline]
+pub(crate) fn retain_on_target<const N: usize>(
+    solutions: &mut Vec<[f64; N]>,
+    target: &Point3<f64>,
+    reach: f64,
+    fk: impl Fn(&[f64; N]) -> Point3<f64>,
+) {
+    let tol = reach + 16.0 * f64::EPSILON * (1.0 + target.coords.norm());
+    solutions.retain(|q| (fk(q) - target).norm() <= tol);
+}
+
 /// Two solutions closer than this (in every joint, radians or metres) are one.
 /// Far below any tolerance a user sets: it only merges the copies that
 /// coinciding branches (θB = ±π/2, s3 = 0) produce.

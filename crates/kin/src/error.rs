@@ -34,7 +34,8 @@ pub enum KinError {
 
     /// A joint value lay outside its limits.
     #[error(
-        "joint \"{joint}\" (index {index}) = {value:.3} {unit} outside [{lower:.3}, {upper:.3}] {unit}"
+        "joint \"{joint}\" (index {index}) = {}",
+        OutsideLimits { value: *value, lower: *lower, upper: *upper, unit: *unit }
     )]
     JointLimit {
         /// Joint name.
@@ -78,8 +79,9 @@ pub enum KinError {
 
     /// The target is reachable geometrically, but every IK branch breaks a joint limit.
     #[error(
-        "target {} m has no solution inside the joint limits: the nearest branch needs joint \"{joint}\" (index {index}) = {value:.3} {unit}, outside [{lower:.3}, {upper:.3}] {unit}",
-        Pt(target)
+        "target {} m has no solution inside the joint limits: the nearest branch needs joint \"{joint}\" (index {index}) = {}",
+        Pt(target),
+        OutsideLimits { value: *value, lower: *lower, upper: *upper, unit: *unit }
     )]
     UnreachableInLimits {
         /// The target point in metres.
@@ -198,6 +200,41 @@ pub enum KinError {
 /// Result alias for `rprkin-kin`.
 pub type Result<T, E = KinError> = std::result::Result<T, E>;
 
+/// `VALUE UNIT outside [LOWER, UPPER] UNIT` with as many decimals (3 to 12)
+/// as it takes for the value to print unlike its bounds, so that an excess of
+/// 1e-6 shows (`2.500001 m outside [0.000000, 2.500000] m`).
+struct OutsideLimits {
+    value: f64,
+    lower: f64,
+    upper: f64,
+    unit: Unit,
+}
+
+impl fmt::Display for OutsideLimits {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let OutsideLimits {
+            value,
+            lower,
+            upper,
+            unit,
+        } = *self;
+        let p = (3..=12)
+            .find(|&p| {
+                let v = format!("{value:.p$}");
+                v != format!("{lower:.p$}") && v != format!("{upper:.p$}")
+            })
+            .unwrap_or(12);
+        if unit == Unit::Degree {
+            write!(f, "{value:.p$}° outside [{lower:.p$}°, {upper:.p$}°]")
+        } else {
+            write!(
+                f,
+                "{value:.p$} {unit} outside [{lower:.p$}, {upper:.p$}] {unit}"
+            )
+        }
+    }
+}
+
 /// Formats a point as `(x, y, z)` with three decimals.
 struct Pt<'a>(&'a [f64; 3]);
 
@@ -208,6 +245,75 @@ impl fmt::Display for Pt<'_> {
 }
 
 impl KinError {
+    /// The same error with joint values in radians shown in degrees (for
+    /// front ends whose users type degrees); other values are unchanged.
+    ///
+    /// ```
+    /// use rprkin_kin::{Kinematics, Rpr};
+    /// let e = Rpr::default().validate(&[0.0, 1.0, 1.7]).unwrap_err().in_degrees();
+    /// assert_eq!(e.to_string(), "joint \"theta_b\" (index 2) = 97.403° outside [-90.000°, 90.000°]");
+    /// ```
+    pub fn in_degrees(self) -> KinError {
+        let deg = |unit: Unit, v: f64| {
+            if unit == Unit::Radian {
+                v.to_degrees()
+            } else {
+                v
+            }
+        };
+        let unit_deg = |unit: Unit| {
+            if unit == Unit::Radian {
+                Unit::Degree
+            } else {
+                unit
+            }
+        };
+        match self {
+            KinError::JointLimit {
+                joint,
+                index,
+                value,
+                lower,
+                upper,
+                unit,
+            } => KinError::JointLimit {
+                joint,
+                index,
+                value: deg(unit, value),
+                lower: deg(unit, lower),
+                upper: deg(unit, upper),
+                unit: unit_deg(unit),
+            },
+            KinError::UnreachableInLimits {
+                target,
+                joint,
+                index,
+                value,
+                lower,
+                upper,
+                unit,
+            } => KinError::UnreachableInLimits {
+                target,
+                joint,
+                index,
+                value: deg(unit, value),
+                lower: deg(unit, lower),
+                upper: deg(unit, upper),
+                unit: unit_deg(unit),
+            },
+            KinError::Trajectory {
+                index,
+                time,
+                source,
+            } => KinError::Trajectory {
+                index,
+                time,
+                source: Box::new(source.in_degrees()),
+            },
+            other => other,
+        }
+    }
+
     /// A limit violation for joint `index` of kind `kind`.
     pub(crate) fn joint_limit(
         joint: &str,

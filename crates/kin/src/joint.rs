@@ -83,6 +83,9 @@ pub enum Unit {
     Radian,
     /// Metres (prismatic joints).
     Metre,
+    /// Degrees: only in errors turned into the command line's units
+    /// ([`KinError::in_degrees`](crate::KinError::in_degrees)); APIs are SI.
+    Degree,
 }
 
 impl fmt::Display for Unit {
@@ -90,6 +93,7 @@ impl fmt::Display for Unit {
         f.write_str(match self {
             Unit::Radian => "rad",
             Unit::Metre => "m",
+            Unit::Degree => "°",
         })
     }
 }

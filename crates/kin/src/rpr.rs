@@ -22,7 +22,7 @@ use nalgebra::{Isometry3, Matrix6x3, Matrix6xX, Point3, Translation3, UnitQuater
 
 use crate::closed::{
     ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
-    nearest_violation, positive_length, push_branch,
+    nearest_violation, positive_length, push_branch, retain_on_target,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -333,6 +333,9 @@ impl Rpr {
         for raw in branches {
             push_branch(&self.joints, raw, self.tol.limit, &mut out.solutions);
         }
+        retain_on_target(&mut out.solutions, target, self.tol.reach, |q| {
+            self.tool_point(q)
+        });
         Ok(())
     }
 

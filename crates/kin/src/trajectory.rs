@@ -212,10 +212,17 @@ impl Timing {
         Ok(self)
     }
 
+    /// Sample times from 0 to exactly `duration`.
     fn times(&self) -> Vec<f64> {
         let n = self.samples - 1;
         (0..=n)
-            .map(|k| self.duration * k as f64 / n as f64)
+            .map(|k| {
+                if k == n {
+                    self.duration
+                } else {
+                    self.duration * k as f64 / n as f64
+                }
+            })
             .collect()
     }
 }
@@ -276,7 +283,27 @@ pub fn joint_trajectory(
             })
             .collect(),
     };
-    Ok(Trajectory { t, q })
+    Ok(Trajectory {
+        t,
+        q: exact_ends(q, q0, q1),
+    })
+}
+
+/// The samples with the ends exactly `q0` and `q1` and every value between
+/// them (rounding in `a + s (b − a)` can land an ulp outside, and so outside a limit).
+fn exact_ends(mut q: Vec<Vec<f64>>, q0: &[f64], q1: &[f64]) -> Vec<Vec<f64>> {
+    for row in q.iter_mut() {
+        for ((v, a), b) in row.iter_mut().zip(q0).zip(q1) {
+            *v = v.clamp(a.min(*b), a.max(*b));
+        }
+    }
+    if let Some(first) = q.first_mut() {
+        first.copy_from_slice(q0);
+    }
+    if let Some(last) = q.last_mut() {
+        last.copy_from_slice(q1);
+    }
+    q
 }
 
 /// The shortest time (seconds) in which a trapezoidal move from `q0` to `q1`

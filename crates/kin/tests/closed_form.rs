@@ -367,3 +367,36 @@ fn custom_limits_change_what_is_returned() {
         "{err}"
     );
 }
+
+#[test]
+fn every_returned_solution_reaches_its_target() {
+    // A value clamped onto a limit moves the tool on a long lever: such a
+    // "solution" must not be returned.
+    let arm = Rpr::default();
+    for q in [
+        [PI - 1e-9, 2.5, 0.0],
+        [-PI + 1e-9, 2.5, 0.3],
+        [PI, 2.5, -0.2],
+        [PI - 3e-10, 2.4, 1.0],
+    ] {
+        let c = arm.fk(&q).unwrap();
+        let all = arm.ik_all(&c).unwrap();
+        assert!(!all.is_empty(), "{q:?}");
+        for s in &all.solutions {
+            let miss = (arm.tool_point(s) - c).norm();
+            assert!(miss <= 1e-9 + 1e-14, "{q:?}: {s:?} misses by {miss:e} m");
+        }
+    }
+    let arm4 = Arm4::default();
+    for q in [[PI - 1e-9, 1.0, -0.5, 0.2], [PI, 0.3, 0.4, -0.6]] {
+        let c = arm4.tool_point(&q);
+        let all = arm4.ik_all(&c, Arm4::pitch(&q)).unwrap();
+        assert!(!all.is_empty(), "{q:?}");
+        for s in &all.solutions {
+            assert!(
+                (arm4.tool_point(s) - c).norm() <= 1e-9 + 1e-14,
+                "{q:?}: {s:?}"
+            );
+        }
+    }
+}

@@ -2,8 +2,8 @@
 
 use nalgebra::Point3;
 use rprkin_kin::{
-    Arm4, KinError, Profile, Rpr, Timing, Trajectory, cartesian_trajectory, joint_trajectory,
-    validate_trajectory,
+    Arm4, KinError, Kinematics, Profile, Rpr, Timing, Trajectory, cartesian_trajectory,
+    joint_trajectory, validate_trajectory,
 };
 
 const EXACT: f64 = 1e-12;
@@ -247,4 +247,33 @@ fn validation_names_the_sample_and_the_joint() {
         )
         .is_err()
     );
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+    /// The first and last samples are the ends bit for bit, the last time is the
+    /// duration bit for bit, and no sample leaves the limits by rounding.
+    #[test]
+    fn ends_are_exact_and_samples_stay_in_limits(
+        a in proptest::array::uniform3(0.0f64..1.0),
+        b in proptest::array::uniform3(0.0f64..1.0),
+        samples in 2usize..200,
+        duration in 1e-3f64..100.0,
+        kind in 0usize..3,
+    ) {
+        let arm = Rpr::default();
+        let lim = arm.joints_limits();
+        let at = |u: [f64; 3]| -> Vec<f64> {
+            (0..3).map(|i| lim[i].lower + u[i] * (lim[i].upper - lim[i].lower)).collect()
+        };
+        let (q0, q1) = (at(a), at(b));
+        let profile = [Profile::Linear, Profile::Cubic, Profile::Quintic][kind].clone();
+        let tr = joint_trajectory(&arm, &q0, &q1, &profile, Timing { samples, duration }).unwrap();
+        proptest::prop_assert_eq!(tr.t[samples - 1], duration);
+        proptest::prop_assert_eq!(&tr.q[0], &q0);
+        proptest::prop_assert_eq!(&tr.q[samples - 1], &q1);
+        for q in &tr.q {
+            proptest::prop_assert!(arm.validate(q).is_ok(), "{:?}", q);
+        }
+    }
 }

@@ -377,6 +377,16 @@ fn dh_row(row: &Bound<'_, PyAny>, k: usize) -> Result<DhParams> {
     use std::f64::consts::PI;
     let bad = |m: String| Error::Input(format!("DH row {k}: {m}"));
     if let Ok(d) = row.cast::<PyDict>() {
+        const KEYS: [&str; 8] = ["a", "alpha", "d", "theta", "lower", "upper", "kind", "name"];
+        for key in d.keys() {
+            let key: String = key.extract()?;
+            if !KEYS.contains(&key.as_str()) {
+                return Err(bad(format!(
+                    "unknown key \"{key}\" (keys: {})",
+                    KEYS.join(", ")
+                )));
+            }
+        }
         let kind = match d.get_item("kind")? {
             Some(v) => v.extract::<String>()?,
             None => "revolute".into(),

@@ -47,6 +47,7 @@ pub(crate) fn render(
             mcap: false,
         },
         cancel: rprkin_app::Cancel::new(),
+        start_time_ns: None,
     };
     let written = py
         .detach(|| write_outputs(&a.robot, &plan, &req, |_, _| {}))
@@ -68,19 +69,37 @@ pub(crate) fn render(
 }
 
 /// Writes a Foxglove-ready MCAP recording of the trajectory to `path`, with
-/// the same channels and metadata as `rprkin animate`.
+/// the same channels and metadata as `rprkin animate`; its clock starts at
+/// `start_time` (seconds since the Unix epoch; default now).
 #[pyfunction]
+#[pyo3(signature = (arm, trajectory, path, *, start_time=None))]
 pub(crate) fn record_mcap(
     py: Python<'_>,
     arm: &Bound<'_, PyArm>,
     trajectory: &Bound<'_, PyTrajectory>,
     path: PathBuf,
+    start_time: Option<f64>,
 ) -> PyResult<()> {
+    let start = match start_time {
+        Some(s) if (0.0..1.8e10).contains(&s) => (s * 1e9).round() as u64,
+        Some(s) => {
+            return Err(Error::Input(format!(
+                "start_time = {s} must be seconds since 1970 (0 to 1.8e10)"
+            ))
+            .into());
+        }
+        None => rprkin_app::record::now_ns(),
+    };
     let a = arm.get();
     let plan = plan_for(a, trajectory.get(), None)?;
     py.detach(|| -> rprkin_app::Result<()> {
         let (mut writer, name) = OutputWriter::for_file(&path)?;
-        rprkin_app::record::write_mcap(&writer.stage(&name, OutputKind::File)?, &a.robot, &plan)?;
+        rprkin_app::record::write_mcap(
+            &writer.stage(&name, OutputKind::File)?,
+            &a.robot,
+            &plan,
+            start,
+        )?;
         writer.commit()?;
         Ok(())
     })

@@ -253,16 +253,32 @@ def test_python_and_the_program_write_the_same_outputs(tmp_path):
     cli_out = tmp_path / "cli"
     subprocess.run(
         [exe, "animate", "--arm", "rpr", "--radians", "--from-joints", "0,1,0", "--to-joints", "1,2,0.5",
-         "--frames", "5", "--size", "160x120", "--out", str(cli_out)],
+         "--frames", "5", "--size", "160x120", "--out", str(cli_out), "--start-time", "1700000000.25"],
         check=True, capture_output=True,
     )
     arm = rprkin.Rpr()
     tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=5)
     py_out = tmp_path / "py"
     rprkin.render(arm, tr, py_out, size=(160, 120))
-    rprkin.record_mcap(arm, tr, py_out / "rpr.mcap")
+    rprkin.record_mcap(arm, tr, py_out / "rpr.mcap", start_time=1700000000.25)
     cli_files = sorted(p.relative_to(cli_out) for p in cli_out.rglob("*") if p.is_file())
     py_files = sorted(p.relative_to(py_out) for p in py_out.rglob("*") if p.is_file())
     assert cli_files == py_files and len(cli_files) == 7
     for rel in cli_files:
         assert (cli_out / rel).read_bytes() == (py_out / rel).read_bytes(), rel
+
+
+def test_recordings_start_at_the_wall_clock_and_trajectories_end_exactly(tmp_path):
+    import time
+
+    from mcap.reader import make_reader
+
+    arm = rprkin.Rpr()
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=4, duration=0.1)
+    assert tr.t[-1] == 0.1 and list(tr.q[-1]) == [1.0, 2.0, 0.5] and list(tr.q[0]) == [0.0, 1.0, 0.0]
+    before = time.time_ns()
+    rprkin.record_mcap(arm, tr, tmp_path / "r.mcap")
+    with open(tmp_path / "r.mcap", "rb") as f:
+        times = [m.log_time for _, _, m in make_reader(f).iter_messages()]
+    assert before - 10**9 <= min(times) <= time.time_ns()
+    assert max(times) - min(times) == 100_000_000

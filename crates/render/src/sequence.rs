@@ -86,6 +86,16 @@ fn frame_name(index: usize, total: usize) -> String {
     format!("frame_{index:0digits$}.png")
 }
 
+/// The delay of GIF frame `index` at `fps`, in the hundredths of a second GIF
+/// counts in: the rounding is carried from frame to frame (30 frames/s gives
+/// 3, 4, 3, 3, 4, 3, …) so that the whole animation lasts as long as it should;
+/// at least 2 (browsers play shorter delays as 10), so above 50 frames/s a GIF
+/// plays at 50.
+pub(crate) fn gif_delay(index: usize, fps: f64) -> u16 {
+    let at = |k: usize| (100.0 * k as f64 / fps).round();
+    (at(index + 1) - at(index)).clamp(2.0, 65_535.0) as u16
+}
+
 /// One encoded GIF frame, ready for the writer.
 type GifFrame = gif::Frame<'static>;
 
@@ -162,9 +172,7 @@ impl Renderer {
             camera,
             dir,
             png: opts.png,
-            gif_delay: gif_path
-                .is_some()
-                .then(|| (100.0 / opts.fps).round().clamp(2.0, 65_535.0) as u16),
+            gif_fps: gif_path.is_some().then_some(opts.fps),
         };
         let failed = AtomicBool::new(false);
         let (job_tx, job_rx) = mpsc::sync_channel::<Job>(2 * workers);
@@ -228,8 +236,8 @@ struct FrameEncoder<'a> {
     camera: &'a Camera,
     dir: &'a Path,
     png: PngCompression,
-    /// The GIF frame delay in hundredths of a second, when a GIF is written.
-    gif_delay: Option<u16>,
+    /// The GIF's frame rate, frames/s, when a GIF is written.
+    gif_fps: Option<f64>,
 }
 
 impl FrameEncoder<'_> {
@@ -263,7 +271,8 @@ impl FrameEncoder<'_> {
         let file = std::fs::File::create(&path).map_err(|e| RenderError::io(&path, e))?;
         job.image
             .write_png(std::io::BufWriter::new(file), self.png)?;
-        let gif = self.gif_delay.map(|delay| {
+        let gif = self.gif_fps.map(|fps| {
+            let delay = gif_delay(job.index, fps);
             let mut frame = gif::Frame {
                 width: job.image.width as u16,
                 height: job.image.height as u16,
@@ -345,6 +354,20 @@ mod tests {
         };
         let idx = gif_indices(&img);
         assert_eq!(idx, (0..252).map(|i| i as u8).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn gif_delays_add_up_to_the_duration() {
+        for fps in [30.0, 24.0, 25.0, 7.0, 50.0] {
+            let n = 97;
+            let total: u32 = (0..n).map(|k| u32::from(gif_delay(k, fps))).sum();
+            assert_eq!(f64::from(total), (100.0 * n as f64 / fps).round(), "{fps}");
+        }
+        assert_eq!(
+            (0..6).map(|k| gif_delay(k, 30.0)).collect::<Vec<_>>(),
+            [3, 4, 3, 3, 4, 3]
+        );
+        assert!((0..10).all(|k| gif_delay(k, 100.0) == 2));
     }
 
     #[test]

@@ -127,4 +127,10 @@ def render(
     gif: bool = True,
     fps: Optional[float] = None,
 ) -> list[str]: ...
-def record_mcap(arm: _Arm, trajectory: Trajectory, path: Union[str, PathLike[str]]) -> None: ...
+def record_mcap(
+    arm: _Arm,
+    trajectory: Trajectory,
+    path: Union[str, PathLike[str]],
+    *,
+    start_time: Optional[float] = None,
+) -> None: ...
