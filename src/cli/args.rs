@@ -36,6 +36,8 @@ pub(super) struct Cli {
     pub json: bool,
 }
 
+// Parsed once per run: the size of the largest variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand, Debug)]
 pub(super) enum Command {
     /// Animate an arm from a start to a final pose (forward or inverse mode).
