@@ -154,6 +154,24 @@ pub enum KinError {
         reason: &'static str,
     },
 
+    /// Along a Cartesian path a joint would jump: no continuous solution
+    /// stays inside its limits (or the path passes a singularity).
+    #[error(
+        "joint \"{joint}\" (index {index}) would jump from {from:.3} to {to:.3} {unit}: no continuous solution along the path stays inside the limits (or the path passes a singularity)"
+    )]
+    JointJump {
+        /// Joint name.
+        joint: String,
+        /// Its index in chain order.
+        index: usize,
+        /// Its value before the jump (radians or metres).
+        from: f64,
+        /// Its value after the jump.
+        to: f64,
+        /// Unit of the two values.
+        unit: Unit,
+    },
+
     /// A sample of a trajectory failed.
     #[error("sample {index} at t = {time:.3} s: {source}")]
     Trajectory {

@@ -456,19 +456,87 @@ pub fn cartesian_trajectory(
     }
     let timing = timing.validated()?;
     let t = timing.times();
+    let line = Line { p0, p1, pitch };
     let mut q = Vec::with_capacity(t.len());
     let mut current = start.to_vec();
+    let mut s_prev = 0.0;
     for (k, &ti) in t.iter().enumerate() {
         let s = profile.fraction(ti / timing.duration);
-        let p = p0 + (p1 - p0) * s;
-        let phi = pitch.map(|(a, b)| a + s * (b - a));
-        let qk = arm
-            .ik_nearest(&IkTarget::point(p, phi), &current)
-            .map_err(|e| at_sample(k, ti, e))?;
+        let qk = if k == 0 {
+            arm.ik_nearest(&line.at(s), &current)
+        } else {
+            line.track(arm, (s_prev, &current), s, CONTINUITY_DEPTH)
+        }
+        .map_err(|e| at_sample(k, ti, e))?;
         current.clone_from(&qk);
+        s_prev = s;
         q.push(qk);
     }
     Ok(Trajectory { t, q })
+}
+
+/// The largest step a joint may make between two IK solutions along a
+/// Cartesian line before the step is split (radians or metres).
+const CONTINUITY_STEP: f64 = 0.1;
+/// How often a step may be halved: a step still larger than
+/// [`CONTINUITY_STEP`] over 2⁻³⁰ of the line is a jump, not motion.
+const CONTINUITY_DEPTH: u32 = 30;
+
+/// A straight tool line with its pitch, at path fraction `s` ∈ [0, 1].
+struct Line<'a> {
+    p0: &'a Point3<f64>,
+    p1: &'a Point3<f64>,
+    pitch: Option<(f64, f64)>,
+}
+
+impl Line<'_> {
+    fn at(&self, s: f64) -> IkTarget {
+        let p = self.p0 + (self.p1 - self.p0) * s;
+        IkTarget::point(p, self.pitch.map(|(a, b)| a + s * (b - a)))
+    }
+
+    /// The solution at `s` reached continuously from `q` at `s0`: each step is
+    /// the solution nearest the previous one, halved until no joint moves more
+    /// than [`CONTINUITY_STEP`]; a joint that still jumps after
+    /// [`CONTINUITY_DEPTH`] halvings (its limits or a singularity force a
+    /// change of branch) is a [`KinError::JointJump`].
+    fn track(
+        &self,
+        arm: &(impl Kinematics + ?Sized),
+        (s0, q0): (f64, &[f64]),
+        s1: f64,
+        depth: u32,
+    ) -> Result<Vec<f64>> {
+        let q1 = arm.ik_nearest(&self.at(s1), q0)?;
+        let Some((i, step)) = largest_step(q0, &q1) else {
+            return Ok(q1);
+        };
+        if step <= CONTINUITY_STEP {
+            return Ok(q1);
+        }
+        if depth == 0 {
+            let joint = &arm.joints()[i];
+            return Err(KinError::JointJump {
+                joint: joint.name.clone(),
+                index: i,
+                from: q0[i],
+                to: q1[i],
+                unit: joint.kind.unit(),
+            });
+        }
+        let mid = 0.5 * (s0 + s1);
+        let qm = self.track(arm, (s0, q0), mid, depth - 1)?;
+        self.track(arm, (mid, &qm), s1, depth - 1)
+    }
+}
+
+/// The joint that moves most from `a` to `b`, and by how much.
+fn largest_step(a: &[f64], b: &[f64]) -> Option<(usize, f64)> {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .enumerate()
+        .max_by(|x, y| x.1.total_cmp(&y.1))
 }
 
 /// Checks every sample: one joint vector per time, each of the right length, finite and inside the limits.

@@ -277,3 +277,60 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn cartesian_paths_keep_joints_continuous_or_say_which_jumps() {
+    let arm = Rpr::default();
+    let timing = Timing {
+        samples: 31,
+        duration: 1.0,
+    };
+    // Across θA = ±π the limits force a 2π jump.
+    let (a, b) = (Point3::new(-2.0, 0.1, 1.5), Point3::new(-2.0, -0.1, 1.5));
+    let start = [std::f64::consts::PI - 0.05, 1.5, 0.0];
+    let e = cartesian_trajectory(&arm, &a, &b, None, &start, &Profile::Linear, timing).unwrap_err();
+    let KinError::Trajectory { source, .. } = &e else {
+        panic!("{e}")
+    };
+    assert!(
+        matches!(source.as_ref(), KinError::JointJump { joint, .. } if joint == "theta_a"),
+        "{e}"
+    );
+    // Through the z axis (at z = l1 − l2, where the slider reaches r = 0) θA flips by π.
+    let (a, b) = (Point3::new(0.8, 0.0, 1.0), Point3::new(-0.8, 0.0, 1.0));
+    let e = cartesian_trajectory(
+        &arm,
+        &a,
+        &b,
+        None,
+        &[0.0, 0.8, std::f64::consts::FRAC_PI_2],
+        &Profile::Linear,
+        Timing {
+            samples: 30,
+            duration: 1.0,
+        },
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("\"theta_a\" (index 0) would jump"),
+        "{e}"
+    );
+    // A path that stays continuous is followed, even with few samples.
+    let (a, b) = (Point3::new(1.5, 0.0, 1.5), Point3::new(0.0, 2.0, 1.2));
+    let tr = cartesian_trajectory(
+        &arm,
+        &a,
+        &b,
+        None,
+        &[0.0, 1.0, 0.0],
+        &Profile::Quintic,
+        Timing {
+            samples: 3,
+            duration: 1.0,
+        },
+    )
+    .unwrap();
+    for w in tr.q.windows(2) {
+        assert!((w[1][0] - w[0][0]).abs() < 1.6, "{:?}", tr.q);
+    }
+}

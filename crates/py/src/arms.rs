@@ -12,7 +12,9 @@ use rprkin_kin::{
     Kinematics, NumericIkOptions, Rpr, RprDimensions, SerialChain,
 };
 
-use crate::convert::{Input, batch, ik_rows, limits_arg, mat2, point3, pose_rows, shape_str, vec1};
+use crate::convert::{
+    BatchError, Input, batch, ik_rows, limits_arg, mat2, point3, pose_rows, shape_str, vec1,
+};
 use crate::errors::{Error, Result, row_error};
 
 fn array2(rows: usize, cols: usize, data: Vec<f64>) -> Result<Array2<f64>> {
@@ -123,14 +125,17 @@ impl PyArm {
         let (flat, rows) = mat2(&qs, n, "Q")?;
         let out = py
             .detach(|| {
-                batch(&flat, n, 3, |q, out| {
+                batch(&flat, rows, n, 3, |q, out| {
                     arm.validate(q)?;
                     let p = arm.fk_point_unchecked(q);
                     out.copy_from_slice(&[p.x, p.y, p.z]);
                     Ok(())
                 })
             })
-            .map_err(|(row, e)| row_error(row, e))?;
+            .map_err(|e| match e {
+                BatchError::Row(row, e) => row_error(row, e),
+                BatchError::Memory(e) => e.into(),
+            })?;
         Ok(array2(rows, 3, out)?.into_pyarray(py))
     }
 
@@ -244,6 +249,21 @@ impl PyRpr {
         Ok(PyArray1::from_slice(py, &q))
     }
 
+    /// Pickling (and `copy`): the dimensions and limits that rebuild this arm.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let arm = &slf.get().arm;
+        let d = arm.dimensions();
+        let limits: Vec<[f64; 2]> = arm
+            .joints_limits()
+            .iter()
+            .map(|l| [l.lower, l.upper])
+            .collect();
+        let args = (d.l1, d.l2, d.s_max, limits).into_pyobject(slf.py())?;
+        Ok((slf.get_type().into_any(), args))
+    }
+
     /// IK of a batch of points (N, 3): returns (Q (N, 3), ok (N,)), NaN rows where ok is False. Runs without the GIL.
     #[pyo3(signature = (points, current=None))]
     fn ik_batch<'py>(
@@ -331,6 +351,21 @@ impl PyArm4 {
         Ok(PyArray1::from_slice(py, &q))
     }
 
+    /// Pickling (and `copy`): the dimensions and limits that rebuild this arm.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let arm = &slf.get().arm;
+        let d = arm.dimensions();
+        let limits: Vec<[f64; 2]> = arm
+            .joints()
+            .iter()
+            .map(|j| [j.limits.lower, j.limits.upper])
+            .collect();
+        let args = (d.d1, d.l1, d.l2, d.l3, d.l4, limits).into_pyobject(slf.py())?;
+        Ok((slf.get_type().into_any(), args))
+    }
+
     /// IK of a batch: points (N, 3) and pitches (N,) give (Q (N, 4), ok (N,)). Runs without the GIL.
     #[pyo3(signature = (points, pitches, current=None))]
     fn ik_batch<'py>(
@@ -364,6 +399,15 @@ impl PyArm4 {
 #[pyclass(extends = PyArm, frozen, module = "rprkin._rprkin", name = "SerialChain")]
 pub(crate) struct PySerialChain {
     chain: SerialChain,
+    recipe: Recipe,
+}
+
+/// How a chain was made, to make it again (pickling).
+enum Recipe {
+    /// URDF text and the tip asked for.
+    Urdf(String, Option<String>),
+    /// DH rows and whether they are modified DH.
+    Dh(Vec<DhParams>, bool),
 }
 
 fn dh_number(d: &Bound<'_, PyDict>, key: &str, default: Option<f64>, k: usize) -> Result<f64> {
@@ -438,8 +482,16 @@ fn dh_row(row: &Bound<'_, PyAny>, k: usize) -> Result<DhParams> {
     ))
 }
 
-fn chain_object(py: Python<'_>, robot: Robot, chain: SerialChain) -> PyResult<Py<PySerialChain>> {
-    Py::new(py, base(robot).add_subclass(PySerialChain { chain }))
+fn chain_object(
+    py: Python<'_>,
+    robot: Robot,
+    chain: SerialChain,
+    recipe: Recipe,
+) -> PyResult<Py<PySerialChain>> {
+    Py::new(
+        py,
+        base(robot).add_subclass(PySerialChain { chain, recipe }),
+    )
 }
 
 /// A numeric IK target from a (3,) point or a (4, 4) pose.
@@ -485,7 +537,8 @@ impl PySerialChain {
         let text = rprkin_kin::read_urdf_file(&path).map_err(Error::from)?;
         let chain = SerialChain::from_urdf_text(&text, &path.display().to_string(), tip.as_deref())
             .map_err(Error::from)?;
-        chain_object(py, Robot::new(chain.clone()).with_urdf(text), chain)
+        let robot = Robot::new(chain.clone()).with_urdf(text.clone());
+        chain_object(py, robot, chain, Recipe::Urdf(text, tip))
     }
 
     /// A chain from URDF text, root link to `tip` (default: the only leaf).
@@ -497,7 +550,8 @@ impl PySerialChain {
         tip: Option<String>,
     ) -> PyResult<Py<PySerialChain>> {
         let chain = SerialChain::from_urdf_str(&xml, tip.as_deref()).map_err(Error::from)?;
-        chain_object(py, Robot::new(chain.clone()).with_urdf(xml), chain)
+        let robot = Robot::new(chain.clone()).with_urdf(xml.clone());
+        chain_object(py, robot, chain, Recipe::Urdf(xml, tip))
     }
 
     /// A chain from DH rows: dicts {a, alpha, d, theta=0, lower=-pi, upper=pi, kind="revolute", name} or
@@ -520,7 +574,47 @@ impl PySerialChain {
             DhConvention::Standard
         };
         let chain = SerialChain::from_dh(&rows, conv).map_err(Error::from)?;
-        chain_object(py, Robot::new(chain.clone()), chain)
+        chain_object(
+            py,
+            Robot::new(chain.clone()),
+            chain,
+            Recipe::Dh(rows, modified),
+        )
+    }
+
+    /// Pickling (and `copy`): the URDF text and tip, or the DH rows, that rebuild this chain.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let cls = slf.get_type();
+        match &slf.get().recipe {
+            Recipe::Urdf(xml, tip) => Ok((
+                cls.getattr("from_urdf_string")?,
+                (xml.clone(), tip.clone()).into_pyobject(py)?,
+            )),
+            Recipe::Dh(rows, modified) => {
+                let dicts = rows
+                    .iter()
+                    .map(|r| {
+                        let d = PyDict::new(py);
+                        d.set_item("name", &r.name)?;
+                        d.set_item("kind", r.kind.urdf_name())?;
+                        d.set_item("a", r.a)?;
+                        d.set_item("alpha", r.alpha)?;
+                        d.set_item("d", r.d)?;
+                        d.set_item("theta", r.theta)?;
+                        d.set_item("lower", r.limits.lower)?;
+                        d.set_item("upper", r.limits.upper)?;
+                        Ok(d)
+                    })
+                    .collect::<PyResult<Vec<_>>>()?;
+                Ok((
+                    cls.getattr("from_dh")?,
+                    (dicts, *modified).into_pyobject(py)?,
+                ))
+            }
+        }
     }
 
     /// Numeric IK for a (3,) point or a (4, 4) pose, from `seed` (default: mid-limits) with random restarts.

@@ -50,11 +50,23 @@ pub(crate) fn mat2(x: &Input<'_>, cols: usize, what: &str) -> Result<(Vec<f64>, 
             shape_str(a.shape())
         )));
     }
-    let flat = match a.as_slice() {
-        Some(s) => s.to_vec(),
-        None => a.iter().copied().collect(),
-    };
+    let mut flat = zeros(0)?;
+    flat.try_reserve_exact(a.len())
+        .map_err(|_| Error::Memory(a.len() * 8))?;
+    match a.as_slice() {
+        Some(s) => flat.extend_from_slice(s),
+        None => flat.extend(a.iter().copied()),
+    }
     Ok((flat, a.shape()[0]))
+}
+
+/// `n` zeros, or a `MemoryError` when they cannot be allocated.
+pub(crate) fn zeros(n: usize) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| Error::Memory(n.saturating_mul(8)))?;
+    v.resize(n, 0.0);
+    Ok(v)
 }
 
 /// Joint limits from a (n, 2) array of [lower, upper].
@@ -88,39 +100,44 @@ pub(crate) fn pose_rows(iso: &Isometry3<f64>) -> Vec<f64> {
 /// Rows per parallel task of the batch calls.
 pub(crate) const BATCH_CHUNK: usize = 4096;
 
-/// Applies `f` to every `in_cols`-wide row of `input`, writing `out_cols`
-/// values per row, on all cores. On failure returns the first failing row
-/// (by index) and its error.
+/// A batch call's failure: the first failing row and its error, or no memory for the result.
+pub(crate) enum BatchError {
+    /// Row `0` failed with this error.
+    Row(usize, rprkin_kin::KinError),
+    /// The result could not be allocated.
+    Memory(Error),
+}
+
+/// Applies `f` to each of the `rows` rows of `input` (`in_cols` values each,
+/// possibly none), writing `out_cols` values per row, on all cores. On failure
+/// returns the first failing row (by index) and its error.
 pub(crate) fn batch<F>(
     input: &[f64],
+    rows: usize,
     in_cols: usize,
     out_cols: usize,
     f: F,
-) -> std::result::Result<Vec<f64>, (usize, rprkin_kin::KinError)>
+) -> std::result::Result<Vec<f64>, BatchError>
 where
     F: Fn(&[f64], &mut [f64]) -> std::result::Result<(), rprkin_kin::KinError> + Sync,
 {
     use rayon::prelude::*;
-    let rows = input.len() / in_cols.max(1);
-    let mut out = vec![0.0; rows * out_cols];
-    let run = |(k, (src, dst)): (usize, (&[f64], &mut [f64]))| {
-        for (r, (q, o)) in src
-            .chunks_exact(in_cols)
-            .zip(dst.chunks_exact_mut(out_cols))
-            .enumerate()
-        {
-            f(q, o).map_err(|e| (k * BATCH_CHUNK + r, e))?;
+    let mut out = zeros(rows * out_cols).map_err(BatchError::Memory)?;
+    let run = |(k, dst): (usize, &mut [f64])| {
+        for (r, o) in dst.chunks_exact_mut(out_cols).enumerate() {
+            let row = k * BATCH_CHUNK + r;
+            let q = &input[row * in_cols..(row + 1) * in_cols];
+            f(q, o).map_err(|e| (row, e))?;
         }
         Ok(())
     };
-    let errors: Vec<(usize, rprkin_kin::KinError)> = input
-        .par_chunks(BATCH_CHUNK * in_cols)
-        .zip(out.par_chunks_mut(BATCH_CHUNK * out_cols))
+    let errors: Vec<(usize, rprkin_kin::KinError)> = out
+        .par_chunks_mut(BATCH_CHUNK * out_cols)
         .enumerate()
         .filter_map(|job| run(job).err())
         .collect();
     match errors.into_iter().min_by_key(|(row, _)| *row) {
-        Some(e) => Err(e),
+        Some((row, e)) => Err(BatchError::Row(row, e)),
         None => Ok(out),
     }
 }
@@ -136,6 +153,9 @@ where
     use rayon::prelude::*;
     let mut q = vec![f64::NAN; rows * n];
     let mut ok = vec![false; rows];
+    if n == 0 {
+        return (q, ok);
+    }
     q.par_chunks_mut(BATCH_CHUNK * n.max(1))
         .zip(ok.par_chunks_mut(BATCH_CHUNK))
         .enumerate()

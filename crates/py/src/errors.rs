@@ -9,37 +9,37 @@ use rprkin_app::AppError;
 use rprkin_kin::KinError;
 
 create_exception!(
-    _rprkin,
+    rprkin,
     KinematicsError,
     PyValueError,
     "Invalid kinematic input: a bad joint vector, target, model or option."
 );
 create_exception!(
-    _rprkin,
+    rprkin,
     JointLimitError,
     KinematicsError,
-    "A joint value outside its limits."
+    "A joint value outside its limits (attributes `joint`, `index`, `value`, `lower`, `upper`, `unit`)."
 );
 create_exception!(
-    _rprkin,
+    rprkin,
     UnreachableError,
     KinematicsError,
-    "A target the arm cannot reach (attribute `distance`, metres, when outside the workspace)."
+    "A target the arm cannot reach: `target` and `distance` (metres outside the workspace; None when only the limits stand in the way, then `joint`, `index`, `value`, `lower`, `upper`, `unit` name the limit the nearest branch breaks)."
 );
 create_exception!(
-    _rprkin,
+    rprkin,
     NotConvergedError,
     KinematicsError,
     "Numeric IK did not converge (attributes `best_q`, `position_error`, `orientation_error`)."
 );
 create_exception!(
-    _rprkin,
+    rprkin,
     UrdfError,
     KinematicsError,
     "A URDF that cannot be read or is not a supported serial chain."
 );
 create_exception!(
-    _rprkin,
+    rprkin,
     RenderError,
     PyRuntimeError,
     "Rendering or writing outputs failed."
@@ -56,6 +56,8 @@ pub(crate) enum Error {
     Input(String),
     /// A Python exception already made.
     Py(PyErr),
+    /// An allocation of this many bytes failed (a `MemoryError`).
+    Memory(usize),
 }
 
 /// Result alias for the bindings.
@@ -90,11 +92,31 @@ impl From<Error> for PyErr {
             Error::App(a) => RenderError::new_err(a.to_string()),
             Error::Input(m) => KinematicsError::new_err(m),
             Error::Py(p) => p,
+            Error::Memory(bytes) => pyo3::exceptions::PyMemoryError::new_err(format!(
+                "cannot allocate {bytes} bytes for the result"
+            )),
         }
     }
 }
 
-/// The one mapping from the core error enum to Python exceptions, with their data as attributes.
+/// Sets the joint-limit attributes (`joint`, `index`, `value`, `lower`, `upper`, `unit`).
+fn set_limit(
+    err: &PyErr,
+    py: Python<'_>,
+    (joint, index, value, lower, upper, unit): (&str, usize, f64, f64, f64, rprkin_kin::Unit),
+) {
+    let v = err.value(py);
+    let _ = v.setattr("joint", joint);
+    let _ = v.setattr("index", index);
+    let _ = v.setattr("value", value);
+    let _ = v.setattr("lower", lower);
+    let _ = v.setattr("upper", upper);
+    let _ = v.setattr("unit", unit.to_string());
+}
+
+/// The one mapping from the core error enum to Python exceptions, with their
+/// data as attributes (`sample`, `time` and `row` on every one, None where
+/// they do not apply).
 fn kin_err(py: Python<'_>, e: KinError) -> PyErr {
     let msg = e.to_string();
     let inner = match &e {
@@ -102,15 +124,43 @@ fn kin_err(py: Python<'_>, e: KinError) -> PyErr {
         other => other,
     };
     let err = match inner {
-        KinError::JointLimit { .. } => JointLimitError::new_err(msg),
-        KinError::Unreachable { distance, .. } => {
-            let err = UnreachableError::new_err(msg);
-            let _ = err.value(py).setattr("distance", *distance);
+        KinError::JointLimit {
+            joint,
+            index,
+            value,
+            lower,
+            upper,
+            unit,
+        } => {
+            let err = JointLimitError::new_err(msg);
+            set_limit(&err, py, (joint, *index, *value, *lower, *upper, *unit));
             err
         }
-        KinError::UnreachableInLimits { .. } => {
+        KinError::Unreachable {
+            distance, target, ..
+        } => {
+            let err = UnreachableError::new_err(msg);
+            let _ = err.value(py).setattr("distance", *distance);
+            let _ = err
+                .value(py)
+                .setattr("target", (target[0], target[1], target[2]));
+            err
+        }
+        KinError::UnreachableInLimits {
+            target,
+            joint,
+            index,
+            value,
+            lower,
+            upper,
+            unit,
+        } => {
             let err = UnreachableError::new_err(msg);
             let _ = err.value(py).setattr("distance", py.None());
+            let _ = err
+                .value(py)
+                .setattr("target", (target[0], target[1], target[2]));
+            set_limit(&err, py, (joint, *index, *value, *lower, *upper, *unit));
             err
         }
         KinError::NotConverged {
@@ -129,24 +179,60 @@ fn kin_err(py: Python<'_>, e: KinError) -> PyErr {
         KinError::Urdf { .. } | KinError::UnsupportedJoint { .. } => UrdfError::new_err(msg),
         _ => KinematicsError::new_err(msg),
     };
-    if let KinError::Trajectory { index, time, .. } = &e {
-        let _ = err.value(py).setattr("sample", *index);
-        let _ = err.value(py).setattr("time", *time);
+    let v = err.value(py);
+    let _ = v.setattr("row", py.None());
+    match &e {
+        KinError::Trajectory { index, time, .. } => {
+            let _ = v.setattr("sample", *index);
+            let _ = v.setattr("time", *time);
+        }
+        _ => {
+            let _ = v.setattr("sample", py.None());
+            let _ = v.setattr("time", py.None());
+        }
     }
     err
 }
 
-/// The error of row `row` of a batch: the same exception, its message prefixed with the row.
+/// The error of row `row` of a batch: the same exception and attributes,
+/// its message prefixed with the row, and `row` set.
 pub(crate) fn row_error(row: usize, e: KinError) -> PyErr {
     Python::attach(|py| {
         let err = kin_err(py, e);
-        PyErr::from_type(err.get_type(py), format!("row {row}: {}", err.value(py)))
+        let v = err.value(py);
+        let msg = format!("row {row}: {v}");
+        let _ = v.setattr("args", (msg,));
+        let _ = v.setattr("row", row);
+        err
     })
 }
 
-/// Adds the exception classes to the module.
+/// Adds the exception classes to the module, with class-level defaults for
+/// the attributes an instance carries (so that every attribute the stub names exists).
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    let base = py.get_type::<KinematicsError>();
+    for name in ["sample", "time", "row"] {
+        base.setattr(name, py.None())?;
+    }
+    for cls in [
+        py.get_type::<JointLimitError>(),
+        py.get_type::<UnreachableError>(),
+    ] {
+        cls.setattr("joint", "")?;
+        cls.setattr("index", 0)?;
+        for name in ["value", "lower", "upper"] {
+            cls.setattr(name, f64::NAN)?;
+        }
+        cls.setattr("unit", "")?;
+    }
+    let unreachable = py.get_type::<UnreachableError>();
+    unreachable.setattr("target", (f64::NAN, f64::NAN, f64::NAN))?;
+    unreachable.setattr("distance", py.None())?;
+    let not_converged = py.get_type::<NotConvergedError>();
+    not_converged.setattr("best_q", PyArray1::<f64>::zeros(py, 0, false))?;
+    not_converged.setattr("position_error", f64::NAN)?;
+    not_converged.setattr("orientation_error", f64::NAN)?;
     m.add("KinematicsError", py.get_type::<KinematicsError>())?;
     m.add("JointLimitError", py.get_type::<JointLimitError>())?;
     m.add("UnreachableError", py.get_type::<UnreachableError>())?;

@@ -3,6 +3,7 @@
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 use rprkin_app::{Motion, MotionRequest, PathKind, Plan, TimingRequest, plan};
 use rprkin_kin::{Profile, ProfileKind};
 
@@ -42,6 +43,64 @@ impl PyTrajectory {
         self.plan.trajectory.len()
     }
 
+    /// Pickling (and `copy`): the samples and the request they were planned from.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let p = &slf.get().plan;
+        let (from, to, pitch) = match &p.motion {
+            Motion::Forward { from, to } => (from.clone(), to.clone(), None),
+            Motion::Inverse { from, to, pitch } => (from.to_vec(), to.to_vec(), *pitch),
+        };
+        let (vmax, amax) = match &p.profile {
+            Profile::Trapezoidal {
+                max_velocity,
+                max_acceleration,
+            } => (Some(max_velocity.clone()), Some(max_acceleration.clone())),
+            _ => (None, None),
+        };
+        let state = (
+            p.trajectory.t.clone(),
+            p.trajectory.q.clone(),
+            slf.get().points.clone(),
+            (p.motion.mode(), from, to, pitch),
+            p.path.name(),
+            (p.profile.name(), vmax, amax),
+            p.fps,
+        );
+        Ok((
+            slf.get_type().getattr("_from_state")?,
+            (state,).into_pyobject(py)?,
+        ))
+    }
+
+    /// Rebuilds a pickled trajectory (see `__reduce__`).
+    #[staticmethod]
+    fn _from_state(state: TrajectoryState) -> PyResult<PyTrajectory> {
+        let (t, q, points, (mode, from, to, pitch), path, (profile, vmax, amax), fps) = state;
+        let motion = match mode.as_str() {
+            "forward" => Motion::Forward { from, to },
+            _ => {
+                let p3 = |v: &[f64]| -> Result<[f64; 3]> {
+                    v.try_into()
+                        .map_err(|_| Error::Input("a pickled point needs 3 values".into()))
+                };
+                Motion::inverse(p3(&from)?, p3(&to)?, pitch)
+            }
+        };
+        Ok(PyTrajectory {
+            plan: Plan {
+                trajectory: rprkin_kin::Trajectory { t, q },
+                motion,
+                path: path.parse::<PathKind>().map_err(Error::from)?,
+                profile: self::profile(&profile, vmax, amax)?,
+                fps,
+            },
+            points,
+        })
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "<rprkin Trajectory: {} samples over {:.3} s>",
@@ -50,6 +109,17 @@ impl PyTrajectory {
         )
     }
 }
+
+/// What `Trajectory.__reduce__` hands to `_from_state`.
+type TrajectoryState = (
+    Vec<f64>,
+    Vec<Vec<f64>>,
+    Vec<Vec<f64>>,
+    (String, Vec<f64>, Vec<f64>, Option<(f64, f64)>),
+    String,
+    (String, Option<Vec<f64>>, Option<Vec<f64>>),
+    f64,
+);
 
 /// Plans `req` on `arm` without the GIL.
 fn planned(py: Python<'_>, arm: &PyArm, req: &MotionRequest) -> Result<PyTrajectory> {

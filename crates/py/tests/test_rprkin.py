@@ -282,3 +282,112 @@ def test_recordings_start_at_the_wall_clock_and_trajectories_end_exactly(tmp_pat
         times = [m.log_time for _, _, m in make_reader(f).iter_messages()]
     assert before - 10**9 <= min(times) <= time.time_ns()
     assert max(times) - min(times) == 100_000_000
+
+
+def _raise_joint_limit(_: int) -> None:
+    rprkin.Rpr().fk([0.0, 3.0, 0.0])
+
+
+def _fk_in_worker(arm):
+    return arm.fk(np.zeros(arm.dof) if arm.dof != 3 else [0.0, 1.0, 0.0])
+
+
+def test_everything_pickles_and_copies(tmp_path):
+    import copy
+    import multiprocessing
+    import pickle
+
+    rows = [(0.0, math.pi / 2, 0.3, 0.0), {"a": 0.4, "alpha": 0.0, "d": 0.0, "name": "elbow"}]
+    arms = [
+        rprkin.Rpr(l1=1.2),
+        rprkin.Arm4(),
+        rprkin.SerialChain.from_urdf(IIWA),
+        rprkin.SerialChain.from_dh(rows),
+    ]
+    for arm in arms:
+        for twin in (pickle.loads(pickle.dumps(arm)), copy.copy(arm), copy.deepcopy(arm)):
+            assert type(twin) is type(arm) and twin.joint_names == arm.joint_names
+            q = np.clip(np.full(arm.dof, 0.3), arm.limits[:, 0], arm.limits[:, 1])
+            np.testing.assert_array_equal(twin.fk_pose(q), arm.fk_pose(q))
+    tr = rprkin.joint_trajectory(arms[0], [0, 1, 0], [1, 2, 0.5], frames=7, profile="cubic")
+    tr2 = pickle.loads(pickle.dumps(tr))
+    np.testing.assert_array_equal(tr2.q, tr.q)
+    np.testing.assert_array_equal(tr2.points, tr.points)
+    # The same outputs from the copy as from the original.
+    rprkin.record_mcap(arms[0], tr, tmp_path / "a.mcap", start_time=1.0)
+    rprkin.record_mcap(arms[0], tr2, tmp_path / "b.mcap", start_time=1.0)
+    assert (tmp_path / "a.mcap").read_bytes() == (tmp_path / "b.mcap").read_bytes()
+    # Exceptions keep their class and data across a process boundary.
+    try:
+        _raise_joint_limit(0)
+    except rprkin.JointLimitError as e:
+        e2 = pickle.loads(pickle.dumps(e))
+        assert type(e2) is rprkin.JointLimitError and str(e2) == str(e)
+        assert (e2.joint, e2.index, e2.value, e2.upper, e2.unit) == ("s_a", 1, 3.0, 2.5, "m")
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(2) as pool:
+        with pytest.raises(rprkin.JointLimitError, match='joint "s_a"'):
+            pool.map(_raise_joint_limit, [0])
+        out = pool.map(_fk_in_worker, arms[:1])
+        np.testing.assert_allclose(out[0], arms[0].fk([0.0, 1.0, 0.0]))
+
+
+def test_exception_attributes_and_edge_shapes():
+    arm = rprkin.Rpr()
+    with pytest.raises(rprkin.JointLimitError) as e:
+        arm.validate([0.0, 1.0, 1.7])
+    assert (e.value.joint, e.value.index, e.value.unit) == ("theta_b", 2, "rad")
+    assert e.value.lower == pytest.approx(-math.pi / 2) and e.value.sample is None
+    with pytest.raises(rprkin.UnreachableError) as u:
+        arm.ik([3.5, 0.0, 1.5])
+    assert u.value.distance is None and u.value.joint == "s_a" and u.value.target == (3.5, 0.0, 1.5)
+    with pytest.raises(rprkin.JointLimitError) as b:
+        arm.fk_batch([[0, 1, 0], [0, 1, 0], [0, 9, 0]])
+    assert b.value.row == 2 and str(b.value).startswith("row 2: ")
+    with pytest.raises(rprkin.KinematicsError) as t:
+        rprkin.cartesian_trajectory(arm, [1.5, 0, 1.5], [1.5, 0, 2.5], frames=11, duration=1.0, profile="linear")
+    assert t.value.sample == 6 and t.value.time == pytest.approx(0.6)
+    # A chain with no joints (tip = base link) answers batches of zero-wide rows.
+    chain = rprkin.SerialChain.from_urdf(IIWA, tip="iiwa_link_0")
+    assert chain.dof == 0
+    P = chain.fk_batch(np.zeros((5, 0)))
+    assert P.shape == (5, 3)
+    # Shapes and unknown DH keys are KinematicsErrors.
+    with pytest.raises(rprkin.KinematicsError, match="unknown key"):
+        rprkin.SerialChain.from_dh([{"a": 0.1, "alpha": 0.0, "d": 0.0, "lenght": 1.0}])
+    with pytest.raises(rprkin.KinematicsError, match="must be unique"):
+        rprkin.SerialChain.from_dh([{"a": 0.1, "alpha": 0, "d": 0, "name": "j"}, {"a": 0.1, "alpha": 0, "d": 0, "name": "j"}])
+    # Options that do not apply, and sizes that cannot be, are refused before anything is allocated.
+    with pytest.raises(rprkin.KinematicsError, match="only the trapezoidal profile takes limits"):
+        rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], max_velocity=[1, 1, 1])
+    with pytest.raises(rprkin.KinematicsError, match="takes a position"):
+        rprkin.cartesian_trajectory(arm, [1.5, 0, 1.5], [0, 2, 1.2], pitch=(0.0, 0.1))
+    for kw in ({"duration": 1e9}, {"frames": 10**12}, {"fps": 1e9}):
+        with pytest.raises(rprkin.KinematicsError):
+            rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], **kw)
+    with pytest.raises(rprkin.KinematicsError):
+        rprkin.cartesian_trajectory(arm, [1.5, 0, 1.5], [0, 2, 1.2], duration=1e9)
+
+
+def test_user_code_reading_the_exceptions_type_checks_strictly(tmp_path):
+    import subprocess
+    import sys
+
+    code = tmp_path / "user.py"
+    code.write_text(
+        "import rprkin\n"
+        "def limit_of(q: list[float]) -> tuple[str, int, float, float, float, str]:\n"
+        "    try:\n"
+        "        rprkin.Rpr().validate(q)\n"
+        "    except rprkin.JointLimitError as e:\n"
+        "        return (e.joint, e.index, e.value, e.lower, e.upper, e.unit)\n"
+        "    return ('', 0, 0.0, 0.0, 0.0, '')\n"
+        "def distance(p: list[float]) -> float | None:\n"
+        "    try:\n"
+        "        rprkin.Rpr().ik(p)\n"
+        "    except rprkin.UnreachableError as e:\n"
+        "        return e.distance\n"
+        "    return 0.0\n"
+    )
+    proc = subprocess.run([sys.executable, "-m", "mypy", "--strict", str(code)], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr

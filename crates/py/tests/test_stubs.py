@@ -6,7 +6,7 @@ import sys
 
 def test_stubtest():
     proc = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "rprkin", "--ignore-missing-stub"],
+        [sys.executable, "-m", "mypy.stubtest", "rprkin"],
         capture_output=True,
         text=True,
         check=False,

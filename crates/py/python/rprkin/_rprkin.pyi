@@ -11,11 +11,58 @@ _ArrayLike = npt.ArrayLike
 _FloatArray = npt.NDArray[np.float64]
 
 __version__: str
+__all__ = [
+    "Arm4",
+    "JointLimitError",
+    "KinematicsError",
+    "NotConvergedError",
+    "RenderError",
+    "Rpr",
+    "SerialChain",
+    "Trajectory",
+    "UnreachableError",
+    "UrdfError",
+    "_Arm",
+    "__version__",
+    "cartesian_trajectory",
+    "joint_trajectory",
+    "record_mcap",
+    "render",
+]
 
-class KinematicsError(ValueError): ...
-class JointLimitError(KinematicsError): ...
-class UnreachableError(KinematicsError): ...
-class NotConvergedError(KinematicsError): ...
+class KinematicsError(ValueError):
+    sample: Optional[int]
+    """The 0-based trajectory sample that failed, or None."""
+    time: Optional[float]
+    """Its time in seconds, or None."""
+    row: Optional[int]
+    """The 0-based batch row that failed, or None."""
+
+class JointLimitError(KinematicsError):
+    joint: str
+    index: int
+    value: float
+    lower: float
+    upper: float
+    unit: str
+    """The unit of value, lower and upper: "rad" or "m"."""
+
+class UnreachableError(KinematicsError):
+    target: tuple[float, float, float]
+    distance: Optional[float]
+    """Metres outside the workspace; None when only the joint limits stand in the way."""
+    joint: str
+    index: int
+    value: float
+    lower: float
+    upper: float
+    unit: str
+
+class NotConvergedError(KinematicsError):
+    best_q: _FloatArray
+    position_error: float
+    orientation_error: float
+
 class UrdfError(KinematicsError): ...
 class RenderError(RuntimeError): ...
 
