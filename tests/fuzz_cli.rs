@@ -9,18 +9,70 @@ use std::process::Command;
 use rand::{Rng, RngExt as _, SeedableRng};
 
 const NUMBERS: [&str; 22] = [
-    "0", "1", "-1", "2.5", "-2.5", "90", "-180", "180.0000001", "1e-300", "-1e-300", "1e300",
-    "inf", "-inf", "nan", "NaN", "abc", "", "1,2", "0,1,0", "0,1", "0,1,0,0", "-0",
+    "0",
+    "1",
+    "-1",
+    "2.5",
+    "-2.5",
+    "90",
+    "-180",
+    "180.0000001",
+    "1e-300",
+    "-1e-300",
+    "1e300",
+    "inf",
+    "-inf",
+    "nan",
+    "NaN",
+    "abc",
+    "",
+    "1,2",
+    "0,1,0",
+    "0,1",
+    "0,1,0,0",
+    "-0",
 ];
 const OPTIONS: [&str; 26] = [
-    "--arm", "--urdf", "--tip", "--radians", "--from-joints", "--to-joints", "--from-point",
-    "--to-point", "--from-pitch", "--to-pitch", "--path", "--profile", "--max-velocity",
-    "--max-acceleration", "--frames", "--duration", "--fps", "--size", "--no-gif", "--no-mcap",
-    "--json", "--joints", "--point", "--pitch", "--current", "--samples",
+    "--arm",
+    "--urdf",
+    "--tip",
+    "--radians",
+    "--from-joints",
+    "--to-joints",
+    "--from-point",
+    "--to-point",
+    "--from-pitch",
+    "--to-pitch",
+    "--path",
+    "--profile",
+    "--max-velocity",
+    "--max-acceleration",
+    "--frames",
+    "--duration",
+    "--fps",
+    "--size",
+    "--no-gif",
+    "--no-mcap",
+    "--json",
+    "--joints",
+    "--point",
+    "--pitch",
+    "--current",
+    "--samples",
 ];
 const WORDS: [&str; 12] = [
-    "rpr", "arm4", "scara", "joint", "cartesian", "linear", "quintic", "trapezoidal", "64x48",
-    "0x0", "99999x1", "--",
+    "rpr",
+    "arm4",
+    "scara",
+    "joint",
+    "cartesian",
+    "linear",
+    "quintic",
+    "trapezoidal",
+    "64x48",
+    "0x0",
+    "99999x1",
+    "--",
 ];
 
 fn pick<'a>(rng: &mut impl Rng, from: &[&'a str]) -> &'a str {
@@ -28,7 +80,18 @@ fn pick<'a>(rng: &mut impl Rng, from: &[&'a str]) -> &'a str {
 }
 
 fn random_args(rng: &mut impl Rng) -> Vec<String> {
-    let sub = pick(rng, &["animate", "fk", "ik", "validate", "workspace", "urdf", "bogus"]);
+    let sub = pick(
+        rng,
+        &[
+            "animate",
+            "fk",
+            "ik",
+            "validate",
+            "workspace",
+            "urdf",
+            "bogus",
+        ],
+    );
     let mut args = vec![sub.to_owned()];
     for _ in 0..rng.random_range(0..7) {
         args.push(pick(rng, &OPTIONS).to_owned());
@@ -79,7 +142,9 @@ fn mutated_urdfs_are_errors_never_crashes() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("m.urdf");
     let mut rng = rand::rngs::SmallRng::seed_from_u64(11);
-    let junk = ["<", ">", "\"", "-1e999", "nan", "</joint>", "<limit/>", "\u{feff}", "0 0"];
+    let junk = [
+        "<", ">", "\"", "-1e999", "nan", "</joint>", "<limit/>", "\u{feff}", "0 0",
+    ];
     for case in 0..120 {
         let mut bytes = text.clone().into_bytes();
         for _ in 0..rng.random_range(1..6) {
@@ -98,7 +163,13 @@ fn mutated_urdfs_are_errors_never_crashes() {
         }
         std::fs::write(&path, &bytes).unwrap();
         let out = Command::new(env!("CARGO_BIN_EXE_rprkin"))
-            .args(["fk", "--urdf", path.to_str().unwrap(), "--joints", "0,0,0,0,0,0"])
+            .args([
+                "fk",
+                "--urdf",
+                path.to_str().unwrap(),
+                "--joints",
+                "0,0,0,0,0,0",
+            ])
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);

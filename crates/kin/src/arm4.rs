@@ -399,7 +399,11 @@ impl Arm4 {
             }
             reached[b] = true;
             let c3 = ((d2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)).clamp(-1.0, 1.0);
+            // Within STRAIGHT_ELBOW of a straight (or folded) elbow the two
+            // elbow branches are one posture: the tool moves by about
+            // l2·l3·s3²/(2(l2 + l3)) when s3 is snapped to 0 (< 1e-13 m).
             let s3 = (1.0 - c3 * c3).sqrt();
+            let s3 = if s3 <= STRAIGHT_ELBOW { 0.0 } else { s3 };
             let k = 1 + 3 * b;
             (ys[k], xs[k]) = (s3, c3);
             (ys[k + 1], xs[k + 1]) = (ny, nx);
@@ -429,6 +433,10 @@ impl Arm4 {
         (out, n, distance)
     }
 }
+
+/// |sin t3| below which the elbow counts as straight (or folded) and the two
+/// elbow branches as one solution.
+const STRAIGHT_ELBOW: f64 = 1e-6;
 
 /// # URDF
 impl Arm4 {

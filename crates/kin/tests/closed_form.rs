@@ -400,3 +400,24 @@ fn every_returned_solution_reaches_its_target() {
         }
     }
 }
+
+#[test]
+fn a_straight_elbow_is_one_posture_not_two() {
+    let arm = Arm4::default();
+    for t3 in [0.0, 1e-9, -3e-8, 4e-7] {
+        let q = [0.4, 0.8, t3, -0.3];
+        let c = arm.tool_point(&q);
+        let all = arm.ik_all(&c, Arm4::pitch(&q)).unwrap();
+        for (i, a) in all.solutions.iter().enumerate() {
+            for b in &all.solutions[i + 1..] {
+                let d = a
+                    .iter()
+                    .zip(b)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                assert!(d > 1e-6, "t3 = {t3}: {a:?} and {b:?} are one posture");
+            }
+            assert!((arm.tool_point(a) - c).norm() <= 1e-9, "t3 = {t3}: {a:?}");
+        }
+    }
+}

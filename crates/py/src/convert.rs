@@ -1,13 +1,116 @@
 //! Array arguments in, arrays out: shapes checked, values copied into owned Rust values.
 
-use numpy::{AllowTypeChange, PyArrayLikeDyn};
+use numpy::{
+    AllowTypeChange, PyArrayDescrMethods, PyArrayLikeDyn, PyUntypedArray, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyBytes, PyFloat, PyInt, PyList, PyString, PyTuple};
 use rprkin_kin::JointLimits;
 use rprkin_kin::nalgebra::{Isometry3, Point3};
 
 use crate::errors::{Error, Result};
 
-/// A float array-like argument (lists, tuples, arrays).
-pub(crate) type Input<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+/// A real-number array argument: a list, tuple or array of ints and floats,
+/// converted to float64. Strings, bytes, booleans, complex numbers, dates and
+/// objects are a `TypeError`, never silently converted.
+pub(crate) struct Input<'py>(PyArrayLikeDyn<'py, f64, AllowTypeChange>);
+
+impl<'py> std::ops::Deref for Input<'py> {
+    type Target = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Input<'py> {
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        check_real(&ob, 0)?;
+        Ok(Input(ob.extract()?))
+    }
+}
+
+/// A whole-number argument (a count, a seed, a pixel size): a negative or too
+/// large int is a `KinematicsError` (a `ValueError`), not an `OverflowError`.
+pub(crate) struct Count(pub(crate) u64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Count {
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if ob.is_instance_of::<PyBool>() || !ob.is_instance_of::<PyInt>() {
+            return Err(PyTypeError::new_err(format!(
+                "expected a whole number (int), got a {}",
+                ob.get_type().name()?
+            )));
+        }
+        ob.extract::<u64>().map(Count).map_err(|_| {
+            Error::Input(format!(
+                "{} must be a whole number from 0 to {}",
+                ob.repr()
+                    .map_or_else(|_| "the value".into(), |r| r.to_string()),
+                u64::MAX
+            ))
+            .into()
+        })
+    }
+}
+
+impl Count {
+    /// As a `usize` (saturating: a count this large is refused by its range check anyway).
+    pub(crate) fn get(&self) -> usize {
+        usize::try_from(self.0).unwrap_or(usize::MAX)
+    }
+}
+
+/// Whether a numpy dtype kind is a real number (signed, unsigned, float).
+fn real_kind(kind: u8) -> bool {
+    matches!(kind, b'i' | b'u' | b'f')
+}
+
+fn not_real(what: &str) -> PyErr {
+    PyTypeError::new_err(format!("expected real numbers (int or float), got {what}"))
+}
+
+/// Checks that `ob` holds real numbers only (see [`Input`]).
+fn check_real(ob: &Bound<'_, PyAny>, depth: usize) -> PyResult<()> {
+    if let Ok(arr) = ob.cast::<PyUntypedArray>() {
+        let dtype = arr.dtype();
+        return if real_kind(dtype.kind()) {
+            Ok(())
+        } else {
+            Err(not_real(&format!("an array of dtype {}", dtype.str()?)))
+        };
+    }
+    if ob.is_instance_of::<PyBool>() {
+        return Err(not_real("a bool"));
+    }
+    if ob.is_instance_of::<PyString>() || ob.is_instance_of::<PyBytes>() {
+        return Err(not_real(&format!("a {}", ob.get_type().name()?)));
+    }
+    if ob.is_instance_of::<PyFloat>() || ob.is_instance_of::<PyInt>() {
+        return Ok(());
+    }
+    if depth < 4 {
+        if let Ok(list) = ob.cast::<PyList>() {
+            return list.iter().try_for_each(|x| check_real(&x, depth + 1));
+        }
+        if let Ok(tuple) = ob.cast::<PyTuple>() {
+            return tuple.iter().try_for_each(|x| check_real(&x, depth + 1));
+        }
+    }
+    // Anything else (numpy scalars, other sequences): ask numpy what it holds.
+    let arr = ob.py().import("numpy")?.call_method1("asarray", (ob,))?;
+    let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
+    if kind.len() == 1 && real_kind(kind.as_bytes()[0]) {
+        Ok(())
+    } else {
+        Err(not_real(&format!("a {}", ob.get_type().name()?)))
+    }
+}
 
 pub(crate) fn shape_str(shape: &[usize]) -> String {
     match shape {

@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 use rprkin_app::{OutputKind, OutputRequest, OutputWriter, Outputs, Plan, write_outputs};
 
 use crate::arms::PyArm;
+use crate::convert::Count;
 use crate::errors::{Error, Result};
 use crate::trajectory::PyTrajectory;
 
@@ -32,7 +33,7 @@ pub(crate) fn render(
     arm: &Bound<'_, PyArm>,
     trajectory: &Bound<'_, PyTrajectory>,
     out_dir: PathBuf,
-    size: Option<(u32, u32)>,
+    size: Option<(Count, Count)>,
     gif: bool,
     fps: Option<f64>,
 ) -> PyResult<Vec<String>> {
@@ -40,7 +41,13 @@ pub(crate) fn render(
     let plan = plan_for(a, trajectory.get(), fps)?;
     let req = OutputRequest {
         dir: out_dir,
-        size: size.unwrap_or((640, 480)),
+        size: match size {
+            Some((w, h)) => (
+                u32::try_from(w.0).unwrap_or(u32::MAX),
+                u32::try_from(h.0).unwrap_or(u32::MAX),
+            ),
+            None => (640, 480),
+        },
         outputs: Outputs {
             frames: true,
             gif,

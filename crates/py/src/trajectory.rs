@@ -8,7 +8,7 @@ use rprkin_app::{Motion, MotionRequest, PathKind, Plan, TimingRequest, plan};
 use rprkin_kin::{Profile, ProfileKind};
 
 use crate::arms::PyArm;
-use crate::convert::{Input, point3, vec1};
+use crate::convert::{Count, Input, point3, vec1};
 use crate::errors::{Error, Result};
 
 /// Samples of a motion: `t` (N,) seconds, `q` (N, dof), `points` (N, 3) metres.
@@ -147,7 +147,7 @@ pub(crate) fn joint_trajectory(
     arm: &Bound<'_, PyArm>,
     q0: Input<'_>,
     q1: Input<'_>,
-    frames: Option<usize>,
+    frames: Option<Count>,
     duration: Option<f64>,
     fps: f64,
     profile: &str,
@@ -164,7 +164,7 @@ pub(crate) fn joint_trajectory(
         path: PathKind::Joint,
         profile: self::profile(profile, max_velocity, max_acceleration)?,
         timing: TimingRequest {
-            frames,
+            frames: frames.as_ref().map(Count::get),
             duration,
             fps,
         },
@@ -185,7 +185,7 @@ pub(crate) fn cartesian_trajectory(
     p1: Input<'_>,
     pitch: Option<(f64, f64)>,
     current: Option<Input<'_>>,
-    frames: Option<usize>,
+    frames: Option<Count>,
     duration: Option<f64>,
     fps: f64,
     profile: &str,
@@ -198,7 +198,7 @@ pub(crate) fn cartesian_trajectory(
         path: PathKind::Cartesian,
         profile: self::profile(profile, None, None)?,
         timing: TimingRequest {
-            frames,
+            frames: frames.as_ref().map(Count::get),
             duration,
             fps,
         },

@@ -391,3 +391,36 @@ def test_user_code_reading_the_exceptions_type_checks_strictly(tmp_path):
     )
     proc = subprocess.run([sys.executable, "-m", "mypy", "--strict", str(code)], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_inputs_are_strict_real_numbers():
+    import datetime
+
+    arm = rprkin.Rpr()
+    bad = [
+        ["0", "1", "0"],
+        [True, 1.0, 0.0],
+        np.array([True, True, False]),
+        np.array([0, 1, 0], dtype=complex),
+        [0, 1j, 0],
+        np.array(["2020-01-01"] * 3, dtype="datetime64[D]"),
+        "010",
+        [datetime.date.today(), 1.0, 0.0],
+    ]
+    for q in bad:
+        with pytest.raises(TypeError, match="expected real numbers"):
+            arm.fk(q)
+    # Ints, floats of any width, numpy scalars and nested tuples are fine.
+    np.testing.assert_allclose(arm.fk([np.int64(0), np.float32(1.0), 0]), arm.fk([0.0, 1.0, 0.0]))
+    arm.fk_batch(((0, 1, 0), (0.1, 1.2, 0.0)))
+    # Counts: negative or huge ints are ValueErrors (KinematicsError), not OverflowError.
+    for frames in (-1, 10**30):
+        with pytest.raises(rprkin.KinematicsError):
+            rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=frames)
+    with pytest.raises(TypeError):
+        rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=True)
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=3)
+    with pytest.raises(rprkin.KinematicsError):
+        rprkin.render(arm, tr, "out-never", size=(-5, 10))
+    with pytest.raises(rprkin.KinematicsError, match="must name a folder"):
+        rprkin.render(arm, tr, "")
