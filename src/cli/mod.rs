@@ -1,8 +1,8 @@
 //! The command line: `rprkin [animate|fk|ik|validate|urdf|workspace] …`.
 //!
-//! [`args`] holds the clap definitions and converts raw values (degrees,
+//! `args` holds the clap definitions and converts raw values (degrees,
 //! comma lists) into the application library's typed requests, once;
-//! [`animate`] and [`commands`] run them and print.
+//! `animate` and `commands` run them and print.
 
 mod animate;
 mod args;
@@ -105,29 +105,15 @@ fn kin_json(e: &rprkin_kin::KinError) -> (&'static str, serde_json::Value) {
     use rprkin_kin::KinError;
     use serde_json::json;
     match e {
-        KinError::JointLimit {
-            joint,
-            index,
-            value,
-            lower,
-            upper,
-            unit,
-        }
-        | KinError::UnreachableInLimits {
-            joint,
-            index,
-            value,
-            lower,
-            upper,
-            unit,
-            ..
-        } => (
+        KinError::JointLimit { .. } | KinError::UnreachableInLimits { .. } => (
             if matches!(e, KinError::JointLimit { .. }) {
                 "joint_limit"
             } else {
                 "unreachable_in_limits"
             },
-            json!({ "joint": joint, "index": index, "value": value, "lower": lower, "upper": upper, "unit": unit.to_string() }),
+            e.limit_violation().map_or(json!({}), |v| {
+                json!({ "joint": v.joint, "index": v.index, "value": v.value, "lower": v.lower, "upper": v.upper, "unit": v.unit.to_string() })
+            }),
         ),
         KinError::Unreachable {
             target, distance, ..

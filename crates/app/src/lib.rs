@@ -6,7 +6,7 @@
 //! * [`robot`]: an arm to work on — a built-in arm, a URDF file, or any type
 //!   implementing [`Kinematics`](rprkin_kin::Kinematics) — with the URDF text
 //!   that recordings attach, its default motion and view.
-//! * [`plan`]: a [`MotionRequest`] (forward or inverse mode, joint or
+//! * [`plan`](mod@plan): a [`MotionRequest`] (forward or inverse mode, joint or
 //!   Cartesian path, profile, timing) into a validated [`Plan`]; every timing
 //!   default and check lives here.
 //! * [`scene`]: a pose into the boxes, grid, axes and text the renderer draws,

@@ -1,5 +1,5 @@
 //! Writing a run's outputs — PNG frames, GIF, MCAP — all of them or none,
-//! through the [`OutputWriter`](crate::OutputWriter).
+//! through the [`OutputWriter`].
 
 use std::ops::ControlFlow;
 use std::path::PathBuf;

@@ -262,7 +262,58 @@ impl fmt::Display for Pt<'_> {
     }
 }
 
+/// The joint, value and bound of a [`KinError::JointLimit`] or
+/// [`KinError::UnreachableInLimits`] (see [`KinError::limit_violation`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimitViolation<'a> {
+    /// Joint name.
+    pub joint: &'a str,
+    /// Its index in chain order.
+    pub index: usize,
+    /// The value (in `unit`).
+    pub value: f64,
+    /// Lower limit.
+    pub lower: f64,
+    /// Upper limit.
+    pub upper: f64,
+    /// Unit of the three numbers.
+    pub unit: Unit,
+}
+
 impl KinError {
+    /// The joint limit this error is about, for a [`KinError::JointLimit`] or
+    /// [`KinError::UnreachableInLimits`] (inside a [`KinError::Trajectory`] too).
+    pub fn limit_violation(&self) -> Option<LimitViolation<'_>> {
+        match self {
+            KinError::JointLimit {
+                joint,
+                index,
+                value,
+                lower,
+                upper,
+                unit,
+            }
+            | KinError::UnreachableInLimits {
+                joint,
+                index,
+                value,
+                lower,
+                upper,
+                unit,
+                ..
+            } => Some(LimitViolation {
+                joint,
+                index: *index,
+                value: *value,
+                lower: *lower,
+                upper: *upper,
+                unit: *unit,
+            }),
+            KinError::Trajectory { source, .. } => source.limit_violation(),
+            _ => None,
+        }
+    }
+
     /// The same error with joint values in radians shown in degrees (for
     /// front ends whose users type degrees); other values are unchanged.
     ///

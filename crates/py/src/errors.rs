@@ -100,18 +100,14 @@ impl From<Error> for PyErr {
 }
 
 /// Sets the joint-limit attributes (`joint`, `index`, `value`, `lower`, `upper`, `unit`).
-fn set_limit(
-    err: &PyErr,
-    py: Python<'_>,
-    (joint, index, value, lower, upper, unit): (&str, usize, f64, f64, f64, rprkin_kin::Unit),
-) {
-    let v = err.value(py);
-    let _ = v.setattr("joint", joint);
-    let _ = v.setattr("index", index);
-    let _ = v.setattr("value", value);
-    let _ = v.setattr("lower", lower);
-    let _ = v.setattr("upper", upper);
-    let _ = v.setattr("unit", unit.to_string());
+fn set_limit(err: &PyErr, py: Python<'_>, v: &rprkin_kin::LimitViolation<'_>) {
+    let e = err.value(py);
+    let _ = e.setattr("joint", v.joint);
+    let _ = e.setattr("index", v.index);
+    let _ = e.setattr("value", v.value);
+    let _ = e.setattr("lower", v.lower);
+    let _ = e.setattr("upper", v.upper);
+    let _ = e.setattr("unit", v.unit.to_string());
 }
 
 /// The one mapping from the core error enum to Python exceptions, with their
@@ -124,18 +120,7 @@ fn kin_err(py: Python<'_>, e: KinError) -> PyErr {
         other => other,
     };
     let err = match inner {
-        KinError::JointLimit {
-            joint,
-            index,
-            value,
-            lower,
-            upper,
-            unit,
-        } => {
-            let err = JointLimitError::new_err(msg);
-            set_limit(&err, py, (joint, *index, *value, *lower, *upper, *unit));
-            err
-        }
+        KinError::JointLimit { .. } => JointLimitError::new_err(msg),
         KinError::Unreachable {
             distance, target, ..
         } => {
@@ -146,21 +131,12 @@ fn kin_err(py: Python<'_>, e: KinError) -> PyErr {
                 .setattr("target", (target[0], target[1], target[2]));
             err
         }
-        KinError::UnreachableInLimits {
-            target,
-            joint,
-            index,
-            value,
-            lower,
-            upper,
-            unit,
-        } => {
+        KinError::UnreachableInLimits { target, .. } => {
             let err = UnreachableError::new_err(msg);
             let _ = err.value(py).setattr("distance", py.None());
             let _ = err
                 .value(py)
                 .setattr("target", (target[0], target[1], target[2]));
-            set_limit(&err, py, (joint, *index, *value, *lower, *upper, *unit));
             err
         }
         KinError::NotConverged {
@@ -179,6 +155,9 @@ fn kin_err(py: Python<'_>, e: KinError) -> PyErr {
         KinError::Urdf { .. } | KinError::UnsupportedJoint { .. } => UrdfError::new_err(msg),
         _ => KinematicsError::new_err(msg),
     };
+    if let Some(limit) = inner.limit_violation() {
+        set_limit(&err, py, &limit);
+    }
     let v = err.value(py);
     let _ = v.setattr("row", py.None());
     match &e {

@@ -1,10 +1,10 @@
 //! Python bindings for rprkin: the `rprkin._rprkin` extension module.
 //!
 //! A thin layer over `rprkin-kin`, `rprkin-render` and `rprkin-app`, split
-//! by concern: [`arms`] (the arm classes), [`trajectory`], [`outputs`]
-//! (rendering and recording through the application library), [`errors`]
+//! by concern: `arms` (the arm classes), `trajectory`, `outputs`
+//! (rendering and recording through the application library), `errors`
 //! (the exceptions and the bindings' error type, which `?` converts) and
-//! [`convert`] (array arguments). Inputs are copied into owned Rust values,
+//! `convert` (array arguments). Inputs are copied into owned Rust values,
 //! heavy work runs with the GIL released, and every `KinError` becomes a
 //! Python exception that subclasses `ValueError`. All parameters are in SI units.
 

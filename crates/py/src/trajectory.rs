@@ -134,6 +134,14 @@ fn planned(py: Python<'_>, arm: &PyArm, req: &MotionRequest) -> Result<PyTraject
     Ok(PyTrajectory { plan, points })
 }
 
+fn timing(frames: Option<Count>, duration: Option<f64>, fps: f64) -> TimingRequest {
+    TimingRequest {
+        frames: frames.as_ref().map(Count::get),
+        duration,
+        fps,
+    }
+}
+
 fn profile(name: &str, vmax: Option<Vec<f64>>, amax: Option<Vec<f64>>) -> Result<Profile> {
     Ok(Profile::new(name.parse::<ProfileKind>()?, vmax, amax)?)
 }
@@ -163,11 +171,7 @@ pub(crate) fn joint_trajectory(
         },
         path: PathKind::Joint,
         profile: self::profile(profile, max_velocity, max_acceleration)?,
-        timing: TimingRequest {
-            frames: frames.as_ref().map(Count::get),
-            duration,
-            fps,
-        },
+        timing: timing(frames, duration, fps),
         seed: None,
     };
     Ok(planned(py, a, &req)?)
@@ -197,11 +201,7 @@ pub(crate) fn cartesian_trajectory(
         motion: Motion::inverse(p0.into(), p1.into(), pitch),
         path: PathKind::Cartesian,
         profile: self::profile(profile, None, None)?,
-        timing: TimingRequest {
-            frames: frames.as_ref().map(Count::get),
-            duration,
-            fps,
-        },
+        timing: timing(frames, duration, fps),
         seed: current.map(|c| vec1(&c, dof, "current")).transpose()?,
     };
     Ok(planned(py, a, &req)?)
