@@ -126,17 +126,26 @@ impl OutputWriter {
     }
 
     /// Takes the folder's lock, or fails naming the live process that holds it.
+    ///
+    /// The lock file appears with its process id already in it (written to a
+    /// private file, then hard-linked into place, which fails if a lock
+    /// exists), so a reader never sees an empty lock of a live run.
     fn lock(&self) -> Result<()> {
         let path = self.dir.join(LOCK);
+        let mine = self.dir.join(format!("{LOCK}.{}", std::process::id()));
+        std::fs::write(&mine, std::process::id().to_string())
+            .map_err(|e| AppError::io(&mine, e))?;
+        let result = self.link_lock(&mine, &path);
+        let _ = std::fs::remove_file(&mine);
+        result
+    }
+
+    fn link_lock(&self, mine: &Path, path: &Path) -> Result<()> {
         for _ in 0..3 {
-            match File::create_new(&path) {
-                Ok(mut f) => {
-                    return f
-                        .write_all(std::process::id().to_string().as_bytes())
-                        .map_err(|e| AppError::io(&path, e));
-                }
+            match std::fs::hard_link(mine, path) {
+                Ok(()) => return Ok(()),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(&path)
+                    let holder = std::fs::read_to_string(path)
                         .ok()
                         .and_then(|s| s.trim().parse::<u32>().ok());
                     match holder {
@@ -146,13 +155,24 @@ impl OutputWriter {
                                 pid,
                             });
                         }
-                        // A killed run's lock (or one being written this instant): take it over.
+                        // A killed run's lock: take it over.
                         _ => {
-                            let _ = std::fs::remove_file(&path);
+                            let _ = std::fs::remove_file(path);
                         }
                     }
                 }
-                Err(e) => return Err(AppError::io(&path, e)),
+                // No hard links here: an exclusive create, then the id.
+                Err(_) => {
+                    return File::create_new(path)
+                        .and_then(|mut f| f.write_all(std::process::id().to_string().as_bytes()))
+                        .map_err(|e| match e.kind() {
+                            std::io::ErrorKind::AlreadyExists => AppError::InUse {
+                                dir: self.dir.clone(),
+                                pid: 0,
+                            },
+                            _ => AppError::io(path, e),
+                        });
+                }
             }
         }
         Err(AppError::InUse {

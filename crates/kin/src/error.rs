@@ -35,7 +35,7 @@ pub enum KinError {
     /// A joint value lay outside its limits.
     #[error(
         "joint \"{joint}\" (index {index}) = {}",
-        OutsideLimits { value: *value, lower: *lower, upper: *upper, unit: *unit }
+        OutsideLimits { value: *value, lower: *lower, upper: *upper, unit: *unit, sep: " " }
     )]
     JointLimit {
         /// Joint name.
@@ -81,7 +81,7 @@ pub enum KinError {
     #[error(
         "target {} m has no solution inside the joint limits: the nearest branch needs joint \"{joint}\" (index {index}) = {}",
         Pt(target),
-        OutsideLimits { value: *value, lower: *lower, upper: *upper, unit: *unit }
+        OutsideLimits { value: *value, lower: *lower, upper: *upper, unit: *unit, sep: ", " }
     )]
     UnreachableInLimits {
         /// The target point in metres.
@@ -226,6 +226,8 @@ struct OutsideLimits {
     lower: f64,
     upper: f64,
     unit: Unit,
+    /// What stands between the value and `outside` (`" "` or `", "`).
+    sep: &'static str,
 }
 
 impl fmt::Display for OutsideLimits {
@@ -235,6 +237,7 @@ impl fmt::Display for OutsideLimits {
             lower,
             upper,
             unit,
+            sep,
         } = *self;
         let p = (3..=12)
             .find(|&p| {
@@ -243,11 +246,11 @@ impl fmt::Display for OutsideLimits {
             })
             .unwrap_or(12);
         if unit == Unit::Degree {
-            write!(f, "{value:.p$}° outside [{lower:.p$}°, {upper:.p$}°]")
+            write!(f, "{value:.p$}°{sep}outside [{lower:.p$}°, {upper:.p$}°]")
         } else {
             write!(
                 f,
-                "{value:.p$} {unit} outside [{lower:.p$}, {upper:.p$}] {unit}"
+                "{value:.p$} {unit}{sep}outside [{lower:.p$}, {upper:.p$}] {unit}"
             )
         }
     }

@@ -186,8 +186,13 @@ fn modified_dh_matches_standard_for_the_same_arm() {
         lower: -3.0,
         upper: 3.0,
     };
-    let std_rows = [0.3, 0.2, 0.1].map(|a| DhParams::revolute("j", a, 0.0, 0.0, 0.0, lim));
-    let mod_rows = [0.0, 0.3, 0.2].map(|a| DhParams::revolute("j", a, 0.0, 0.0, 0.0, lim));
+    let rows = |a: [f64; 3]| -> Vec<DhParams> {
+        a.iter()
+            .zip(["j1", "j2", "j3"])
+            .map(|(a, name)| DhParams::revolute(name, *a, 0.0, 0.0, 0.0, lim))
+            .collect()
+    };
+    let (std_rows, mod_rows) = (rows([0.3, 0.2, 0.1]), rows([0.0, 0.3, 0.2]));
     let s = SerialChain::from_dh(&std_rows, DhConvention::Standard).unwrap();
     let m = SerialChain::from_dh(&mod_rows, DhConvention::Modified).unwrap();
     let q = [0.3, -0.7, 1.1];
