@@ -96,6 +96,7 @@ impl AppError {
                 r,
                 rprkin_render::RenderError::InvalidScene { .. }
                     | rprkin_render::RenderError::InvalidSize { .. }
+                    | rprkin_render::RenderError::TooManyPixels { .. }
             ),
             _ => false,
         }

@@ -13,7 +13,7 @@ use rprkin_kin::{
 };
 
 use crate::convert::{
-    BatchError, Input, batch, ik_rows, limits_arg, mat2, point3, pose_rows, shape_str, vec1,
+    BatchError, Count, Input, batch, ik_rows, limits_arg, mat2, point3, pose_rows, shape_str, vec1,
 };
 use crate::errors::{Error, Result, row_error};
 
@@ -619,7 +619,10 @@ impl PySerialChain {
 
     /// Numeric IK for a (3,) point or a (4, 4) pose, from `seed` (default: mid-limits) with random restarts.
     /// Returns the (dof,) solution, inside the limits, or raises NotConvergedError (with best_q). Runs without the GIL.
-    #[pyo3(signature = (target, *, seed=None, position_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=20, max_attempts=100, rng_seed=0))]
+    #[pyo3(
+        signature = (target, *, seed=None, position_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0)),
+        text_signature = "(self, target, *, seed=None, position_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0)"
+    )]
     #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
         &self,
@@ -629,9 +632,9 @@ impl PySerialChain {
         position_only: bool,
         position_tolerance: f64,
         orientation_tolerance: f64,
-        max_iterations: usize,
-        max_attempts: usize,
-        rng_seed: u64,
+        max_iterations: Count,
+        max_attempts: Count,
+        rng_seed: Count,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let goal = chain_target(&target, position_only)?;
         let seed = seed
@@ -640,9 +643,9 @@ impl PySerialChain {
         let opts = NumericIkOptions {
             position_tolerance,
             orientation_tolerance,
-            max_iterations,
-            max_attempts,
-            rng_seed,
+            max_iterations: max_iterations.get(),
+            max_attempts: max_attempts.get(),
+            rng_seed: rng_seed.0,
             ..NumericIkOptions::default()
         };
         let chain = &self.chain;

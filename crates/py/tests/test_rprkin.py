@@ -424,3 +424,9 @@ def test_inputs_are_strict_real_numbers():
         rprkin.render(arm, tr, "out-never", size=(-5, 10))
     with pytest.raises(rprkin.KinematicsError, match="must name a folder"):
         rprkin.render(arm, tr, "")
+    with pytest.raises(rprkin.KinematicsError, match="too large"):
+        rprkin.render(arm, tr, "out-never", size=(16384, 16384))
+    chain = rprkin.SerialChain.from_urdf(IIWA)
+    for kw in ({"max_attempts": -1}, {"max_iterations": 10**30}, {"rng_seed": -5}):
+        with pytest.raises(rprkin.KinematicsError):
+            chain.ik([0.4, 0.0, 0.6], **kw)

@@ -26,6 +26,19 @@ pub enum RenderError {
         /// Largest side the adapter supports, pixels.
         max: u32,
     },
+    /// The image has more pixels than the renderer takes (its targets would
+    /// need more memory than is sensible to ask for).
+    #[error(
+        "image size {width} × {height} px is too large: at most {max_pixels} pixels (for example 8192 × 4096)"
+    )]
+    TooManyPixels {
+        /// Requested width, pixels.
+        width: u32,
+        /// Requested height, pixels.
+        height: u32,
+        /// Most pixels an image may have.
+        max_pixels: u64,
+    },
     /// A scene, camera or option held a value that cannot be drawn.
     #[error("invalid scene: {what} = {value}, allowed: {allowed}")]
     InvalidScene {

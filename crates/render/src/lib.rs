@@ -44,6 +44,11 @@ use nalgebra::Vector3;
 /// Largest image side accepted before asking the adapter (which may allow less), pixels.
 pub const MAX_SIDE: u32 = 16_384;
 
+/// Most pixels an image may have: 8192 × 4096 (33.5 million). With 4× MSAA
+/// the colour, depth and readback targets of such an image take about 1.2 GB,
+/// so larger ones are refused before anything is allocated.
+pub const MAX_PIXELS: u64 = 8192 * 4096;
+
 /// Image size, anti-aliasing and lighting.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderOptions {
@@ -81,6 +86,13 @@ impl RenderOptions {
                 width: self.width,
                 height: self.height,
                 max: MAX_SIDE,
+            });
+        }
+        if u64::from(self.width) * u64::from(self.height) > MAX_PIXELS {
+            return Err(RenderError::TooManyPixels {
+                width: self.width,
+                height: self.height,
+                max_pixels: MAX_PIXELS,
             });
         }
         let bad = |what: &str, value: f64, allowed: &'static str| RenderError::InvalidScene {

@@ -107,6 +107,15 @@ fn bad_sizes_are_errors_not_panics() {
             "{e}"
         );
     }
+    // Refused before anything is allocated: no adapter is even asked.
+    let e = Renderer::new(RenderOptions {
+        width: 16_384,
+        height: 16_384,
+        ..Default::default()
+    })
+    .err()
+    .unwrap();
+    assert!(matches!(e, RenderError::TooManyPixels { .. }), "{e}");
     let e = Renderer::new(RenderOptions {
         msaa: 3,
         ..Default::default()
