@@ -54,7 +54,7 @@ impl PyArm {
 
     /// Joint limits, a (dof, 2) array of [lower, upper] in rad or m (±inf for continuous joints).
     #[getter]
-    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn limits<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         let arm = self.robot.model();
         let rows: Vec<f64> = arm
             .joints()
@@ -82,32 +82,20 @@ impl PyArm {
     }
 
     /// Tool point (3,) in metres.
-    fn fk<'py>(&self, py: Python<'py>, q: Input<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let p = self.robot.model().fk(&self.q(&q)?).map_err(Error::from)?;
+    fn fk<'py>(&self, py: Python<'py>, q: Input<'py>) -> Result<Bound<'py, PyArray1<f64>>> {
+        let p = self.robot.model().fk(&self.q(&q)?)?;
         Ok(PyArray1::from_slice(py, &[p.x, p.y, p.z]))
     }
 
     /// Tool pose, a (4, 4) homogeneous transform.
-    fn fk_pose<'py>(&self, py: Python<'py>, q: Input<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let t = self
-            .robot
-            .model()
-            .fk_pose(&self.q(&q)?)
-            .map_err(Error::from)?;
+    fn fk_pose<'py>(&self, py: Python<'py>, q: Input<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+        let t = self.robot.model().fk_pose(&self.q(&q)?)?;
         Ok(array2(4, 4, pose_rows(&t))?.into_pyarray(py))
     }
 
     /// Every link frame, a (k, 4, 4) array (see `link_names`).
-    fn fk_frames<'py>(
-        &self,
-        py: Python<'py>,
-        q: Input<'py>,
-    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let frames = self
-            .robot
-            .model()
-            .fk_frames(&self.q(&q)?)
-            .map_err(Error::from)?;
+    fn fk_frames<'py>(&self, py: Python<'py>, q: Input<'py>) -> Result<Bound<'py, PyArray3<f64>>> {
+        let frames = self.robot.model().fk_frames(&self.q(&q)?)?;
         let flat: Vec<f64> = frames.iter().flat_map(pose_rows).collect();
         Ok(Array3::from_shape_vec((frames.len(), 4, 4), flat)
             .map_err(|e| Error::Input(e.to_string()))?
@@ -115,11 +103,7 @@ impl PyArm {
     }
 
     /// Tool points of a batch: Q of shape (N, dof) gives (N, 3). Every row is validated; runs without the GIL, on all cores.
-    fn fk_batch<'py>(
-        &self,
-        py: Python<'py>,
-        qs: Input<'py>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn fk_batch<'py>(&self, py: Python<'py>, qs: Input<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         let arm = self.robot.model();
         let n = arm.dof();
         let (flat, rows) = mat2(&qs, n, "Q")?;
@@ -140,26 +124,22 @@ impl PyArm {
     }
 
     /// Geometric Jacobian (6, dof): rows 0-2 linear velocity, 3-5 angular velocity, base frame.
-    fn jacobian<'py>(&self, py: Python<'py>, q: Input<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(&self, py: Python<'py>, q: Input<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
         let arm = self.robot.model();
-        let j = arm.jacobian(&self.q(&q)?).map_err(Error::from)?;
+        let j = arm.jacobian(&self.q(&q)?)?;
         let n = arm.dof();
         Ok(Array2::from_shape_fn((6, n), |(r, c)| j[(r, c)]).into_pyarray(py))
     }
 
     /// Returns None, or raises (JointLimitError, KinematicsError) naming the joint, value and bound.
-    fn validate(&self, q: Input<'_>) -> PyResult<()> {
-        Ok(self
-            .robot
-            .model()
-            .validate(&self.q(&q)?)
-            .map_err(Error::from)?)
+    fn validate(&self, q: Input<'_>) -> Result<()> {
+        Ok(self.robot.model().validate(&self.q(&q)?)?)
     }
 
     /// URDF text of the arm.
-    fn to_urdf(&self) -> PyResult<String> {
+    fn to_urdf(&self) -> Result<String> {
         self.robot.urdf().map(str::to_owned).ok_or_else(|| {
-            Error::Input("this chain was built from a DH table and has no URDF".into()).into()
+            Error::Input("this chain was built from a DH table and has no URDF".into())
         })
     }
 
@@ -186,8 +166,11 @@ fn current_or_mid(arm: &impl Kinematics, current: Option<Input<'_>>) -> Result<V
     }
 }
 
-fn solutions_list<'py>(py: Python<'py>, s: &[Vec<f64>]) -> PyResult<Bound<'py, PyList>> {
-    PyList::new(py, s.iter().map(|q| PyArray1::from_slice(py, q)))
+fn solutions_list<'py>(py: Python<'py>, s: &[Vec<f64>]) -> Result<Bound<'py, PyList>> {
+    Ok(PyList::new(
+        py,
+        s.iter().map(|q| PyArray1::from_slice(py, q)),
+    )?)
 }
 
 /// `(Q, ok)` as a Python tuple.
@@ -195,11 +178,11 @@ fn ik_batch_result<'py>(
     py: Python<'py>,
     (q, ok): (Vec<f64>, Vec<bool>),
     n: usize,
-) -> PyResult<Bound<'py, PyTuple>> {
+) -> Result<Bound<'py, PyTuple>> {
     let rows = ok.len();
     let q = array2(rows, n, q)?.into_pyarray(py);
     let ok = Array1::from_vec(ok).into_pyarray(py);
-    PyTuple::new(py, [q.into_any(), ok.into_any()])
+    Ok(PyTuple::new(py, [q.into_any(), ok.into_any()])?)
 }
 
 /// The RPR arm: theta_a (rad) about z, s_a (m) along the rotated x axis at height l1, theta_b (rad) about the slider's +y.
@@ -217,20 +200,17 @@ impl PyRpr {
         l2: f64,
         s_max: f64,
         limits: Option<Input<'_>>,
-    ) -> PyResult<PyClassInitializer<Self>> {
-        let mut arm = Rpr::new(RprDimensions { l1, l2, s_max }).map_err(Error::from)?;
+    ) -> Result<PyClassInitializer<Self>> {
+        let mut arm = Rpr::new(RprDimensions { l1, l2, s_max })?;
         if let Some(l) = limits_arg(limits.as_ref(), 3)? {
-            arm = arm.with_limits([l[0], l[1], l[2]]).map_err(Error::from)?;
+            arm = arm.with_limits([l[0], l[1], l[2]])?;
         }
         Ok(base(Robot::rpr(arm.clone())).add_subclass(PyRpr { arm }))
     }
 
     /// Every in-limit joint vector that puts C at `point` (metres): a list of (3,) arrays, empty when unreachable.
-    fn ik_all<'py>(&self, py: Python<'py>, point: Input<'py>) -> PyResult<Bound<'py, PyList>> {
-        let all = self
-            .arm
-            .ik_all(&point3(&point, "point")?)
-            .map_err(Error::from)?;
+    fn ik_all<'py>(&self, py: Python<'py>, point: Input<'py>) -> Result<Bound<'py, PyList>> {
+        let all = self.arm.ik_all(&point3(&point, "point")?)?;
         let rows: Vec<Vec<f64>> = all.solutions.iter().map(|s| s.to_vec()).collect();
         solutions_list(py, &rows)
     }
@@ -242,17 +222,15 @@ impl PyRpr {
         py: Python<'py>,
         point: Input<'py>,
         current: Option<Input<'py>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> Result<Bound<'py, PyArray1<f64>>> {
         let target = IkTarget::Position(point3(&point, "point")?);
         let c = current_or_mid(&self.arm, current)?;
-        let q = self.arm.ik_nearest(&target, &c).map_err(Error::from)?;
+        let q = self.arm.ik_nearest(&target, &c)?;
         Ok(PyArray1::from_slice(py, &q))
     }
 
     /// Pickling (and `copy`): the dimensions and limits that rebuild this arm.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let arm = &slf.get().arm;
         let d = arm.dimensions();
         let limits: Vec<[f64; 2]> = arm
@@ -271,10 +249,10 @@ impl PyRpr {
         py: Python<'py>,
         points: Input<'py>,
         current: Option<Input<'py>>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> Result<Bound<'py, PyTuple>> {
         let (flat, rows) = mat2(&points, 3, "points")?;
         let c = current_or_mid(&self.arm, current)?;
-        self.arm.validate(&c).map_err(Error::from)?;
+        self.arm.validate(&c)?;
         let c = [c[0], c[1], c[2]];
         let arm = &self.arm;
         let result = py.detach(|| {
@@ -308,12 +286,10 @@ impl PyArm4 {
         l3: f64,
         l4: f64,
         limits: Option<Input<'_>>,
-    ) -> PyResult<PyClassInitializer<Self>> {
-        let mut arm = Arm4::new(Arm4Dimensions { d1, l1, l2, l3, l4 }).map_err(Error::from)?;
+    ) -> Result<PyClassInitializer<Self>> {
+        let mut arm = Arm4::new(Arm4Dimensions { d1, l1, l2, l3, l4 })?;
         if let Some(l) = limits_arg(limits.as_ref(), 4)? {
-            arm = arm
-                .with_limits([l[0], l[1], l[2], l[3]])
-                .map_err(Error::from)?;
+            arm = arm.with_limits([l[0], l[1], l[2], l[3]])?;
         }
         Ok(base(Robot::arm4(arm.clone())).add_subclass(PyArm4 { arm }))
     }
@@ -324,11 +300,8 @@ impl PyArm4 {
         py: Python<'py>,
         point: Input<'py>,
         pitch: f64,
-    ) -> PyResult<Bound<'py, PyList>> {
-        let all = self
-            .arm
-            .ik_all(&point3(&point, "point")?, pitch)
-            .map_err(Error::from)?;
+    ) -> Result<Bound<'py, PyList>> {
+        let all = self.arm.ik_all(&point3(&point, "point")?, pitch)?;
         let rows: Vec<Vec<f64>> = all.solutions.iter().map(|s| s.to_vec()).collect();
         solutions_list(py, &rows)
     }
@@ -341,20 +314,18 @@ impl PyArm4 {
         point: Input<'py>,
         pitch: f64,
         current: Option<Input<'py>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> Result<Bound<'py, PyArray1<f64>>> {
         let target = IkTarget::PositionPitch {
             position: point3(&point, "point")?,
             pitch,
         };
         let c = current_or_mid(&self.arm, current)?;
-        let q = self.arm.ik_nearest(&target, &c).map_err(Error::from)?;
+        let q = self.arm.ik_nearest(&target, &c)?;
         Ok(PyArray1::from_slice(py, &q))
     }
 
     /// Pickling (and `copy`): the dimensions and limits that rebuild this arm.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let arm = &slf.get().arm;
         let d = arm.dimensions();
         let limits: Vec<[f64; 2]> = arm
@@ -374,11 +345,11 @@ impl PyArm4 {
         points: Input<'py>,
         pitches: Input<'py>,
         current: Option<Input<'py>>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> Result<Bound<'py, PyTuple>> {
         let (flat, rows) = mat2(&points, 3, "points")?;
         let pitch = vec1(&pitches, rows, "pitches")?;
         let c = current_or_mid(&self.arm, current)?;
-        self.arm.validate(&c).map_err(Error::from)?;
+        self.arm.validate(&c)?;
         let c = [c[0], c[1], c[2], c[3]];
         let arm = &self.arm;
         let result = py.detach(|| {
@@ -487,11 +458,11 @@ fn chain_object(
     robot: Robot,
     chain: SerialChain,
     recipe: Recipe,
-) -> PyResult<Py<PySerialChain>> {
-    Py::new(
+) -> Result<Py<PySerialChain>> {
+    Ok(Py::new(
         py,
         base(robot).add_subclass(PySerialChain { chain, recipe }),
-    )
+    )?)
 }
 
 /// A numeric IK target from a (3,) point or a (4, 4) pose.
@@ -533,10 +504,10 @@ impl PySerialChain {
         py: Python<'_>,
         path: std::path::PathBuf,
         tip: Option<String>,
-    ) -> PyResult<Py<PySerialChain>> {
-        let text = rprkin_kin::read_urdf_file(&path).map_err(Error::from)?;
-        let chain = SerialChain::from_urdf_text(&text, &path.display().to_string(), tip.as_deref())
-            .map_err(Error::from)?;
+    ) -> Result<Py<PySerialChain>> {
+        let text = rprkin_kin::read_urdf_file(&path)?;
+        let chain =
+            SerialChain::from_urdf_text(&text, &path.display().to_string(), tip.as_deref())?;
         let robot = Robot::new(chain.clone()).with_urdf(text.clone());
         chain_object(py, robot, chain, Recipe::Urdf(text, tip))
     }
@@ -548,8 +519,8 @@ impl PySerialChain {
         py: Python<'_>,
         xml: String,
         tip: Option<String>,
-    ) -> PyResult<Py<PySerialChain>> {
-        let chain = SerialChain::from_urdf_str(&xml, tip.as_deref()).map_err(Error::from)?;
+    ) -> Result<Py<PySerialChain>> {
+        let chain = SerialChain::from_urdf_str(&xml, tip.as_deref())?;
         let robot = Robot::new(chain.clone()).with_urdf(xml.clone());
         chain_object(py, robot, chain, Recipe::Urdf(xml, tip))
     }
@@ -562,7 +533,7 @@ impl PySerialChain {
         py: Python<'_>,
         rows: &Bound<'_, PyAny>,
         modified: bool,
-    ) -> PyResult<Py<PySerialChain>> {
+    ) -> Result<Py<PySerialChain>> {
         let rows: Vec<DhParams> = rows
             .try_iter()?
             .enumerate()
@@ -573,7 +544,7 @@ impl PySerialChain {
         } else {
             DhConvention::Standard
         };
-        let chain = SerialChain::from_dh(&rows, conv).map_err(Error::from)?;
+        let chain = SerialChain::from_dh(&rows, conv)?;
         chain_object(
             py,
             Robot::new(chain.clone()),
@@ -583,9 +554,7 @@ impl PySerialChain {
     }
 
     /// Pickling (and `copy`): the URDF text and tip, or the DH rows, that rebuild this chain.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let cls = slf.get_type();
         match &slf.get().recipe {
@@ -635,7 +604,7 @@ impl PySerialChain {
         max_iterations: Count,
         max_attempts: Count,
         rng_seed: Count,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> Result<Bound<'py, PyArray1<f64>>> {
         let goal = chain_target(&target, position_only)?;
         let seed = seed
             .map(|s| vec1(&s, self.chain.dof(), "seed"))
@@ -649,9 +618,7 @@ impl PySerialChain {
             ..NumericIkOptions::default()
         };
         let chain = &self.chain;
-        let sol = py
-            .detach(|| chain.ik(&goal, seed.as_deref(), &opts))
-            .map_err(Error::from)?;
+        let sol = py.detach(|| chain.ik(&goal, seed.as_deref(), &opts))?;
         Ok(PyArray1::from_slice(py, &sol.q))
     }
 }

@@ -36,7 +36,7 @@ pub(crate) fn render(
     size: Option<(Count, Count)>,
     gif: bool,
     fps: Option<f64>,
-) -> PyResult<Vec<String>> {
+) -> Result<Vec<String>> {
     let a = arm.get();
     let plan = plan_for(a, trajectory.get(), fps)?;
     let req = OutputRequest {
@@ -56,9 +56,7 @@ pub(crate) fn render(
         cancel: rprkin_app::Cancel::new(),
         start_time_ns: None,
     };
-    let written = py
-        .detach(|| write_outputs(&a.robot, &plan, &req, |_, _| {}))
-        .map_err(Error::from)?;
+    let written = py.detach(|| write_outputs(&a.robot, &plan, &req, |_, _| {}))?;
     let mut paths = Vec::new();
     for f in &written.files {
         if f.is_dir() {
@@ -86,14 +84,13 @@ pub(crate) fn record_mcap(
     trajectory: &Bound<'_, PyTrajectory>,
     path: PathBuf,
     start_time: Option<f64>,
-) -> PyResult<()> {
+) -> Result<()> {
     let start = match start_time {
         Some(s) if (0.0..1.8e10).contains(&s) => (s * 1e9).round() as u64,
         Some(s) => {
             return Err(Error::Input(format!(
                 "start_time = {s} must be seconds since 1970 (0 to 1.8e10)"
-            ))
-            .into());
+            )));
         }
         None => rprkin_app::record::now_ns(),
     };
@@ -109,7 +106,6 @@ pub(crate) fn record_mcap(
         )?;
         writer.commit()?;
         Ok(())
-    })
-    .map_err(Error::from)?;
+    })?;
     Ok(())
 }

@@ -28,15 +28,14 @@ impl PyTrajectory {
 
     /// Joint vectors, (N, dof).
     #[getter]
-    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        PyArray2::from_vec2(py, &self.plan.trajectory.q)
-            .map_err(|e| Error::Input(e.to_string()).into())
+    fn q<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+        PyArray2::from_vec2(py, &self.plan.trajectory.q).map_err(|e| Error::Input(e.to_string()))
     }
 
     /// Tool points, (N, 3).
     #[getter]
-    fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        PyArray2::from_vec2(py, &self.points).map_err(|e| Error::Input(e.to_string()).into())
+    fn points<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+        PyArray2::from_vec2(py, &self.points).map_err(|e| Error::Input(e.to_string()))
     }
 
     fn __len__(&self) -> usize {
@@ -44,9 +43,7 @@ impl PyTrajectory {
     }
 
     /// Pickling (and `copy`): the samples and the request they were planned from.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let p = &slf.get().plan;
         let (from, to, pitch) = match &p.motion {
@@ -77,7 +74,7 @@ impl PyTrajectory {
 
     /// Rebuilds a pickled trajectory (see `__reduce__`).
     #[staticmethod]
-    fn _from_state(state: TrajectoryState) -> PyResult<PyTrajectory> {
+    fn _from_state(state: TrajectoryState) -> Result<PyTrajectory> {
         let (t, q, points, (mode, from, to, pitch), path, (profile, vmax, amax), fps) = state;
         let motion = match mode.as_str() {
             "forward" => Motion::Forward { from, to },
@@ -93,7 +90,7 @@ impl PyTrajectory {
             plan: Plan {
                 trajectory: rprkin_kin::Trajectory { t, q },
                 motion,
-                path: path.parse::<PathKind>().map_err(Error::from)?,
+                path: path.parse::<PathKind>()?,
                 profile: self::profile(&profile, vmax, amax)?,
                 fps,
             },
@@ -161,7 +158,7 @@ pub(crate) fn joint_trajectory(
     profile: &str,
     max_velocity: Option<Vec<f64>>,
     max_acceleration: Option<Vec<f64>>,
-) -> PyResult<PyTrajectory> {
+) -> Result<PyTrajectory> {
     let a = arm.get();
     let dof = a.robot.model().dof();
     let req = MotionRequest {
@@ -174,7 +171,7 @@ pub(crate) fn joint_trajectory(
         timing: timing(frames, duration, fps),
         seed: None,
     };
-    Ok(planned(py, a, &req)?)
+    planned(py, a, &req)
 }
 
 /// Straight-line motion of the tool point from p0 to p1 (m), IK at every sample on one branch
@@ -193,7 +190,7 @@ pub(crate) fn cartesian_trajectory(
     duration: Option<f64>,
     fps: f64,
     profile: &str,
-) -> PyResult<PyTrajectory> {
+) -> Result<PyTrajectory> {
     let a = arm.get();
     let dof = a.robot.model().dof();
     let (p0, p1) = (point3(&p0, "p0")?, point3(&p1, "p1")?);
@@ -204,5 +201,5 @@ pub(crate) fn cartesian_trajectory(
         timing: timing(frames, duration, fps),
         seed: current.map(|c| vec1(&c, dof, "current")).transpose()?,
     };
-    Ok(planned(py, a, &req)?)
+    planned(py, a, &req)
 }
