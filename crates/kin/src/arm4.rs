@@ -316,9 +316,13 @@ impl Arm4 {
         for raw in &branches[..n] {
             push_branch(&self.joints, *raw, self.tol.limit, &mut out.solutions);
         }
-        retain_on_target(&mut out.solutions, target, self.tol.reach, |q| {
-            self.tool_point(q)
-        });
+        retain_on_target(
+            &self.joints,
+            &mut out.solutions,
+            target,
+            self.tol.reach,
+            |q| self.tool_point(q),
+        );
         Ok(())
     }
 

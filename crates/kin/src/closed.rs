@@ -130,15 +130,23 @@ pub(crate) fn check_target(p: &Point3<f64>) -> Result<()> {
 /// Keeps the solutions whose tool point (`fk`) lies within `reach` of
 /// `target` (plus rounding): a value clamped onto a limit can move the tool
 /// further than that on a long lever, and such a solution is no solution.
+/// Only solutions with a value exactly on a bound can have been clamped, so
+/// only those are checked (the others cost two comparisons a joint).
 #[inline]
 pub(crate) fn retain_on_target<const N: usize>(
+    joints: &[Joint],
     solutions: &mut Vec<[f64; N]>,
     target: &Point3<f64>,
     reach: f64,
     fk: impl Fn(&[f64; N]) -> Point3<f64>,
 ) {
+    let on_bound = |q: &[f64; N]| {
+        q.iter()
+            .zip(joints)
+            .any(|(v, j)| *v == j.limits.lower || *v == j.limits.upper)
+    };
     let tol = reach + 16.0 * f64::EPSILON * (1.0 + target.coords.norm());
-    solutions.retain(|q| (fk(q) - target).norm() <= tol);
+    solutions.retain(|q| !on_bound(q) || (fk(q) - target).norm() <= tol);
 }
 
 /// Two solutions closer than this (in every joint, radians or metres) are one.
