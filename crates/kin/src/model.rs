@@ -135,6 +135,30 @@ pub trait Kinematics {
         self.fk_pose_unchecked(q)
     }
 
+    /// Tool points (metres) of a batch: `qs` holds joint vectors row after row
+    /// (`dof` values each), `out` receives 3 values a row. Every row is
+    /// validated; the first bad row's index and error are returned.
+    ///
+    /// A default method, so each arm gets its own copy with its FK inlined:
+    /// one dynamic call a batch instead of two a row.
+    ///
+    /// # Errors
+    /// The first row that fails [`validate`](Kinematics::validate), with its index.
+    fn fk_points_into(
+        &self,
+        qs: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), (usize, crate::KinError)> {
+        let n = self.dof();
+        for (r, o) in out.chunks_exact_mut(3).enumerate() {
+            let q = &qs[r * n..(r + 1) * n];
+            self.validate(q).map_err(|e| (r, e))?;
+            let p = self.fk_point_unchecked(q);
+            o.copy_from_slice(&[p.x, p.y, p.z]);
+        }
+        Ok(())
+    }
+
     /// Every solution for `target` that this arm's IK finds, and the one nearest
     /// `current` (which also seeds numeric IK and gives a free joint its value).
     ///

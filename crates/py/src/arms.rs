@@ -108,14 +108,7 @@ impl PyArm {
         let n = arm.dof();
         let (flat, rows) = mat2(&qs, n, "Q")?;
         let out = py
-            .detach(|| {
-                batch(&flat, rows, n, 3, |q, out| {
-                    arm.validate(q)?;
-                    let p = arm.fk_point_unchecked(q);
-                    out.copy_from_slice(&[p.x, p.y, p.z]);
-                    Ok(())
-                })
-            })
+            .detach(|| batch(&flat, rows, n, 3, |qs, out| arm.fk_points_into(qs, out)))
             .map_err(|e| match e {
                 BatchError::Row(row, e) => row_error(row, e),
                 BatchError::Memory(e) => e.into(),

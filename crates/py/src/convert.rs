@@ -211,9 +211,10 @@ pub(crate) enum BatchError {
     Memory(Error),
 }
 
-/// Applies `f` to each of the `rows` rows of `input` (`in_cols` values each,
-/// possibly none), writing `out_cols` values per row, on all cores. On failure
-/// returns the first failing row (by index) and its error.
+/// Applies `f` to chunks of the `rows` rows of `input` (`in_cols` values a
+/// row, possibly none; `out_cols` out) on all cores: `f(rows_in, rows_out)`
+/// returns the index within its chunk of a row that failed. On failure returns
+/// the first failing row (by index) and its error.
 pub(crate) fn batch<F>(
     input: &[f64],
     rows: usize,
@@ -222,17 +223,15 @@ pub(crate) fn batch<F>(
     f: F,
 ) -> std::result::Result<Vec<f64>, BatchError>
 where
-    F: Fn(&[f64], &mut [f64]) -> std::result::Result<(), rprkin_kin::KinError> + Sync,
+    F: Fn(&[f64], &mut [f64]) -> std::result::Result<(), (usize, rprkin_kin::KinError)> + Sync,
 {
     use rayon::prelude::*;
     let mut out = zeros(rows * out_cols).map_err(BatchError::Memory)?;
     let run = |(k, dst): (usize, &mut [f64])| {
-        for (r, o) in dst.chunks_exact_mut(out_cols).enumerate() {
-            let row = k * BATCH_CHUNK + r;
-            let q = &input[row * in_cols..(row + 1) * in_cols];
-            f(q, o).map_err(|e| (row, e))?;
-        }
-        Ok(())
+        let first = k * BATCH_CHUNK;
+        let count = dst.len() / out_cols.max(1);
+        let src = &input[first * in_cols..(first + count) * in_cols];
+        f(src, dst).map_err(|(r, e)| (first + r, e))
     };
     let errors: Vec<(usize, rprkin_kin::KinError)> = out
         .par_chunks_mut(BATCH_CHUNK * out_cols)
