@@ -136,7 +136,10 @@ pub struct Written {
 /// one commit.
 ///
 /// # Errors
-/// [`AppError::Request`] when nothing is asked for; [`AppError::Render`],
+/// [`AppError::Request`] when nothing is asked for; [`AppError::InUse`] when
+/// another run writes into the folder; [`AppError::Foreign`] when an output
+/// would replace something rprkin did not write; [`AppError::Interrupted`]
+/// when [`OutputRequest::cancel`] was set; [`AppError::Render`],
 /// [`AppError::Io`], [`AppError::Mcap`]. On any error nothing is written.
 pub fn write_outputs(
     robot: &Robot,

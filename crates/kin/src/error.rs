@@ -325,64 +325,34 @@ impl KinError {
     /// let e = Rpr::default().validate(&[0.0, 1.0, 1.7]).unwrap_err().in_degrees();
     /// assert_eq!(e.to_string(), "joint \"theta_b\" (index 2) = 97.403° outside [-90.000°, 90.000°]");
     /// ```
-    pub fn in_degrees(self) -> KinError {
-        let deg = |unit: Unit, v: f64| {
-            if unit == Unit::Radian {
-                v.to_degrees()
-            } else {
-                v
-            }
-        };
-        let unit_deg = |unit: Unit| {
-            if unit == Unit::Radian {
-                Unit::Degree
-            } else {
-                unit
-            }
-        };
+    pub fn in_degrees(mut self) -> KinError {
+        self.convert_radians_to_degrees();
+        self
+    }
+
+    fn convert_radians_to_degrees(&mut self) {
         match self {
             KinError::JointLimit {
-                joint,
-                index,
                 value,
                 lower,
                 upper,
                 unit,
-            } => KinError::JointLimit {
-                joint,
-                index,
-                value: deg(unit, value),
-                lower: deg(unit, lower),
-                upper: deg(unit, upper),
-                unit: unit_deg(unit),
-            },
-            KinError::UnreachableInLimits {
-                target,
-                joint,
-                index,
+                ..
+            }
+            | KinError::UnreachableInLimits {
                 value,
                 lower,
                 upper,
                 unit,
-            } => KinError::UnreachableInLimits {
-                target,
-                joint,
-                index,
-                value: deg(unit, value),
-                lower: deg(unit, lower),
-                upper: deg(unit, upper),
-                unit: unit_deg(unit),
-            },
-            KinError::Trajectory {
-                index,
-                time,
-                source,
-            } => KinError::Trajectory {
-                index,
-                time,
-                source: Box::new(source.in_degrees()),
-            },
-            other => other,
+                ..
+            } if *unit == Unit::Radian => {
+                for v in [value, lower, upper] {
+                    *v = v.to_degrees();
+                }
+                *unit = Unit::Degree;
+            }
+            KinError::Trajectory { source, .. } => source.convert_radians_to_degrees(),
+            _ => {}
         }
     }
 
