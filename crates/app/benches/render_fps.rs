@@ -15,7 +15,6 @@ fn main() {
         return;
     }
     let robot = Robot::builtin(BuiltinArm::Rpr);
-    let arm = robot.model();
     let view = robot.view();
     let scenes: Vec<Scene> = (0..FRAMES)
         .map(|i| {
@@ -28,7 +27,7 @@ fn main() {
                 q[1],
                 q[2].to_degrees()
             );
-            arm_scene(arm, &q, &view, Some(text)).expect("in-limit pose")
+            arm_scene(&robot, &q, &view, Some(text)).expect("in-limit pose")
         })
         .collect();
     let mut r = Renderer::new(RenderOptions::default()).expect("renderer");

@@ -9,8 +9,9 @@
 //! * [`plan`](mod@plan): a [`MotionRequest`] (forward or inverse mode, joint or
 //!   Cartesian path, profile, timing) into a validated [`Plan`]; every timing
 //!   default and check lives here.
-//! * [`scene`]: a pose into the boxes, grid, axes and text the renderer draws,
-//!   and the camera that frames them.
+//! * [`scene`]: a pose into the solids (boxes, cylinders, spheres, meshes),
+//!   grid, axes and text the renderer draws, and the camera that frames them;
+//!   [`visuals`] finds and loads the robot's mesh files for it.
 //! * [`outputs`]: frames, GIF and MCAP ([`record`]) written into staging and
 //!   committed at one point by the [`OutputWriter`] ([`writer`]).
 //!
@@ -34,6 +35,7 @@ pub mod plan;
 pub mod record;
 pub mod robot;
 pub mod scene;
+pub mod visuals;
 pub mod workspace;
 pub mod writer;
 
@@ -45,6 +47,7 @@ pub use plan::{
     MAX_FPS, MAX_SAMPLES, MIN_FPS, Motion, MotionRequest, PathKind, Plan, TimingRequest, plan,
 };
 pub use robot::{BuiltinArm, Model, Robot};
+pub use visuals::{PackagePaths, Visuals};
 pub use workspace::{WorkspaceReport, workspace};
 pub use writer::{OutputKind, OutputWriter};
 

@@ -206,7 +206,7 @@ fn render_frames(
     progress: &mut impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<String> {
     let (mut renderer, view, camera) = open_view(robot, size)?;
-    let scenes = trajectory_scenes(robot.model(), &plan.trajectory.q, &view)?;
+    let scenes = trajectory_scenes(robot, &plan.trajectory.q, &view)?;
     let opts = SequenceOptions {
         gif,
         fps: plan.fps,

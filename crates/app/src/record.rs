@@ -7,7 +7,7 @@
 //! | topic | message | what |
 //! | --- | --- | --- |
 //! | `/tf` | `foxglove.FrameTransforms` | every link frame in its parent link (the first in `world`), at every sample |
-//! | `/scene` | `foxglove.SceneUpdate` | one entity per link with its cubes, frame-locked, sent once |
+//! | `/scene` | `foxglove.SceneUpdate` | one entity per link with its visuals (cubes, cylinders, spheres, meshes as triangle lists), frame-locked, sent once |
 //! | `/tool_pose` | `foxglove.PoseInFrame` | the tool pose in `world`, at every sample |
 //! | `/tool_path` | `foxglove.PosesInFrame` | the whole tool path, sent once |
 //! | `/joint_states` | `foxglove.JointStates` | joint positions, at every sample |
@@ -21,8 +21,9 @@ use std::path::Path;
 
 use foxglove::Encode;
 use foxglove::messages::{
-    Color, CubePrimitive, FrameTransform, FrameTransforms, JointState, JointStates, Pose,
-    PoseInFrame, PosesInFrame, Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3,
+    Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, JointState,
+    JointStates, Point3, Pose, PoseInFrame, PosesInFrame, Quaternion, SceneEntity, SceneUpdate,
+    SpherePrimitive, Timestamp, TriangleListPrimitive, Vector3,
 };
 use rprkin_kin::Kinematics;
 use rprkin_kin::nalgebra::Isometry3;
@@ -30,6 +31,7 @@ use rprkin_kin::nalgebra::Isometry3;
 use crate::error::{AppError, Result};
 use crate::plan::Plan;
 use crate::robot::Robot;
+use crate::visuals::PartShape;
 
 /// The root frame of every recording.
 pub const WORLD_FRAME: &str = "world";
@@ -159,37 +161,81 @@ impl<W: Write + Seek> Recorder<W> {
     }
 }
 
-/// The arm's geometry, one frame-locked entity per link with its cubes.
-fn scene_update(arm: &(impl Kinematics + ?Sized), t0: u64) -> SceneUpdate {
-    let entities = arm
+fn color(c: [f32; 4]) -> Color {
+    Color {
+        r: f64::from(c[0]),
+        g: f64::from(c[1]),
+        b: f64::from(c[2]),
+        a: f64::from(c[3]),
+    }
+}
+
+fn vector(v: [f64; 3]) -> Vector3 {
+    Vector3 {
+        x: v[0],
+        y: v[1],
+        z: v[2],
+    }
+}
+
+/// The robot's geometry, one frame-locked entity per link with its visuals:
+/// boxes as cubes, cylinders and spheres as themselves, meshes as indexed
+/// triangle lists (scaled into metres).
+fn scene_update(robot: &Robot, t0: u64) -> SceneUpdate {
+    let visuals = robot.visuals();
+    let entities = robot
+        .model()
         .link_names()
         .iter()
         .enumerate()
-        .map(|(i, name)| SceneEntity {
-            timestamp: Some(timestamp(t0)),
-            frame_id: name.clone(),
-            id: name.clone(),
-            frame_locked: true,
-            cubes: arm
-                .link_boxes()
-                .iter()
-                .filter(|b| b.link == i)
-                .map(|b| CubePrimitive {
-                    pose: Some(pose(&b.origin)),
-                    size: Some(Vector3 {
-                        x: b.size[0],
-                        y: b.size[1],
-                        z: b.size[2],
+        .map(|(i, name)| {
+            let mut e = SceneEntity {
+                timestamp: Some(timestamp(t0)),
+                frame_id: name.clone(),
+                id: name.clone(),
+                frame_locked: true,
+                ..SceneEntity::default()
+            };
+            for p in visuals.parts.iter().filter(|p| p.link == i) {
+                let at = Some(pose(&p.origin));
+                match &p.shape {
+                    PartShape::Box(size) => e.cubes.push(CubePrimitive {
+                        pose: at,
+                        size: Some(vector(*size)),
+                        color: Some(color(p.rgba)),
                     }),
-                    color: Some(Color {
-                        r: b.rgba[0],
-                        g: b.rgba[1],
-                        b: b.rgba[2],
-                        a: b.rgba[3],
+                    PartShape::Cylinder { radius, length } => {
+                        e.cylinders.push(CylinderPrimitive {
+                            pose: at,
+                            size: Some(vector([2.0 * radius, 2.0 * radius, *length])),
+                            bottom_scale: 1.0,
+                            top_scale: 1.0,
+                            color: Some(color(p.rgba)),
+                        });
+                    }
+                    PartShape::Sphere(r) => e.spheres.push(SpherePrimitive {
+                        pose: at,
+                        size: Some(vector([2.0 * r; 3])),
+                        color: Some(color(p.rgba)),
                     }),
-                })
-                .collect(),
-            ..SceneEntity::default()
+                    PartShape::Mesh { mesh, scale } => e.triangles.push(TriangleListPrimitive {
+                        pose: at,
+                        points: mesh
+                            .vertices
+                            .iter()
+                            .map(|v| Point3 {
+                                x: f64::from(v[0]) * scale[0],
+                                y: f64::from(v[1]) * scale[1],
+                                z: f64::from(v[2]) * scale[2],
+                            })
+                            .collect(),
+                        color: Some(color(p.rgba)),
+                        colors: vec![],
+                        indices: mesh.faces.iter().flatten().copied().collect(),
+                    }),
+                }
+            }
+            e
         })
         .collect();
     SceneUpdate {
@@ -262,7 +308,7 @@ pub fn write_mcap(path: &Path, robot: &Robot, plan: &Plan, start_ns: u64) -> Res
     let arm = robot.model();
     let traj = &plan.trajectory;
     let t0 = traj.t.first().copied().unwrap_or(0.0);
-    rec.write(ch.scene, t0, &scene_update(arm, nanos(start_ns, t0)))?;
+    rec.write(ch.scene, t0, &scene_update(robot, nanos(start_ns, t0)))?;
     let path_msg = PosesInFrame {
         timestamp: Some(timestamp(nanos(start_ns, t0))),
         frame_id: WORLD_FRAME.into(),

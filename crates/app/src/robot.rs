@@ -4,7 +4,7 @@
 use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use rprkin_kin::nalgebra::Point3;
 use rprkin_kin::{Arm4, KinError, Kinematics, Rpr, SerialChain};
@@ -12,6 +12,7 @@ use rprkin_kin::{Arm4, KinError, Kinematics, Rpr, SerialChain};
 use crate::error::Result;
 use crate::plan::Motion;
 use crate::scene::View;
+use crate::visuals::{PackagePaths, Visuals, load_visuals};
 
 /// A kinematic model the application can share between threads.
 pub type Model = dyn Kinematics + Send + Sync;
@@ -27,6 +28,11 @@ pub struct Robot {
     urdf: Option<String>,
     default_motion: Option<Motion>,
     view: Option<View>,
+    package_paths: PackagePaths,
+    /// What loading the model passed over ([`SerialChain::warnings`]).
+    load_warnings: Vec<String>,
+    /// The drawable visuals, loaded (meshes read) on first use.
+    visuals: Arc<OnceLock<Visuals>>,
 }
 
 impl fmt::Debug for Robot {
@@ -100,6 +106,9 @@ impl Robot {
             model,
             default_motion: None,
             view: None,
+            package_paths: PackagePaths::from_env(),
+            load_warnings: Vec::new(),
+            visuals: Arc::new(OnceLock::new()),
         }
     }
 
@@ -136,7 +145,10 @@ impl Robot {
     }
 
     /// A serial chain from a URDF file, root link to `tip` (default: its only
-    /// leaf); recordings attach the file's text.
+    /// leaf); recordings attach the file's text. Its meshes are looked for
+    /// with the environment's package paths and the folders above the file
+    /// (see [`visuals`](crate::visuals)); add packages with
+    /// [`with_package_paths`](Robot::with_package_paths).
     ///
     /// # Errors
     /// [`AppError::Kin`](crate::AppError::Kin) with [`KinError::Urdf`] naming
@@ -144,7 +156,34 @@ impl Robot {
     pub fn from_urdf_file(path: &Path, tip: Option<&str>) -> Result<Self> {
         let text = rprkin_kin::read_urdf_file(path)?;
         let chain = SerialChain::from_urdf_text(&text, &path.display().to_string(), tip)?;
-        Ok(Robot::new(chain).with_urdf(text))
+        let paths = PackagePaths::from_env().with_urdf_file(path);
+        let warnings = chain.warnings().to_vec();
+        let mut robot = Robot::new(chain).with_urdf(text).with_package_paths(paths);
+        robot.load_warnings = warnings;
+        Ok(robot)
+    }
+
+    /// The same robot with meshes looked for with `paths`.
+    pub fn with_package_paths(mut self, paths: PackagePaths) -> Self {
+        self.package_paths = paths;
+        self.visuals = Arc::new(OnceLock::new());
+        self
+    }
+
+    /// Where this robot's meshes are looked for.
+    pub fn package_paths(&self) -> &PackagePaths {
+        &self.package_paths
+    }
+
+    /// The robot's drawable visuals: its URDF visuals with meshes found and
+    /// read (on the first call; later calls and clones share them), with a
+    /// warning for each visual that cannot be drawn.
+    pub fn visuals(&self) -> &Visuals {
+        self.visuals.get_or_init(|| {
+            let mut v = load_visuals(self.model(), &self.package_paths);
+            v.warnings.extend(self.load_warnings.iter().cloned());
+            v
+        })
     }
 
     /// A serial chain from URDF text (see [`from_urdf_file`](Robot::from_urdf_file)).
@@ -153,7 +192,10 @@ impl Robot {
     /// As [`from_urdf_file`](Robot::from_urdf_file), with `<string>` as the source.
     pub fn from_urdf_str(xml: &str, tip: Option<&str>) -> Result<Self> {
         let chain = SerialChain::from_urdf_str(xml, tip)?;
-        Ok(Robot::new(chain).with_urdf(xml.to_owned()))
+        let warnings = chain.warnings().to_vec();
+        let mut robot = Robot::new(chain).with_urdf(xml.to_owned());
+        robot.load_warnings = warnings;
+        Ok(robot)
     }
 
     /// The same robot with this URDF text for recordings.
@@ -202,6 +244,6 @@ impl Robot {
     /// The view volume: the fixed one, or a box around the arm's reach.
     pub fn view(&self) -> View {
         self.view
-            .unwrap_or_else(|| View::around_reach(self.model()))
+            .unwrap_or_else(|| View::around_reach(self.model(), self.visuals()))
     }
 }

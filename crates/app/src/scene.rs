@@ -2,9 +2,10 @@
 
 use rprkin_kin::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rprkin_kin::{KinError, Kinematics};
-use rprkin_render::{Axes, BoxInstance, Camera, Grid, RenderOptions, Renderer, Scene};
+use rprkin_render::{Axes, Camera, Grid, RenderOptions, Renderer, Scene, Solid, SolidShape};
 
 use crate::robot::Robot;
+use crate::visuals::{PartShape, Visuals};
 
 /// Azimuth of the three-quarter view, radians (the lab report's view, from the front right).
 pub const VIEW_AZIMUTH: f64 = -0.55;
@@ -33,18 +34,25 @@ impl View {
     }
 
     /// A box around the arm's reach: the largest distance of a link frame from
-    /// the base at 512 spread configurations, plus every box's half-diagonal, plus 10 %.
-    pub fn around_reach(arm: &(impl Kinematics + ?Sized)) -> View {
+    /// the base at 512 spread configurations, plus the largest half-diagonal
+    /// of a visual (for a mesh, its farthest corner from the link frame), plus 10 %.
+    pub fn around_reach(arm: &(impl Kinematics + ?Sized), visuals: &Visuals) -> View {
         let mut reach: f64 = 0.0;
         for q in sample_configurations(arm, 512) {
             for f in arm.fk_frames_unchecked(&q) {
                 reach = reach.max(f.translation.vector.norm());
             }
         }
-        let pad = arm
-            .link_boxes()
+        let pad = visuals
+            .parts
             .iter()
-            .map(|b| 0.5 * b.size.iter().map(|s| s * s).sum::<f64>().sqrt())
+            .map(|p| match p.shape {
+                // A mesh's origin need not be its middle: from the link frame to its farthest corner.
+                PartShape::Mesh { .. } => {
+                    p.origin.translation.vector.norm() + half_diagonal(&p.shape)
+                }
+                _ => half_diagonal(&p.shape),
+            })
             .fold(0.0, f64::max);
         let r = ((reach + pad) * 1.1).max(0.1);
         View::new(Point3::new(-r, -r, 0.0), Point3::new(r, r, r))
@@ -79,9 +87,25 @@ pub fn open_view(
     Ok((renderer, view, camera))
 }
 
+/// Half the diagonal of a part's bounding box, metres.
+fn half_diagonal(shape: &PartShape) -> f64 {
+    let size = match shape {
+        PartShape::Box(size) => *size,
+        PartShape::Cylinder { radius, length } => [2.0 * radius, 2.0 * radius, *length],
+        PartShape::Sphere(r) => [2.0 * r; 3],
+        PartShape::Mesh { mesh, scale } => {
+            let (lo, hi) = mesh.mesh.bounds();
+            // From the mesh origin to its farthest corner, both ways, scaled.
+            std::array::from_fn(|k| 2.0 * f64::from(lo[k].abs().max(hi[k].abs())) * scale[k].abs())
+        }
+    };
+    0.5 * size.iter().map(|s| s * s).sum::<f64>().sqrt()
+}
+
 /// `n` joint vectors spread over the joint space, deterministically: a Weyl
-/// sequence (joint i steps by the fractional part of √(i-th prime)) over the
-/// limits, rotational joints over at most [−π, π].
+/// sequence (joint i steps by the fractional part of √(i-th prime)) over
+/// [`Joint::sampling_range`](rprkin_kin::Joint::sampling_range) (the limits;
+/// [−π, π] for joints without finite limits).
 pub fn sample_configurations(arm: &(impl Kinematics + ?Sized), n: usize) -> Vec<Vec<f64>> {
     const STEPS: [f64; 8] = [2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0, 19.0];
     (0..n)
@@ -109,9 +133,10 @@ fn nice_spacing(x: f64) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
-/// For arms without visuals (a DH table, a URDF without `<visual>`): a bar of
-/// `width` metres from each link frame's origin to the next, in turning colours.
-fn skeleton(frames: &[Isometry3<f64>], width: f64) -> Vec<BoxInstance> {
+/// For links without a drawable visual (a DH table, a URDF link without
+/// `<visual>`, a mesh that was not found): a bar of `width` metres from the
+/// link frame's origin to the next frame, in turning colours.
+fn skeleton(frames: &[Isometry3<f64>], width: f64, bare: impl Fn(usize) -> bool) -> Vec<Solid> {
     const COLORS: [[f32; 4]; 4] = [
         [0.2, 0.45, 0.8, 1.0],
         [0.95, 0.55, 0.15, 1.0],
@@ -120,57 +145,62 @@ fn skeleton(frames: &[Isometry3<f64>], width: f64) -> Vec<BoxInstance> {
     ];
     frames
         .windows(2)
-        .filter_map(|w| {
+        .enumerate()
+        .filter_map(|(k, w)| {
             let (a, b) = (w[0].translation.vector, w[1].translation.vector);
             let d = b - a;
             let len = d.norm();
-            (len > 1e-9).then_some((a, d, len))
+            (len > 1e-9 && bare(k)).then_some((k, a, d, len))
         })
-        .enumerate()
-        .map(|(k, (a, d, len))| {
+        .map(|(k, a, d, len)| {
             let rot = UnitQuaternion::rotation_between(&Vector3::x(), &d).unwrap_or_else(|| {
                 UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
             });
-            BoxInstance {
-                pose: Isometry3::from_parts(Translation3::from(a + 0.5 * d), rot),
-                size: [len, width, width],
-                color: COLORS[k % 4],
-            }
+            Solid::cuboid(
+                Isometry3::from_parts(Translation3::from(a + 0.5 * d), rot),
+                [len, width, width],
+                COLORS[k % 4],
+            )
         })
         .collect()
 }
 
-/// The scene of `arm` at `q`: its link boxes posed by forward kinematics (or a
-/// skeleton of bars between link frames when it has none), the floor grid and
-/// world axes of `view`, and `overlay` as the text line.
+/// The scene of `robot` at `q`: its visuals (boxes, cylinders, spheres,
+/// meshes) posed by forward kinematics, a bar for each link without one, the
+/// floor grid and world axes of `view`, and `overlay` as the text line.
 ///
 /// # Errors
 /// The errors of [`Kinematics::validate`] for `q`.
 pub fn arm_scene(
-    arm: &(impl Kinematics + ?Sized),
+    robot: &Robot,
     q: &[f64],
     view: &View,
     overlay: Option<String>,
 ) -> Result<Scene, KinError> {
+    let arm = robot.model();
+    let visuals = robot.visuals();
     let frames = arm.fk_frames(q)?;
     let extent = view.extent();
-    let boxes = if arm.link_boxes().is_empty() {
-        skeleton(&frames, extent / 80.0)
-    } else {
-        arm.link_boxes()
-            .iter()
-            .filter_map(|b| {
-                let frame = frames.get(b.link)?;
-                Some(BoxInstance {
-                    pose: frame * b.origin,
-                    size: b.size,
-                    color: b.rgba.map(|c| c as f32),
-                })
-            })
-            .collect()
-    };
+    let mut solids = skeleton(&frames, extent / 80.0, |k| !visuals.link_has_parts(k));
+    solids.extend(visuals.parts.iter().filter_map(|p| {
+        let pose = frames.get(p.link)? * p.origin;
+        let (shape, size) = match &p.shape {
+            PartShape::Box(size) => (SolidShape::Box, *size),
+            PartShape::Cylinder { radius, length } => {
+                (SolidShape::Cylinder, [2.0 * radius, 2.0 * radius, *length])
+            }
+            PartShape::Sphere(r) => (SolidShape::Sphere, [2.0 * r; 3]),
+            PartShape::Mesh { mesh, scale } => (SolidShape::Mesh(mesh.mesh.clone()), *scale),
+        };
+        Some(Solid {
+            shape,
+            pose,
+            size,
+            color: p.rgba,
+        })
+    }));
     Ok(Scene {
-        boxes,
+        solids,
         grid: Some(Grid {
             half_extent: 0.5 * extent,
             spacing: view.grid_spacing,
@@ -212,13 +242,13 @@ pub fn overlay(arm: &(impl Kinematics + ?Sized), k: usize, n: usize, q: &[f64]) 
 /// # Errors
 /// The errors of [`Kinematics::validate`] for the first bad sample.
 pub fn trajectory_scenes(
-    arm: &(impl Kinematics + ?Sized),
+    robot: &Robot,
     q: &[Vec<f64>],
     view: &View,
 ) -> Result<Vec<Scene>, KinError> {
     let n = q.len();
     q.iter()
         .enumerate()
-        .map(|(k, qk)| arm_scene(arm, qk, view, Some(overlay(arm, k, n, qk))))
+        .map(|(k, qk)| arm_scene(robot, qk, view, Some(overlay(robot.model(), k, n, qk))))
         .collect()
 }

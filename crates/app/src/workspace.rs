@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use rprkin_kin::Kinematics;
 use rprkin_kin::nalgebra::{Isometry3, Point3};
-use rprkin_render::{BoxInstance, PngCompression};
+use rprkin_render::{PngCompression, Solid};
 use serde::Serialize;
 
 use crate::error::{AppError, Result};
@@ -152,16 +152,16 @@ fn render_cloud(
         b.max[2],
         b.max_radius
     );
-    let mut scene = arm_scene(arm, &arm.mid_configuration(), &view, Some(text))?;
+    let mut scene = arm_scene(robot, &arm.mid_configuration(), &view, Some(text))?;
     let dot = (view.max.x - view.min.x) / 200.0;
     let (zlo, zhi) = (b.min[2], b.max[2].max(b.min[2] + 1e-9));
-    scene.boxes.extend(points.iter().map(|p| {
+    scene.solids.extend(points.iter().map(|p| {
         let t = ((p.z - zlo) / (zhi - zlo)) as f32;
-        BoxInstance {
-            pose: Isometry3::translation(p.x, p.y, p.z),
-            size: [dot; 3],
-            color: [0.15 + 0.8 * t, 0.35, 0.95 - 0.8 * t, 1.0],
-        }
+        Solid::cuboid(
+            Isometry3::translation(p.x, p.y, p.z),
+            [dot; 3],
+            [0.15 + 0.8 * t, 0.35, 0.95 - 0.8 * t, 1.0],
+        )
     }));
     let img = renderer.render(&scene, &camera)?;
     let (mut writer, name) = OutputWriter::for_file(&path)?;

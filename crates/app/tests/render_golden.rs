@@ -89,7 +89,7 @@ fn compare(name: &str, actual: &Image, renderer: &Renderer) {
 
 fn render(renderer: &mut Renderer, robot: &Robot, q: &[f64], overlay: &str) -> Image {
     let view = robot.view();
-    let scene = arm_scene(robot.model(), q, &view, Some(overlay.to_owned())).unwrap();
+    let scene = arm_scene(robot, q, &view, Some(overlay.to_owned())).unwrap();
     let o = renderer.options();
     renderer
         .render(

@@ -7,7 +7,7 @@
 
 use rprkin_app::{Motion, MotionRequest, OutputRequest, PathKind, Robot, animate, plan};
 use rprkin_kin::nalgebra::{Isometry3, Matrix6xX, Point3, Translation3, UnitQuaternion, Vector3};
-use rprkin_kin::{IkTarget, Joint, JointKind, JointLimits, Kinematics, LinkBox};
+use rprkin_kin::{IkTarget, Joint, JointKind, JointLimits, Kinematics, LinkVisual};
 
 /// Two revolute joints about z, links `l1` and `l2` in the xy plane (metres).
 struct Planar2 {
@@ -15,7 +15,7 @@ struct Planar2 {
     l2: f64,
     joints: Vec<Joint>,
     links: Vec<String>,
-    boxes: Vec<LinkBox>,
+    boxes: Vec<LinkVisual>,
 }
 
 impl Planar2 {
@@ -30,13 +30,13 @@ impl Planar2 {
             ],
             links: ["base", "upper", "fore", "tool"].map(String::from).to_vec(),
             boxes: vec![
-                LinkBox::new(
+                LinkVisual::new_box(
                     1,
                     [0.5 * l1, 0.0, 0.0],
                     [l1, 0.08, 0.08],
                     [0.2, 0.45, 0.8, 1.0],
                 ),
-                LinkBox::new(
+                LinkVisual::new_box(
                     2,
                     [0.5 * l2, 0.0, 0.0],
                     [l2, 0.06, 0.06],
@@ -61,7 +61,7 @@ impl Kinematics for Planar2 {
     fn link_names(&self) -> &[String] {
         &self.links
     }
-    fn link_boxes(&self) -> &[LinkBox] {
+    fn link_visuals(&self) -> &[LinkVisual] {
         &self.boxes
     }
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {

@@ -87,5 +87,24 @@ fn chain(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, closed_form, chain);
+/// Loading a URDF of a 20,000-joint chain (the file is made here): linear time.
+fn urdf_load(c: &mut Criterion) {
+    let mut xml = String::from("<robot name=\"long\"><link name=\"l0\"/>\n");
+    for k in 0..20_000 {
+        xml.push_str(&format!(
+            "<link name=\"l{}\"/><joint name=\"j{k}\" type=\"revolute\"><parent link=\"l{k}\"/><child link=\"l{}\"/><origin xyz=\"0.001 0 0\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\"/></joint>\n",
+            k + 1,
+            k + 1
+        ));
+    }
+    xml.push_str("</robot>\n");
+    let mut group = c.benchmark_group("urdf");
+    group.sample_size(10);
+    group.bench_function("load 20000-joint chain", |b| {
+        b.iter(|| SerialChain::from_urdf_str(black_box(&xml), None).expect("the chain loads"))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, closed_form, chain, urdf_load);
 criterion_main!(benches);

@@ -34,7 +34,7 @@ use crate::model::{IkSolutionSet, Kinematics, Parameter};
 use crate::numeric::IkTarget;
 use crate::trig::{atan2_n, sin_cos, sin_cos_n};
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
-use crate::visual::{LinkBox, PALETTE};
+use crate::visual::{LinkVisual, PALETTE};
 
 /// Dimensions of the four-joint arm, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,18 +82,18 @@ pub struct Arm4 {
     dims: Arm4Dimensions,
     joints: Vec<Joint>,
     links: Vec<String>,
-    boxes: Vec<LinkBox>,
+    boxes: Vec<LinkVisual>,
     tol: ClosedFormTolerances,
 }
 
 /// A 0.03 m square column from the base to joint 2, then one box per link.
-fn boxes(d: &Arm4Dimensions) -> Vec<LinkBox> {
+fn boxes(d: &Arm4Dimensions) -> Vec<LinkVisual> {
     let w = 0.03;
     vec![
-        LinkBox::new(1, [0.0, 0.0, 0.5 * d.d1], [w, w, d.d1], PALETTE[0]),
-        LinkBox::new(2, [0.5 * d.l2, 0.0, 0.0], [d.l2, w, w], PALETTE[1]),
-        LinkBox::new(3, [0.5 * d.l3, 0.0, 0.0], [d.l3, w, w], PALETTE[2]),
-        LinkBox::new(4, [0.5 * d.l4, 0.0, 0.0], [d.l4, w, w], PALETTE[3]),
+        LinkVisual::new_box(1, [0.0, 0.0, 0.5 * d.d1], [w, w, d.d1], PALETTE[0]),
+        LinkVisual::new_box(2, [0.5 * d.l2, 0.0, 0.0], [d.l2, w, w], PALETTE[1]),
+        LinkVisual::new_box(3, [0.5 * d.l3, 0.0, 0.0], [d.l3, w, w], PALETTE[2]),
+        LinkVisual::new_box(4, [0.5 * d.l4, 0.0, 0.0], [d.l4, w, w], PALETTE[3]),
     ]
 }
 
@@ -502,7 +502,7 @@ impl Kinematics for Arm4 {
         &self.links
     }
 
-    fn link_boxes(&self) -> &[LinkBox] {
+    fn link_visuals(&self) -> &[LinkVisual] {
         &self.boxes
     }
 

@@ -8,7 +8,7 @@ use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits};
 use crate::model::Kinematics;
 use crate::trig::sin_cos_n;
-use crate::visual::LinkBox;
+use crate::visual::LinkVisual;
 
 /// One joint of a chain as it moves: its placement in the parent link and its motion.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +19,19 @@ pub(crate) struct Segment {
     pub kind: JointKind,
     /// Unit axis in the joint frame (unused for fixed joints).
     pub axis: Unit<Vector3<f64>>,
+    /// URDF `<mimic>`: this joint follows another one.
+    pub mimic: Option<Mimic>,
+}
+
+/// A URDF `<mimic>`: the joint's value is `multiplier · q(leader) + offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Mimic {
+    /// The joint followed.
+    pub leader: String,
+    /// Factor on the leader's value.
+    pub multiplier: f64,
+    /// Added to the product (radians or metres).
+    pub offset: f64,
 }
 
 /// A movable joint with the fixed transforms before it folded into its origin,
@@ -37,6 +50,11 @@ struct Folded {
     b: Quaternion<f64>,
     kind: JointKind,
     axis: Unit<Vector3<f64>>,
+    /// The entry of the joint vector that moves this joint (its own, or its
+    /// mimic leader's), and the coupling `multiplier · q[source] + bias`.
+    source: usize,
+    multiplier: f64,
+    bias: f64,
 }
 
 impl Folded {
@@ -48,7 +66,115 @@ impl Folded {
             b: a * Quaternion::from_parts(0.0, axis.into_inner()),
             kind,
             axis,
+            source: 0,
+            multiplier: 1.0,
+            bias: 0.0,
         }
+    }
+}
+
+/// A mimic joint's coupling resolved to a joint-vector entry: `q_follower = multiplier · q[source] + bias`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Coupling {
+    source: usize,
+    multiplier: f64,
+    bias: f64,
+    /// Whether the segment is itself the joint-vector entry (not a follower).
+    independent: bool,
+}
+
+/// For each movable segment (by position among the movable ones), the
+/// coupling to the joint vector: independent joints move themselves; a mimic
+/// joint follows its leader (transitively). A mimic whose leader is not on
+/// the chain is independent (nothing else on the chain moves it).
+fn couplings(movable: &[(String, Option<Mimic>)]) -> Result<Vec<Coupling>> {
+    let position: std::collections::HashMap<&str, usize> = movable
+        .iter()
+        .enumerate()
+        .map(|(i, (n, _))| (n.as_str(), i))
+        .collect();
+    // The leader of each movable segment on the chain, if it follows one.
+    let leader_of = |i: usize| -> Option<(usize, f64, f64)> {
+        let m = movable[i].1.as_ref()?;
+        let l = *position.get(m.leader.as_str())?;
+        (l != i).then_some((l, m.multiplier, m.offset))
+    };
+    let mut roots = Vec::with_capacity(movable.len());
+    for i in 0..movable.len() {
+        let (mut at, mut mult, mut bias) = (i, 1.0, 0.0);
+        let mut steps = 0;
+        while let Some((l, m, o)) = leader_of(at) {
+            // q_at = m·q_l + o, so q_i = mult·(m·q_l + o) + bias.
+            bias += mult * o;
+            mult *= m;
+            at = l;
+            steps += 1;
+            if steps > movable.len() {
+                return Err(KinError::parameter(
+                    format!("{}.mimic", movable[i].0),
+                    f64::NAN,
+                    "the mimic joints follow each other in a cycle",
+                ));
+            }
+        }
+        roots.push((at, mult, bias));
+    }
+    let mut index = vec![usize::MAX; movable.len()];
+    let mut next = 0;
+    for (i, (root, ..)) in roots.iter().enumerate() {
+        if *root == i {
+            index[i] = next;
+            next += 1;
+        }
+    }
+    Ok(roots
+        .into_iter()
+        .enumerate()
+        .map(|(i, (root, multiplier, bias))| Coupling {
+            source: index[root],
+            multiplier,
+            bias,
+            independent: root == i,
+        })
+        .collect())
+}
+
+/// A joint that follows another one (URDF `<mimic>`), as
+/// [`SerialChain::mimic_joints`] lists it: `value = multiplier · q[index] + offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MimicJoint {
+    /// The mimic joint's name.
+    pub name: String,
+    /// Index in the joint vector of the joint it follows (through other mimic joints, if any).
+    pub index: usize,
+    /// Factor on that joint's value.
+    pub multiplier: f64,
+    /// Added to the product (radians or metres).
+    pub offset: f64,
+}
+
+/// The leader's limits narrowed so that a follower `q_f = m·q + b` with
+/// limits `follower` stays inside them.
+fn narrowed(leader: JointLimits, follower: JointLimits, c: &Coupling) -> JointLimits {
+    if !(follower.lower.is_finite() && follower.upper.is_finite()) {
+        return leader;
+    }
+    if c.multiplier == 0.0 {
+        // The follower is constant: it either always fits or never does.
+        return if follower.contains(c.bias) {
+            leader
+        } else {
+            JointLimits {
+                lower: f64::INFINITY,
+                upper: f64::NEG_INFINITY,
+            }
+        };
+    }
+    let a = (follower.lower - c.bias) / c.multiplier;
+    let b = (follower.upper - c.bias) / c.multiplier;
+    JointLimits {
+        lower: leader.lower.max(a.min(b)),
+        upper: leader.upper.min(a.max(b)),
     }
 }
 
@@ -75,9 +201,13 @@ pub struct SerialChain {
     /// Every joint, fixed ones included, base to tip; `links[i + 1]` is segment i's child.
     segments: Vec<Segment>,
     links: Vec<String>,
-    boxes: Vec<LinkBox>,
+    boxes: Vec<LinkVisual>,
     folded: Vec<Folded>,
+    /// Whether any joint is a mimic joint (some `folded` entry is not `q[i]` itself).
+    coupled: bool,
+    mimics: Vec<MimicJoint>,
     tip: Isometry3<f64>,
+    warnings: Vec<String>,
 }
 
 /// Sines and cosines of half of each joint value, four at a time.
@@ -145,7 +275,15 @@ impl SerialChain {
                 "two joints of the chain have this name; joint names must be unique",
             ));
         }
-        let mut joints = Vec::new();
+        let movable: Vec<(String, Option<Mimic>)> = segments
+            .iter()
+            .filter(|(_, seg, _)| seg.kind != JointKind::Fixed)
+            .map(|(n, seg, _)| (n.clone(), seg.mimic.clone()))
+            .collect();
+        let coupling = couplings(&movable)?;
+        let mut joints: Vec<Joint> = Vec::new();
+        let mut follower_limits = Vec::new();
+        let mut mimics = Vec::new();
         let mut segs = Vec::with_capacity(segments.len());
         let mut folded = Vec::new();
         let mut pending = Isometry3::identity();
@@ -174,13 +312,50 @@ impl SerialChain {
                     JointKind::Continuous => JointLimits::UNBOUNDED,
                     _ => JointLimits::new(&jname, limits.lower, limits.upper)?,
                 };
-                joints.push(Joint::new(jname, seg.kind, limits));
-                folded.push(Folded::new(pending * seg.origin, seg.kind, seg.axis));
+                let c = coupling[folded.len()];
+                let mut f = Folded::new(pending * seg.origin, seg.kind, seg.axis);
+                f.source = c.source;
+                f.multiplier = c.multiplier;
+                f.bias = c.bias;
+                if c.independent {
+                    joints.push(Joint::new(jname.clone(), seg.kind, limits));
+                } else {
+                    mimics.push(MimicJoint {
+                        name: jname.clone(),
+                        index: c.source,
+                        multiplier: c.multiplier,
+                        offset: c.bias,
+                    });
+                    follower_limits.push((jname.clone(), limits, c));
+                }
+                folded.push(f);
                 pending = Isometry3::identity();
             } else {
                 pending *= seg.origin;
             }
             segs.push(seg);
+        }
+        let coupled = coupling.iter().any(|c| !c.independent);
+        // Followers' limits narrow their leaders' ranges (in the joint vector's terms).
+        for (name, limits, c) in &follower_limits {
+            let Some(leader) = joints.get_mut(c.source) else {
+                continue;
+            };
+            if leader.kind == JointKind::Continuous {
+                continue;
+            }
+            let l = narrowed(leader.limits, *limits, c);
+            if l.lower > l.upper || l.lower.is_nan() || l.upper.is_nan() {
+                return Err(KinError::parameter(
+                    format!("{name}.limits"),
+                    limits.lower,
+                    format!(
+                        "mimic joint \"{name}\" cannot stay inside [{}, {}] for any value of \"{}\" inside its limits",
+                        limits.lower, limits.upper, leader.name
+                    ),
+                ));
+            }
+            leader.limits = l;
         }
         Ok(SerialChain {
             name: name.to_owned(),
@@ -188,15 +363,50 @@ impl SerialChain {
             segments: segs,
             links,
             folded,
+            coupled,
+            mimics,
             tip: pending,
             boxes: Vec::new(),
+            warnings: Vec::new(),
         })
     }
 
-    /// The same chain with these link visuals.
-    pub(crate) fn with_boxes(mut self, boxes: Vec<LinkBox>) -> Self {
-        self.boxes = boxes;
+    /// The same chain with these link visuals and load warnings.
+    pub(crate) fn with_visuals(mut self, visuals: Vec<LinkVisual>, warnings: Vec<String>) -> Self {
+        self.boxes = visuals;
+        self.warnings = warnings;
         self
+    }
+
+    /// What loading left out without failing, one sentence each (a visual
+    /// with a bad number, a material without a colour): URDF details that
+    /// ROS tools and Pinocchio also pass over. Empty for DH chains.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The mimic joints of the chain (URDF `<mimic>`): for each, its name, the
+    /// index in the joint vector of the joint it follows, and the coupling
+    /// `value = multiplier · q[index] + offset`. Mimic joints are not entries
+    /// of the joint vector.
+    ///
+    /// ```
+    /// use rprkin_kin::{Kinematics, SerialChain};
+    /// let urdf = r#"<robot name="g">
+    ///   <link name="base"/><link name="a"/><link name="b"/>
+    ///   <joint name="j1" type="revolute"><parent link="base"/><child link="a"/>
+    ///     <axis xyz="0 0 1"/><limit lower="-1" upper="1"/></joint>
+    ///   <joint name="j2" type="revolute"><parent link="a"/><child link="b"/>
+    ///     <origin xyz="1 0 0"/><axis xyz="0 0 1"/><limit lower="-2" upper="2"/>
+    ///     <mimic joint="j1" multiplier="2" offset="0"/></joint>
+    /// </robot>"#;
+    /// let chain = SerialChain::from_urdf_str(urdf, None)?;
+    /// assert_eq!(chain.dof(), 1);
+    /// assert_eq!(chain.mimic_joints()[0].name, "j2");
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    pub fn mimic_joints(&self) -> &[MimicJoint] {
+        &self.mimics
     }
 
     /// Names of all links, base to tip (the frames of [`Kinematics::fk_frames`]).
@@ -227,10 +437,27 @@ impl SerialChain {
             c_heap.resize(n, 0.0);
             (&mut s_heap, &mut c_heap)
         };
-        half_angles(&q[..n], hs, hc);
+        // Each segment's own value: the joint vector itself unless mimic joints couple it.
+        let mut e_stack = [0.0; STACK];
+        let mut e_heap = Vec::new();
+        let values: &[f64] = if !self.coupled {
+            &q[..n]
+        } else {
+            let e: &mut [f64] = if n <= STACK {
+                &mut e_stack[..n]
+            } else {
+                e_heap.resize(n, 0.0);
+                &mut e_heap
+            };
+            for (v, seg) in e.iter_mut().zip(&self.folded) {
+                *v = seg.multiplier * q[seg.source] + seg.bias;
+            }
+            e
+        };
+        half_angles(values, hs, hc);
         let mut rot = UnitQuaternion::identity();
         let mut pos = Vector3::zeros();
-        for (i, (seg, &qi)) in self.folded.iter().zip(q).enumerate() {
+        for (i, (seg, &qi)) in self.folded.iter().zip(values).enumerate() {
             pos += rot * seg.offset;
             match seg.kind {
                 JointKind::Prismatic => {
@@ -252,6 +479,9 @@ impl SerialChain {
     /// Jacobian into a preallocated 6 × dof matrix, returning the tool pose.
     fn jacobian_walk(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Isometry3<f64> {
         // Pass 1: joint axes and origins in the world; pass 2 needs the tool point.
+        if self.coupled {
+            j.fill(0.0);
+        }
         let mut axes = [Vector3::zeros(); 16];
         let mut origins = [Vector3::zeros(); 16];
         let mut heap_axes = Vec::new();
@@ -280,7 +510,13 @@ impl SerialChain {
                     Vector6::new(v.x, v.y, v.z, a.x, a.y, a.z)
                 }
             };
-            j.set_column(i, &col);
+            if self.coupled {
+                // d(pose)/d(q[source]) sums the columns of every joint it moves, by the chain rule.
+                let mut c = j.column_mut(seg.source);
+                c.axpy(seg.multiplier, &col, 1.0);
+            } else {
+                j.set_column(i, &col);
+            }
         }
         tool
     }
@@ -299,7 +535,7 @@ impl Kinematics for SerialChain {
         &self.links
     }
 
-    fn link_boxes(&self) -> &[LinkBox] {
+    fn link_visuals(&self) -> &[LinkVisual] {
         &self.boxes
     }
 
@@ -317,7 +553,13 @@ impl Kinematics for SerialChain {
         for seg in &self.segments {
             t *= seg.origin;
             if seg.kind != JointKind::Fixed {
-                t *= motion(seg.kind, &seg.axis, q[k]);
+                let f = &self.folded[k];
+                let value = if self.coupled {
+                    f.multiplier * q[f.source] + f.bias
+                } else {
+                    q[k]
+                };
+                t *= motion(seg.kind, &seg.axis, value);
                 k += 1;
             }
             frames.push(t);

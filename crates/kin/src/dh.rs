@@ -181,6 +181,7 @@ impl SerialChain {
                     origin,
                     kind: p.kind,
                     axis: Vector3::z_axis(),
+                    mimic: None,
                 },
                 limits,
             ));
@@ -192,6 +193,7 @@ impl SerialChain {
                 origin: post,
                 kind: JointKind::Fixed,
                 axis: Vector3::z_axis(),
+                mimic: None,
             },
             JointLimits::UNBOUNDED,
         ));

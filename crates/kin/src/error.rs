@@ -61,6 +61,19 @@ pub enum KinError {
         value: f64,
     },
 
+    /// A pose target that is not a rigid transform (a rotation part that is
+    /// not orthonormal with determinant +1, a bottom row other than
+    /// `[0, 0, 0, 1]`, a quaternion that is not of unit length).
+    #[error("target pose is not a rigid transform: {what} = {value:e} ({allowed})")]
+    InvalidTarget {
+        /// What was checked (for example `"rotation orthonormality error"`).
+        what: &'static str,
+        /// The value found.
+        value: f64,
+        /// What a rigid transform has.
+        allowed: &'static str,
+    },
+
     /// The target lies outside the arm's workspace, even with joint limits ignored.
     #[error(
         "target {} m is unreachable: {distance:.6} m outside the workspace ({detail})",
@@ -246,13 +259,17 @@ impl fmt::Display for OutsideLimits {
             })
             .unwrap_or(12);
         if unit == Unit::Degree {
-            write!(f, "{value:.p$}°{sep}outside [{lower:.p$}°, {upper:.p$}°]")
+            write!(f, "{value:.p$}°{sep}outside [{lower:.p$}°, {upper:.p$}°]")?;
         } else {
             write!(
                 f,
                 "{value:.p$} {unit}{sep}outside [{lower:.p$}, {upper:.p$}] {unit}"
-            )
+            )?;
         }
+        if lower == upper {
+            f.write_str(" (the joint is locked: its range is one value)")?;
+        }
+        Ok(())
     }
 }
 

@@ -116,15 +116,19 @@ impl JointLimits {
         upper: f64::INFINITY,
     };
 
-    /// Checked limits for the joint `name`: both finite and `lower < upper`.
+    /// Checked limits for the joint `name`: both finite and `lower <= upper`.
+    /// Equal bounds lock the joint at that value (as URDF's `lower = upper`
+    /// does in ROS tools and Pinocchio).
     ///
     /// # Errors
-    /// [`KinError::InvalidParameter`] when a bound is not finite or `lower >= upper`.
+    /// [`KinError::InvalidParameter`] when a bound is not finite or `lower > upper`.
     ///
     /// ```
     /// use rprkin_kin::JointLimits;
     /// assert!(JointLimits::new("j", -1.0, 1.0).is_ok());
-    /// assert!(JointLimits::new("j", 1.0, 1.0).is_err());
+    /// assert!(JointLimits::new("j", 0.0, 0.0)?.is_locked());
+    /// assert!(JointLimits::new("j", 1.0, 0.0).is_err());
+    /// # Ok::<(), rprkin_kin::KinError>(())
     /// ```
     pub fn new(name: &str, lower: f64, upper: f64) -> Result<Self> {
         if !lower.is_finite() {
@@ -141,14 +145,19 @@ impl JointLimits {
                 "limits must be finite numbers",
             ));
         }
-        if lower >= upper {
+        if lower > upper {
             return Err(KinError::parameter(
                 format!("{name}.lower"),
                 lower,
-                format!("the lower limit must be below the upper limit {upper}"),
+                format!("the lower limit must not exceed the upper limit {upper}"),
             ));
         }
         Ok(JointLimits { lower, upper })
+    }
+
+    /// Whether the range is one value (`lower == upper`): the joint is locked there.
+    pub fn is_locked(&self) -> bool {
+        self.lower == self.upper
     }
 
     /// Whether `value` lies in `[lower, upper]`.
@@ -187,13 +196,14 @@ pub struct Joint {
 }
 
 impl Joint {
-    /// The range random or swept configurations should cover: the limits, cut
-    /// to [−π, π] for rotational joints (a full turn; continuous joints too).
+    /// The range random or swept configurations should cover: the limits,
+    /// whatever they are ([0.82, 5.46] rad is sampled whole), and [−π, π]
+    /// (one full turn) for a joint without finite limits.
     pub fn sampling_range(&self) -> (f64, f64) {
-        if self.kind.is_rotational() {
-            (self.limits.lower.max(-PI), self.limits.upper.min(PI))
-        } else {
+        if self.limits.lower.is_finite() && self.limits.upper.is_finite() {
             (self.limits.lower, self.limits.upper)
+        } else {
+            (-PI, PI)
         }
     }
 

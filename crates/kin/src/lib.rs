@@ -17,19 +17,21 @@ mod urdf_out;
 mod visual;
 
 pub use arm4::{Arm4, Arm4Dimensions};
-pub use chain::SerialChain;
+pub use chain::{MimicJoint, SerialChain};
 pub use closed::{ClosedFormTolerances, IkSolution, IkSolutions};
 pub use dh::{DhConvention, DhParams};
 pub use error::{KinError, LimitViolation, Result, parse_choice};
 pub use joint::{DisplayUnit, Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
 pub use model::{IkSolutionSet, Kinematics, Parameter, WorkspaceEnvelope};
-pub use numeric::{ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution, solve_numeric};
+pub use numeric::{
+    ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution, RIGID_TOLERANCE, solve_numeric,
+};
 pub use rpr::{Rpr, RprDimensions};
 pub use trajectory::{
     Profile, ProfileKind, Timing, Trajectory, cartesian_trajectory, joint_trajectory,
     trapezoid_duration, validate_trajectory,
 };
 pub use urdf_in::{MAX_URDF_BYTES, read_urdf_file};
-pub use visual::LinkBox;
+pub use visual::{LinkVisual, PALETTE, Shape};
 
 pub use nalgebra;

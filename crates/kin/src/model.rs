@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Matrix6xX, Point3};
 use crate::error::Result;
 use crate::joint::{Joint, Unit, validate_joints};
 use crate::numeric::{IkTarget, NumericIkOptions};
-use crate::visual::LinkBox;
+use crate::visual::LinkVisual;
 
 /// Every inverse-kinematics solution an arm found for one target, and which is nearest.
 #[derive(Debug, Clone, PartialEq)]
@@ -92,8 +92,8 @@ pub trait Kinematics {
     /// Names of the frames that [`fk_frames`](Kinematics::fk_frames) returns, base first, tool last.
     fn link_names(&self) -> &[String];
 
-    /// Box visuals of the links (empty when the arm has none, as a DH chain).
-    fn link_boxes(&self) -> &[LinkBox];
+    /// Visuals of the links (empty when the arm has none, as a DH chain).
+    fn link_visuals(&self) -> &[LinkVisual];
 
     /// Tool pose in the base frame, without validating `q`.
     ///

@@ -18,7 +18,10 @@
 //! with many restarts beat long ones: measured on the 7-joint iiwa, 20
 //! iterations an attempt gave the lowest median time at the same success rate.
 
-use nalgebra::{Isometry3, Matrix3, Matrix6, Matrix6xX, Point3, Vector3, Vector6};
+use nalgebra::{
+    Isometry3, Matrix3, Matrix4, Matrix6, Matrix6xX, Point3, Rotation3, Translation3,
+    UnitQuaternion, Vector3, Vector6,
+};
 use rand::SeedableRng as _;
 use rand::rngs::SmallRng;
 
@@ -26,6 +29,10 @@ use crate::chain::SerialChain;
 use crate::error::{KinError, Result};
 use crate::joint::{JointKind, wrap_to_pi};
 use crate::model::Kinematics;
+
+/// How far a pose target may be from a rigid transform (entries of `RᵀR − I`,
+/// of the bottom row, and of `|q| − 1` for a quaternion).
+pub const RIGID_TOLERANCE: f64 = 1e-9;
 
 /// Weight `κ` of the squared error in the damping `λ = b · (κ‖e‖² + w)` of numeric IK.
 pub const ERROR_DAMPING: f64 = 0.1;
@@ -57,6 +64,61 @@ impl IkTarget {
             Some(pitch) => IkTarget::PositionPitch { position, pitch },
             None => IkTarget::Position(position),
         }
+    }
+
+    /// A pose target from a 4 × 4 homogeneous matrix, checked to be a rigid
+    /// transform within [`RIGID_TOLERANCE`]: finite, `RᵀR = I` (largest
+    /// entry error), `det R = +1`, bottom row `[0, 0, 0, 1]`. Nothing is
+    /// projected: a matrix that is not rigid is an error.
+    ///
+    /// # Errors
+    /// [`KinError::NonFiniteTarget`] for NaN or infinity;
+    /// [`KinError::InvalidTarget`] naming the failed check and its value.
+    ///
+    /// ```
+    /// use rprkin_kin::{IkTarget, KinError, nalgebra::Matrix4};
+    /// assert!(IkTarget::pose_from_matrix(&Matrix4::identity()).is_ok());
+    /// let mirror = Matrix4::from_diagonal(&[1.0, 1.0, -1.0, 1.0].into());
+    /// assert!(matches!(IkTarget::pose_from_matrix(&mirror), Err(KinError::InvalidTarget { .. })));
+    /// ```
+    pub fn pose_from_matrix(m: &Matrix4<f64>) -> Result<Self> {
+        if let Some(v) = m.iter().find(|v| !v.is_finite()) {
+            return Err(KinError::NonFiniteTarget {
+                what: "pose",
+                value: *v,
+            });
+        }
+        let bottom = m.fixed_view::<1, 4>(3, 0);
+        let row_error = (bottom - nalgebra::RowVector4::new(0.0, 0.0, 0.0, 1.0)).amax();
+        if row_error > RIGID_TOLERANCE {
+            return Err(KinError::InvalidTarget {
+                what: "bottom row error",
+                value: row_error,
+                allowed: "the bottom row must be [0, 0, 0, 1]",
+            });
+        }
+        let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
+        let ortho = (r.transpose() * r - Matrix3::identity()).amax();
+        if ortho > RIGID_TOLERANCE {
+            return Err(KinError::InvalidTarget {
+                what: "rotation orthonormality error max|RᵀR − I|",
+                value: ortho,
+                allowed: "at most 1e-9",
+            });
+        }
+        let det = r.determinant();
+        if det < 0.0 {
+            return Err(KinError::InvalidTarget {
+                what: "rotation determinant",
+                value: det,
+                allowed: "a rotation has determinant +1; this one mirrors",
+            });
+        }
+        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        Ok(IkTarget::Pose(Isometry3::from_parts(
+            Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+            rotation,
+        )))
     }
 
     /// What kind of target this is, in words (`"position"`, `"position and pitch"`, `"pose"`).
@@ -311,14 +373,23 @@ fn check_numeric_target(arm: &(impl Kinematics + ?Sized), target: &IkTarget) -> 
                 .all(|v| v.is_finite()),
         ),
     };
-    if finite {
-        Ok(position_only)
-    } else {
-        Err(KinError::NonFiniteTarget {
+    if !finite {
+        return Err(KinError::NonFiniteTarget {
             what: "pose",
             value: f64::NAN,
-        })
+        });
     }
+    if let IkTarget::Pose(t) = target {
+        let norm_error = (t.rotation.coords.norm() - 1.0).abs();
+        if norm_error > RIGID_TOLERANCE {
+            return Err(KinError::InvalidTarget {
+                what: "quaternion length error ||q| − 1|",
+                value: norm_error,
+                allowed: "at most 1e-9: a rotation is a unit quaternion",
+            });
+        }
+    }
+    Ok(position_only)
 }
 
 /// One attempt: damped least-squares steps from `q` (updated in place) until
@@ -386,6 +457,7 @@ fn descend(
 ///
 /// # Errors
 /// [`KinError::NonFiniteTarget`] for a NaN or infinite target;
+/// [`KinError::InvalidTarget`] for a pose whose quaternion is not of unit length;
 /// [`KinError::UnsupportedTarget`] for a pitch target (a generic arm has no
 /// pitch); the errors of [`Kinematics::validate`] for the seed;
 /// [`KinError::InvalidParameter`] for bad options; and

@@ -30,7 +30,7 @@ use crate::model::{IkSolutionSet, Kinematics, Parameter, WorkspaceEnvelope};
 use crate::numeric::IkTarget;
 use crate::trig::sin_cos_n;
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
-use crate::visual::{LinkBox, PALETTE};
+use crate::visual::{LinkVisual, PALETTE};
 
 /// Dimensions of the RPR arm, metres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,7 +77,7 @@ pub struct Rpr {
     dims: RprDimensions,
     joints: Vec<Joint>,
     links: Vec<String>,
-    boxes: Vec<LinkBox>,
+    boxes: Vec<LinkVisual>,
     tol: ClosedFormTolerances,
 }
 
@@ -89,12 +89,12 @@ impl Default for Rpr {
 
 /// The drawing of the report's `static_model`: a 0.1 × 0.1 × l1 column, a
 /// slider bar s_max long whose tip is at S_A, a 0.1 × 0.1 × l2 link.
-fn boxes(d: &RprDimensions) -> Vec<LinkBox> {
+fn boxes(d: &RprDimensions) -> Vec<LinkVisual> {
     let w = 0.1;
     vec![
-        LinkBox::new(1, [0.0, 0.0, 0.5 * d.l1], [w, w, d.l1], PALETTE[0]),
-        LinkBox::new(2, [-0.5 * d.s_max, 0.0, 0.0], [d.s_max, w, w], PALETTE[1]),
-        LinkBox::new(3, [0.5 * d.l2, 0.0, 0.0], [d.l2, w, w], PALETTE[2]),
+        LinkVisual::new_box(1, [0.0, 0.0, 0.5 * d.l1], [w, w, d.l1], PALETTE[0]),
+        LinkVisual::new_box(2, [-0.5 * d.s_max, 0.0, 0.0], [d.s_max, w, w], PALETTE[1]),
+        LinkVisual::new_box(3, [0.5 * d.l2, 0.0, 0.0], [d.l2, w, w], PALETTE[2]),
     ]
 }
 
@@ -491,7 +491,7 @@ impl Kinematics for Rpr {
         &self.links
     }
 
-    fn link_boxes(&self) -> &[LinkBox] {
+    fn link_visuals(&self) -> &[LinkVisual] {
         &self.boxes
     }
 

@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 
 use crate::joint::{JointKind, JointLimits};
 
-use crate::visual::LinkBox;
+use crate::visual::{LinkVisual, Shape};
 
 /// One joint of the URDF.
 pub(crate) struct UrdfJoint<'a> {
@@ -23,6 +23,15 @@ pub(crate) struct UrdfWriter {
     s: String,
 }
 
+/// `text` with XML's five special characters escaped, for an attribute value.
+fn xml_escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
 fn v3(v: [f64; 3]) -> String {
     format!("{} {} {}", v[0], v[1], v[2])
 }
@@ -36,8 +45,8 @@ impl UrdfWriter {
         UrdfWriter { s }
     }
 
-    /// A link with its box visuals (each with its own colour).
-    pub fn link(&mut self, name: &str, visuals: &[&LinkBox]) {
+    /// A link with its visuals (each with its own colour, when it has one).
+    pub fn link(&mut self, name: &str, visuals: &[&LinkVisual]) {
         if visuals.is_empty() {
             let _ = writeln!(self.s, "  <link name=\"{name}\"/>");
             return;
@@ -46,26 +55,41 @@ impl UrdfWriter {
         for (k, v) in visuals.iter().enumerate() {
             let t = v.origin.translation.vector;
             let (r, p, y) = v.origin.rotation.euler_angles();
-            let c = v.rgba;
+            let geometry = match &v.shape {
+                Shape::Box { size } => format!("<box size=\"{}\"/>", v3(*size)),
+                Shape::Cylinder { radius, length } => {
+                    format!("<cylinder radius=\"{radius}\" length=\"{length}\"/>")
+                }
+                Shape::Sphere { radius } => format!("<sphere radius=\"{radius}\"/>"),
+                Shape::Mesh { uri, scale } => format!(
+                    "<mesh filename=\"{}\" scale=\"{}\"/>",
+                    xml_escape(uri),
+                    v3(*scale)
+                ),
+            };
+            let material = v
+                .rgba
+                .map(|c| {
+                    format!(
+                        "\n      <material name=\"{name}_{k}\"><color rgba=\"{} {} {} {}\"/></material>",
+                        c[0], c[1], c[2], c[3]
+                    )
+                })
+                .unwrap_or_default();
             let _ = writeln!(
                 self.s,
-                "    <visual>\n      <origin xyz=\"{}\" rpy=\"{}\"/>\n      <geometry><box size=\"{}\"/></geometry>\n      <material name=\"{name}_{k}\"><color rgba=\"{} {} {} {}\"/></material>\n    </visual>",
+                "    <visual>\n      <origin xyz=\"{}\" rpy=\"{}\"/>\n      <geometry>{geometry}</geometry>{material}\n    </visual>",
                 v3([t.x, t.y, t.z]),
                 v3([r, p, y]),
-                v3(v.size),
-                c[0],
-                c[1],
-                c[2],
-                c[3]
             );
         }
         let _ = writeln!(self.s, "  </link>");
     }
 
-    /// Every link of `links` with the boxes of `boxes` that belong to it.
-    pub fn links(&mut self, links: &[String], boxes: &[LinkBox]) {
+    /// Every link of `links` with the visuals of `visuals` that belong to it.
+    pub fn links(&mut self, links: &[String], visuals: &[LinkVisual]) {
         for (i, name) in links.iter().enumerate() {
-            let mine: Vec<&LinkBox> = boxes.iter().filter(|b| b.link == i).collect();
+            let mine: Vec<&LinkVisual> = visuals.iter().filter(|b| b.link == i).collect();
             self.link(name, &mine);
         }
     }

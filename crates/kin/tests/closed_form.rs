@@ -123,12 +123,12 @@ fn urdf_round_trip_keeps_joints_and_limits() {
     let chain = SerialChain::from_urdf_str(&rpr.to_urdf(), None).unwrap();
     assert_eq!(kinematic_joints(&chain), kinematic_joints(&rpr));
     assert_eq!(chain.link_names(), rpr.link_names());
-    assert_eq!(chain.link_boxes(), rpr.link_boxes());
+    assert_eq!(chain.link_visuals(), rpr.link_visuals());
     let arm4 = Arm4::default();
     let chain = SerialChain::from_urdf_str(&arm4.to_urdf(), None).unwrap();
     assert_eq!(kinematic_joints(&chain), kinematic_joints(&arm4));
     assert_eq!(chain.link_names(), arm4.link_names());
-    assert_eq!(chain.link_boxes(), arm4.link_boxes());
+    assert_eq!(chain.link_visuals(), arm4.link_visuals());
 }
 
 #[test]
@@ -334,7 +334,7 @@ fn bad_dimensions_and_limits_are_rejected() {
     let l = |a, b| JointLimits { lower: a, upper: b };
     assert!(
         Rpr::default()
-            .with_limits([l(1.0, 1.0), l(0.0, 1.0), l(-1.0, 1.0)])
+            .with_limits([l(1.0, 0.5), l(0.0, 1.0), l(-1.0, 1.0)])
             .is_err()
     );
     assert!(

@@ -6,7 +6,7 @@ use pyo3::PyClassInitializer;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rprkin_app::Robot;
-use rprkin_kin::nalgebra::{Isometry3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion};
+use rprkin_kin::nalgebra::{Matrix4, Point3};
 use rprkin_kin::{
     Arm4, Arm4Dimensions, DhConvention, DhParams, IkSolutions, IkTarget, JointKind, JointLimits,
     Kinematics, NumericIkOptions, Rpr, RprDimensions, SerialChain,
@@ -465,20 +465,11 @@ fn chain_target(target: &Input<'_>, position_only: bool) -> Result<IkTarget> {
         [3] => Ok(IkTarget::Position(Point3::new(a[[0]], a[[1]], a[[2]]))),
         [4, 4] => {
             let m = Matrix4::from_fn(|r, c| a[[r, c]]);
-            let rot = Rotation3::from_matrix_eps(
-                &m.fixed_view::<3, 3>(0, 0).into_owned(),
-                1e-12,
-                100,
-                Rotation3::identity(),
-            );
-            let t = Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);
+            let pose = IkTarget::pose_from_matrix(&m)?;
             Ok(if position_only {
-                IkTarget::Position(Point3::from(t.vector))
+                IkTarget::Position(pose.position())
             } else {
-                IkTarget::Pose(Isometry3::from_parts(
-                    t,
-                    UnitQuaternion::from_rotation_matrix(&rot),
-                ))
+                pose
             })
         }
         s => Err(Error::Input(format!(

@@ -1,6 +1,6 @@
 //! Renders one test scene to the PNG path given (default `smoke.png`) and prints the adapter.
 use nalgebra::{Isometry3, Vector3};
-use rprkin_render::{BoxInstance, Camera, RenderOptions, Renderer, Scene};
+use rprkin_render::{Camera, RenderOptions, Renderer, Scene, Solid};
 
 fn main() -> Result<(), rprkin_render::RenderError> {
     let path = std::env::args()
@@ -10,20 +10,20 @@ fn main() -> Result<(), rprkin_render::RenderError> {
     println!("{:?}, {} samples", r.adapter(), r.samples());
     let turn = Isometry3::rotation(Vector3::z() * 0.6);
     let scene = Scene {
-        boxes: vec![
-            BoxInstance::in_frame(
+        solids: vec![
+            Solid::in_frame(
                 &turn,
                 [0.0, 0.0, 0.75],
                 [0.1, 0.1, 1.5],
                 [0.2, 0.45, 0.8, 1.0],
             ),
-            BoxInstance::in_frame(
+            Solid::in_frame(
                 &(turn * Isometry3::translation(1.2, 0.0, 1.5)),
                 [-1.25, 0.0, 0.0],
                 [2.5, 0.1, 0.1],
                 [0.95, 0.55, 0.15, 1.0],
             ),
-            BoxInstance::in_frame(
+            Solid::in_frame(
                 &(turn
                     * Isometry3::translation(1.2, 0.0, 1.5)
                     * Isometry3::rotation(Vector3::y() * 0.4)),

@@ -6,7 +6,12 @@ use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt as _;
 
 use crate::error::{RenderError, Result};
-use crate::mesh::{CubeVertex, Instance, LineVertex, cube};
+use std::sync::Arc;
+
+use crate::mesh::{
+    Batches, Geometry, Instance, LineVertex, Vertex, cube, cylinder, mesh_vertices, sphere,
+};
+use crate::scene::TriMesh;
 
 /// The colour format: sRGB, so the bytes read back are PNG-ready.
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -43,16 +48,20 @@ fn vs_box(
     let model = mat4x4<f32>(m0, m1, m2, m3);
     var out: BoxOut;
     out.clip = g.view_proj * model * vec4<f32>(pos, 1.0);
-    // Boxes scale along their own axes, so the model matrix keeps face normals' directions.
-    out.normal = normalize((model * vec4<f32>(normal, 0.0)).xyz);
+    // model = pose · diag(scale): normals transform by pose · diag(1/scale), which is
+    // model · diag(1/scale²), the squared scales being the columns' squared lengths.
+    let s2 = vec3<f32>(dot(m0.xyz, m0.xyz), dot(m1.xyz, m1.xyz), dot(m2.xyz, m2.xyz));
+    out.normal = normalize((model * vec4<f32>(normal / s2, 0.0)).xyz);
     out.color = color;
     out.lit = lit;
     return out;
 }
 
 @fragment
-fn fs_box(in: BoxOut) -> @location(0) vec4<f32> {
-    let diffuse = max(dot(normalize(in.normal), -g.light_dir.xyz), 0.0);
+fn fs_box(in: BoxOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    // Two-sided: a back face seen (an open or inside-out mesh) is lit as its front.
+    let n = select(-normalize(in.normal), normalize(in.normal), front);
+    let diffuse = max(dot(n, -g.light_dir.xyz), 0.0);
     let shade = g.ambient.x + (1.0 - g.ambient.x) * diffuse;
     let k = mix(1.0, shade, in.lit);
     return vec4<f32>(in.color.rgb * k, 1.0);
@@ -133,8 +142,10 @@ pub(crate) struct Gpu {
     bind_group: wgpu::BindGroup,
     box_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
-    cube: wgpu::Buffer,
-    cube_len: u32,
+    /// The unit cube, cylinder and sphere (see `mesh::Geometry::Builtin`).
+    builtin: Vec<(wgpu::Buffer, u32)>,
+    /// Scene meshes uploaded so far, each kept alive by its `Arc`.
+    meshes: Vec<(Arc<TriMesh>, wgpu::Buffer, u32)>,
     instances: wgpu::Buffer,
     lines: wgpu::Buffer,
 }
@@ -148,6 +159,18 @@ fn vertex_buffer<T>(device: &wgpu::Device, label: &str, count: usize) -> wgpu::B
         mapped_at_creation: false,
     })
 }
+
+/// A vertex buffer holding `vertices` (a solid's triangle list).
+fn geometry_buffer(device: &wgpu::Device, label: &str, vertices: &[Vertex]) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::cast_slice(vertices),
+        usage: wgpu::BufferUsages::VERTEX,
+    })
+}
+
+/// Meshes kept uploaded before the least recently added ones are dropped.
+const MESH_CACHE: usize = 512;
 
 /// Items of `T` that `buffer` holds.
 fn capacity<T>(buffer: &wgpu::Buffer) -> usize {
@@ -368,7 +391,7 @@ fn pipelines(base: &PipelineBase<'_>) -> (wgpu::RenderPipeline, wgpu::RenderPipe
         fragment_entry: "fs_box",
         buffers: &[
             Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<CubeVertex>() as u64,
+                array_stride: std::mem::size_of::<Vertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
                 attributes: &cube_attrs,
             }),
@@ -381,7 +404,8 @@ fn pipelines(base: &PipelineBase<'_>) -> (wgpu::RenderPipeline, wgpu::RenderPipe
         primitive: wgpu::PrimitiveState {
             topology: wgpu::PrimitiveTopology::TriangleList,
             front_face: wgpu::FrontFace::Ccw,
-            cull_mode: Some(wgpu::Face::Back),
+            // Not culled: mesh files do not all wind their triangles alike.
+            cull_mode: None,
             ..Default::default()
         },
     });
@@ -434,12 +458,14 @@ impl Gpu {
             samples,
         };
         let (box_pipeline, line_pipeline) = pipelines(&base);
-        let cube_vertices = cube();
-        let cube = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("cube"),
-            contents: bytemuck::cast_slice(&cube_vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
+        let builtin = [
+            ("cube", cube()),
+            ("cylinder", cylinder()),
+            ("sphere", sphere()),
+        ]
+        .into_iter()
+        .map(|(label, v)| (geometry_buffer(&device, label, &v), v.len() as u32))
+        .collect();
         let Targets {
             msaa_view,
             resolve,
@@ -465,8 +491,8 @@ impl Gpu {
             bind_group,
             box_pipeline,
             line_pipeline,
-            cube,
-            cube_len: cube_vertices.len() as u32,
+            builtin,
+            meshes: Vec::new(),
             instances,
             lines,
         })
@@ -495,21 +521,55 @@ impl Gpu {
     pub fn render(
         &mut self,
         globals: &Globals,
-        instances: &[Instance],
+        batches: &Batches<'_>,
         lines: &[LineVertex],
         background: [f64; 4],
         out: &mut Vec<u8>,
     ) -> Result<()> {
+        let instances = &batches.instances;
         self.upload(globals, instances, lines);
+        let draws = self.geometries(batches);
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        self.draw(&mut encoder, instances.len(), lines.len(), background);
+        self.draw(&mut encoder, &draws, lines.len(), background);
         self.copy_to_readback(&mut encoder);
         self.queue.submit([encoder.finish()]);
         self.read_back(out)
+    }
+
+    /// For each batch, the index of its vertex buffer (built-ins first, then
+    /// meshes), its vertex count and its instance range; uploads meshes seen for the first time.
+    fn geometries(&mut self, batches: &Batches<'_>) -> Vec<(usize, u32, std::ops::Range<u32>)> {
+        let mut draws = Vec::with_capacity(batches.ranges.len());
+        for (geometry, range) in &batches.ranges {
+            let (buffer, count) = match geometry {
+                Geometry::Builtin(k) => (*k, self.builtin[*k].1),
+                Geometry::Mesh(m) => {
+                    let at = match self
+                        .meshes
+                        .iter()
+                        .position(|(have, ..)| Arc::ptr_eq(have, m))
+                    {
+                        Some(at) => at,
+                        None => {
+                            if self.meshes.len() >= MESH_CACHE {
+                                self.meshes.remove(0);
+                            }
+                            let v = mesh_vertices(m);
+                            let buffer = geometry_buffer(&self.device, "mesh", &v);
+                            self.meshes.push((Arc::clone(m), buffer, v.len() as u32));
+                            self.meshes.len() - 1
+                        }
+                    };
+                    (self.builtin.len() + at, self.meshes[at].2)
+                }
+            };
+            draws.push((buffer, count, range.clone()));
+        }
+        draws
     }
 
     /// Writes the frame's uniforms, instances and line vertices, growing the buffers as needed.
@@ -531,7 +591,7 @@ impl Gpu {
     fn draw(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        instances: usize,
+        draws: &[(usize, u32, std::ops::Range<u32>)],
         lines: usize,
         background: [f64; 4],
     ) {
@@ -569,11 +629,24 @@ impl Gpu {
             pass.set_vertex_buffer(0, self.lines.slice(..));
             pass.draw(0..lines as u32, 0..1);
         }
-        if instances > 0 {
+        if !draws.is_empty() {
             pass.set_pipeline(&self.box_pipeline);
-            pass.set_vertex_buffer(0, self.cube.slice(..));
-            pass.set_vertex_buffer(1, self.instances.slice(..));
-            pass.draw(0..self.cube_len, 0..instances as u32);
+        }
+        let size = std::mem::size_of::<Instance>() as u64;
+        for (buffer, count, range) in draws {
+            let vertices = if *buffer < self.builtin.len() {
+                &self.builtin[*buffer].0
+            } else {
+                &self.meshes[*buffer - self.builtin.len()].1
+            };
+            pass.set_vertex_buffer(0, vertices.slice(..));
+            // Each batch binds its own slice of the instances (no first-instance offsets, which GL lacks).
+            pass.set_vertex_buffer(
+                1,
+                self.instances
+                    .slice(u64::from(range.start) * size..u64::from(range.end) * size),
+            );
+            pass.draw(0..*count, 0..range.end - range.start);
         }
     }
 

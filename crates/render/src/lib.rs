@@ -1,19 +1,19 @@
-//! Off-screen rendering of posed boxes with wgpu: lit boxes, a floor grid,
-//! labelled world axes and a line of text, into PNG frames and animated GIFs,
-//! with no window and no display server.
+//! Off-screen rendering of posed solids with wgpu: lit boxes, cylinders,
+//! spheres and triangle meshes, a floor grid, labelled world axes and a line
+//! of text, into PNG frames and animated GIFs, with no window and no display server.
 //!
-//! It knows nothing of joints: give it boxes (pose, size, colour) and a
+//! It knows nothing of joints: give it solids (shape, pose, size, colour) and a
 //! camera. It works on Mesa's CPU drivers (llvmpipe through EGL/GL, lavapipe
 //! through Vulkan) and on real GPUs; `WGPU_BACKEND=vulkan|gl` picks a backend.
 //! Every wgpu call lives in one private module.
 //!
 //! ```no_run
 //! use nalgebra::{Isometry3, Point3};
-//! use rprkin_render::{BoxInstance, Camera, RenderOptions, Renderer, Scene};
+//! use rprkin_render::{Camera, RenderOptions, Renderer, Scene, Solid};
 //!
 //! let mut renderer = Renderer::new(RenderOptions::default())?;
 //! let scene = Scene {
-//!     boxes: vec![BoxInstance { pose: Isometry3::translation(0.0, 0.0, 0.75), size: [0.1, 0.1, 1.5], color: [0.2, 0.45, 0.8, 1.0] }],
+//!     solids: vec![Solid::cuboid(Isometry3::translation(0.0, 0.0, 0.75), [0.1, 0.1, 1.5], [0.2, 0.45, 0.8, 1.0])],
 //!     grid: Some(Default::default()),
 //!     axes: Some(Default::default()),
 //!     overlay: Some("frame 1/1".into()),
@@ -36,7 +36,7 @@ mod text;
 pub use error::{RenderError, Result};
 pub use gpu::AdapterSummary;
 pub use image::{Image, PngCompression};
-pub use scene::{Axes, BoxInstance, Camera, Grid, Rgba, Scene};
+pub use scene::{Axes, Camera, Grid, Rgba, Scene, Solid, SolidShape, TriMesh};
 pub use sequence::{SequenceOptions, SequenceOutput};
 
 use nalgebra::Vector3;
@@ -193,7 +193,7 @@ impl Renderer {
             ],
             ambient: [self.opts.ambient, 0.0, 0.0, 0.0],
         };
-        let instances = mesh::instances(scene);
+        let batches = mesh::batches(scene);
         let lines = scene
             .grid
             .as_ref()
@@ -207,7 +207,7 @@ impl Renderer {
             f64::from(bg[3]),
         ];
         self.gpu
-            .render(&globals, &instances, &lines, background, &mut self.scratch)?;
+            .render(&globals, &batches, &lines, background, &mut self.scratch)?;
         Ok(Image {
             width: w,
             height: h,

@@ -1,14 +1,18 @@
-//! CPU-side geometry: the unit cube, per-box instance data, grid and axes lines. No GPU calls here.
+//! CPU-side geometry: the unit cube, cylinder and sphere, per-solid instance
+//! data grouped by geometry, grid and axes lines. No GPU calls here.
 
 use bytemuck::{Pod, Zeroable};
 use nalgebra::{Isometry3, Matrix4, Vector3};
 
-use crate::scene::{Axes, BoxInstance, Grid, Rgba, Scene};
+use std::ops::Range;
+use std::sync::Arc;
 
-/// A vertex of the unit cube: position in [−½, ½]³ and the face normal.
+use crate::scene::{Axes, Grid, Rgba, Scene, SolidShape, TriMesh};
+
+/// A vertex of a lit solid: position in the solid's unit frame and its normal.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-pub(crate) struct CubeVertex {
+pub(crate) struct Vertex {
     pub pos: [f32; 3],
     pub normal: [f32; 3],
 }
@@ -33,7 +37,7 @@ pub(crate) struct LineVertex {
 }
 
 /// The 36 vertices (12 triangles, counter-clockwise seen from outside) of the unit cube.
-pub(crate) fn cube() -> Vec<CubeVertex> {
+pub(crate) fn cube() -> Vec<Vertex> {
     let mut v = Vec::with_capacity(36);
     // For each axis and sign: the face's normal and two tangents with t1 × t2 = normal.
     for axis in 0..3 {
@@ -49,7 +53,7 @@ pub(crate) fn cube() -> Vec<CubeVertex> {
                 for k in 0..3 {
                     p[k] = 0.5 * n[k] + a * 0.5 * t1[k] + b * 0.5 * t2[k];
                 }
-                CubeVertex { pos: p, normal: n }
+                Vertex { pos: p, normal: n }
             };
             let (c00, c10, c11, c01) = (
                 corner(-1.0, -1.0),
@@ -61,6 +65,135 @@ pub(crate) fn cube() -> Vec<CubeVertex> {
         }
     }
     v
+}
+
+/// Sides of the unit cylinder and meridians of the unit sphere.
+const ROUND_SEGMENTS: usize = 32;
+/// Parallels of the unit sphere (pole to pole).
+const SPHERE_RINGS: usize = 16;
+
+/// The unit cylinder: radius ½ about z, z in [−½, ½], with caps.
+pub(crate) fn cylinder() -> Vec<Vertex> {
+    let n = ROUND_SEGMENTS;
+    let at = |k: usize| {
+        let a = std::f32::consts::TAU * k as f32 / n as f32;
+        (a.cos(), a.sin())
+    };
+    let mut v = Vec::with_capacity(12 * n);
+    for k in 0..n {
+        let (c0, s0) = at(k);
+        let (c1, s1) = at(k + 1);
+        let side = |c: f32, s: f32, z: f32| Vertex {
+            pos: [0.5 * c, 0.5 * s, z],
+            normal: [c, s, 0.0],
+        };
+        v.extend_from_slice(&[
+            side(c0, s0, -0.5),
+            side(c1, s1, -0.5),
+            side(c1, s1, 0.5),
+            side(c0, s0, -0.5),
+            side(c1, s1, 0.5),
+            side(c0, s0, 0.5),
+        ]);
+        for (z, nz) in [(0.5f32, 1.0f32), (-0.5, -1.0)] {
+            let cap = |c: f32, s: f32| Vertex {
+                pos: [0.5 * c, 0.5 * s, z],
+                normal: [0.0, 0.0, nz],
+            };
+            let centre = Vertex {
+                pos: [0.0, 0.0, z],
+                normal: [0.0, 0.0, nz],
+            };
+            if nz > 0.0 {
+                v.extend_from_slice(&[centre, cap(c0, s0), cap(c1, s1)]);
+            } else {
+                v.extend_from_slice(&[centre, cap(c1, s1), cap(c0, s0)]);
+            }
+        }
+    }
+    v
+}
+
+/// The unit sphere: radius ½ about the origin, smooth normals.
+pub(crate) fn sphere() -> Vec<Vertex> {
+    let point = |ring: usize, k: usize| {
+        let theta = std::f32::consts::PI * ring as f32 / SPHERE_RINGS as f32;
+        let phi = std::f32::consts::TAU * k as f32 / ROUND_SEGMENTS as f32;
+        // The poles exactly (sin π is not 0 in f32).
+        let n = match ring {
+            0 => [0.0, 0.0, 1.0],
+            r if r == SPHERE_RINGS => [0.0, 0.0, -1.0],
+            _ => [
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                theta.cos(),
+            ],
+        };
+        Vertex {
+            pos: n.map(|c| 0.5 * c),
+            normal: n,
+        }
+    };
+    let mut v = Vec::with_capacity(6 * SPHERE_RINGS * ROUND_SEGMENTS);
+    for ring in 0..SPHERE_RINGS {
+        for k in 0..ROUND_SEGMENTS {
+            let (a, b) = (point(ring, k), point(ring, k + 1));
+            let (c, d) = (point(ring + 1, k), point(ring + 1, k + 1));
+            // Counter-clockwise seen from outside: down the meridian, then along
+            // the parallel; the triangles that would be points at the poles are left out.
+            if ring + 1 < SPHERE_RINGS {
+                v.extend_from_slice(&[a, c, d]);
+            }
+            if ring > 0 {
+                v.extend_from_slice(&[a, d, b]);
+            }
+        }
+    }
+    v
+}
+
+/// A mesh's triangle list as vertices.
+pub(crate) fn mesh_vertices(mesh: &TriMesh) -> Vec<Vertex> {
+    mesh.positions()
+        .iter()
+        .zip(mesh.normals())
+        .map(|(p, n)| Vertex {
+            pos: *p,
+            normal: *n,
+        })
+        .collect()
+}
+
+/// Which geometry an instance is drawn with.
+#[derive(Debug, Clone)]
+pub(crate) enum Geometry<'a> {
+    /// One of the built-in unit solids: 0 cube, 1 cylinder, 2 sphere.
+    Builtin(usize),
+    /// A scene mesh.
+    Mesh(&'a Arc<TriMesh>),
+}
+
+impl PartialEq for Geometry<'_> {
+    /// Meshes are the same geometry when they are the same allocation.
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (Geometry::Builtin(a), Geometry::Builtin(b)) => a == b,
+            (Geometry::Mesh(a), Geometry::Mesh(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
+}
+
+/// Index of the built-in unit cube among the built-in geometries.
+pub(crate) const CUBE: usize = 0;
+const CYLINDER: usize = 1;
+const SPHERE: usize = 2;
+
+/// A frame's instances, grouped so that each geometry is drawn in one call.
+#[derive(Debug, Default)]
+pub(crate) struct Batches<'a> {
+    pub instances: Vec<Instance>,
+    pub ranges: Vec<(Geometry<'a>, Range<u32>)>,
 }
 
 /// sRGB-encoded component to linear light.
@@ -98,15 +231,47 @@ fn instance(pose: &Isometry3<f64>, size: [f64; 3], color: Rgba, lit: bool) -> In
     }
 }
 
-/// The instance data of every box of the scene, axes included (as thin unlit boxes).
-pub(crate) fn instances(scene: &Scene) -> Vec<Instance> {
-    let mut out: Vec<Instance> = scene
-        .boxes
-        .iter()
-        .map(|b: &BoxInstance| instance(&b.pose, b.size, b.color, true))
-        .collect();
+/// The instance data of every solid of the scene, axes included (as thin
+/// unlit boxes), grouped by geometry (built-ins first, then meshes in order).
+pub(crate) fn batches(scene: &Scene) -> Batches<'_> {
+    let mut keyed: Vec<(usize, Geometry<'_>, Instance)> =
+        Vec::with_capacity(scene.solids.len() + 3);
+    let mut mesh_slot: Vec<*const TriMesh> = Vec::new();
+    for s in &scene.solids {
+        let (key, geometry) = match &s.shape {
+            SolidShape::Box => (CUBE, Geometry::Builtin(CUBE)),
+            SolidShape::Cylinder => (CYLINDER, Geometry::Builtin(CYLINDER)),
+            SolidShape::Sphere => (SPHERE, Geometry::Builtin(SPHERE)),
+            SolidShape::Mesh(m) => {
+                if m.triangle_count() == 0 {
+                    continue;
+                }
+                let ptr = Arc::as_ptr(m);
+                let slot = mesh_slot.iter().position(|p| *p == ptr).unwrap_or_else(|| {
+                    mesh_slot.push(ptr);
+                    mesh_slot.len() - 1
+                });
+                (3 + slot, Geometry::Mesh(m))
+            }
+        };
+        keyed.push((key, geometry, instance(&s.pose, s.size, s.color, true)));
+    }
     if let Some(a) = &scene.axes {
-        out.extend(axes_instances(a));
+        keyed.extend(
+            axes_instances(a)
+                .into_iter()
+                .map(|i| (CUBE, Geometry::Builtin(CUBE), i)),
+        );
+    }
+    keyed.sort_by_key(|(k, ..)| *k);
+    let mut out = Batches::default();
+    for (_, geometry, inst) in keyed {
+        let n = out.instances.len() as u32;
+        match out.ranges.last_mut() {
+            Some((g, r)) if *g == geometry => r.end = n + 1,
+            _ => out.ranges.push((geometry, n..n + 1)),
+        }
+        out.instances.push(inst);
     }
     out
 }
@@ -171,6 +336,69 @@ pub(crate) fn grid_lines(g: &Grid) -> Vec<LineVertex> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cylinder_and_sphere_triangles_face_outwards() {
+        for (name, v) in [("cylinder", cylinder()), ("sphere", sphere())] {
+            for tri in v.chunks(3) {
+                let p: Vec<Vector3<f32>> = tri.iter().map(|v| Vector3::from(v.pos)).collect();
+                let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
+                if n.norm() < 1e-9 {
+                    continue; // the degenerate triangles at the sphere's poles
+                }
+                let centroid = (p[0] + p[1] + p[2]) / 3.0;
+                assert!(n.dot(&centroid) > 0.0, "{name} triangle winds inwards");
+                assert!(p.iter().all(|q| q.iter().all(|x| x.abs() <= 0.5 + 1e-6)));
+            }
+        }
+    }
+
+    #[test]
+    fn batches_group_instances_by_geometry() {
+        use crate::scene::Solid;
+        let mesh = Arc::new(
+            TriMesh::new(
+                &[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                None,
+                &[[0, 1, 2]],
+                None,
+            )
+            .unwrap(),
+        );
+        let id = Isometry3::identity();
+        let c = [0.5; 4];
+        let scene = Scene {
+            solids: vec![
+                Solid {
+                    shape: SolidShape::Mesh(mesh.clone()),
+                    pose: id,
+                    size: [1.0; 3],
+                    color: c,
+                },
+                Solid::cuboid(id, [1.0; 3], c),
+                Solid {
+                    shape: SolidShape::Sphere,
+                    pose: id,
+                    size: [1.0; 3],
+                    color: c,
+                },
+                Solid::cuboid(id, [1.0; 3], c),
+                Solid {
+                    shape: SolidShape::Mesh(mesh.clone()),
+                    pose: id,
+                    size: [1.0; 3],
+                    color: c,
+                },
+            ],
+            ..Scene::default()
+        };
+        let b = batches(&scene);
+        assert_eq!(b.instances.len(), 5);
+        let ranges: Vec<_> = b.ranges.iter().map(|(_, r)| r.clone()).collect();
+        assert_eq!(ranges, vec![0..2, 2..3, 3..5]);
+        assert_eq!(b.ranges[0].0, Geometry::Builtin(CUBE));
+        assert!(matches!(b.ranges[2].0, Geometry::Mesh(_)));
+    }
 
     #[test]
     fn cube_triangles_face_outwards_and_cover_the_unit_cube() {

@@ -1,4 +1,6 @@
-//! What a frame shows: posed boxes, a floor grid, world axes, a line of text; and the camera.
+//! What a frame shows: posed solids (boxes, cylinders, spheres, meshes), a floor grid, world axes, a line of text; and the camera.
+
+use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 
@@ -7,25 +9,167 @@ use crate::error::{RenderError, Result};
 /// An RGBA colour, sRGB-encoded components in [0, 1] (as a colour picker shows them).
 pub type Rgba = [f32; 4];
 
-/// A box to draw: its centre pose in the world, its full size along its own axes (metres), its colour.
+/// A triangle mesh to draw, in its own frame (metres): a triangle list of
+/// positions with a normal per vertex, and the file's own colour if it has one.
+///
+/// Share it with an [`Arc`]: the renderer uploads each mesh once (keyed by the
+/// `Arc`'s allocation) and poses it per frame.
 #[derive(Debug, Clone, PartialEq)]
-pub struct BoxInstance {
-    /// Pose of the box centre; the box spans ±size/2 along this frame's axes.
+pub struct TriMesh {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    color: Option<Rgba>,
+}
+
+impl TriMesh {
+    /// A mesh from vertex positions and triangles (indices into `positions`,
+    /// counter-clockwise seen from outside), with `normals` per vertex when
+    /// the file has them, else flat normals per triangle.
+    ///
+    /// # Errors
+    /// [`RenderError::InvalidScene`] for an index out of range, a non-finite
+    /// position, or a normal count that does not match the positions.
+    pub fn new(
+        positions: &[[f32; 3]],
+        normals: Option<&[[f32; 3]]>,
+        triangles: &[[u32; 3]],
+        color: Option<Rgba>,
+    ) -> Result<Self> {
+        let bad = |what: &str, value: f64, allowed: &'static str| RenderError::InvalidScene {
+            what: what.into(),
+            value,
+            allowed,
+        };
+        if let Some(n) = normals
+            && n.len() != positions.len()
+        {
+            return Err(bad(
+                "mesh normals",
+                n.len() as f64,
+                "one normal per vertex position",
+            ));
+        }
+        if let Some(v) = positions.iter().flatten().find(|v| !v.is_finite()) {
+            return Err(bad("mesh vertex", f64::from(*v), "finite numbers"));
+        }
+        let mut p = Vec::with_capacity(3 * triangles.len());
+        let mut nrm = Vec::with_capacity(3 * triangles.len());
+        for t in triangles {
+            let mut corner = [[0.0f32; 3]; 3];
+            for (c, &i) in corner.iter_mut().zip(t) {
+                *c = *positions
+                    .get(i as usize)
+                    .ok_or_else(|| bad("mesh index", f64::from(i), "an index of a vertex"))?;
+            }
+            let [a, b, c] = corner.map(Vector3::from);
+            let flat = (b - a).cross(&(c - a));
+            let flat = if flat.norm() > 0.0 {
+                flat.normalize()
+            } else {
+                Vector3::z()
+            };
+            for (k, &i) in t.iter().enumerate() {
+                p.push(corner[k]);
+                let n = normals
+                    .map(|n| Vector3::from(n[i as usize]))
+                    .filter(|n| n.iter().all(|v| v.is_finite()) && n.norm() > 0.0)
+                    .map_or(flat, |n| n.normalize());
+                nrm.push([n.x, n.y, n.z]);
+            }
+        }
+        if let Some(c) = color
+            && !c.iter().all(|v| (0.0..=1.0).contains(v))
+        {
+            return Err(bad("mesh colour", f64::from(c[0]), "values in [0, 1]"));
+        }
+        Ok(TriMesh {
+            positions: p,
+            normals: nrm,
+            color,
+        })
+    }
+
+    /// Triangles in the mesh.
+    pub fn triangle_count(&self) -> usize {
+        self.positions.len() / 3
+    }
+
+    /// The mesh's own colour (from its file), if it has one.
+    pub fn color(&self) -> Option<Rgba> {
+        self.color
+    }
+
+    /// Triangle-list corner positions (three per triangle), metres.
+    pub fn positions(&self) -> &[[f32; 3]] {
+        &self.positions
+    }
+
+    /// Lower and upper corners of the mesh's axis-aligned bounds (zeros when empty).
+    pub fn bounds(&self) -> ([f32; 3], [f32; 3]) {
+        if self.positions.is_empty() {
+            return ([0.0; 3], [0.0; 3]);
+        }
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for p in &self.positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    pub(crate) fn normals(&self) -> &[[f32; 3]] {
+        &self.normals
+    }
+}
+
+/// What a [`Solid`] is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolidShape {
+    /// A box spanning ±size/2 along its frame's axes.
+    Box,
+    /// A cylinder about its frame's z axis, `size` = (2r, 2r, length).
+    Cylinder,
+    /// A sphere (an ellipsoid for unequal sizes), `size` = (2r, 2r, 2r).
+    Sphere,
+    /// A triangle mesh, `size` = its scale along x, y, z.
+    Mesh(Arc<TriMesh>),
+}
+
+/// A lit solid to draw: its shape, its pose in the world, its size, its colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solid {
+    /// What to draw.
+    pub shape: SolidShape,
+    /// Pose of the solid's frame (a box's or cylinder's centre, a mesh's origin).
     pub pose: Isometry3<f64>,
-    /// Full edge lengths along x, y, z, metres (each > 0).
+    /// Full extents along the frame's x, y, z, metres (each > 0); for a mesh,
+    /// its scale (non-zero; negative mirrors).
     pub size: [f64; 3],
-    /// sRGB colour; alpha is written but boxes are drawn opaque.
+    /// sRGB colour; alpha is written but solids are drawn opaque.
     pub color: Rgba,
 }
 
-impl BoxInstance {
-    /// A box from a link frame: `pose` is the link frame, `center` the box centre in it.
-    pub fn in_frame(frame: &Isometry3<f64>, center: [f64; 3], size: [f64; 3], color: Rgba) -> Self {
-        BoxInstance {
-            pose: frame * nalgebra::Translation3::new(center[0], center[1], center[2]),
+impl Solid {
+    /// A box with its centre at `pose`.
+    pub fn cuboid(pose: Isometry3<f64>, size: [f64; 3], color: Rgba) -> Self {
+        Solid {
+            shape: SolidShape::Box,
+            pose,
             size,
             color,
         }
+    }
+
+    /// A box from a link frame: `frame` is the link frame, `center` the box centre in it.
+    pub fn in_frame(frame: &Isometry3<f64>, center: [f64; 3], size: [f64; 3], color: Rgba) -> Self {
+        Solid::cuboid(
+            frame * nalgebra::Translation3::new(center[0], center[1], center[2]),
+            size,
+            color,
+        )
     }
 }
 
@@ -71,8 +215,8 @@ impl Default for Axes {
 /// One frame's content.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
-    /// Lit boxes.
-    pub boxes: Vec<BoxInstance>,
+    /// Lit solids.
+    pub solids: Vec<Solid>,
     /// Floor grid, if any.
     pub grid: Option<Grid>,
     /// World axes, if any.
@@ -92,25 +236,31 @@ impl Scene {
             value,
             allowed,
         };
-        for (i, b) in self.boxes.iter().enumerate() {
+        for (i, b) in self.solids.iter().enumerate() {
             let t = b.pose.translation.vector;
             let r = b.pose.rotation.coords;
             if let Some(v) = t.iter().chain(r.iter()).find(|v| !v.is_finite()) {
-                return Err(bad(format!("box {i} pose"), *v, "finite numbers"));
+                return Err(bad(format!("solid {i} pose"), *v, "finite numbers"));
             }
+            let mesh = matches!(b.shape, SolidShape::Mesh(_));
             for (k, s) in b.size.iter().enumerate() {
-                if !(s.is_finite() && *s > 0.0) {
+                let ok = s.is_finite() && if mesh { *s != 0.0 } else { *s > 0.0 };
+                if !ok {
                     return Err(bad(
-                        format!("box {i} size[{k}]"),
+                        format!("solid {i} size[{k}]"),
                         *s,
-                        "a finite length > 0 m",
+                        if mesh {
+                            "a finite, non-zero scale"
+                        } else {
+                            "a finite length > 0 m"
+                        },
                     ));
                 }
             }
             for (k, c) in b.color.iter().enumerate() {
                 if !(0.0..=1.0).contains(c) {
                     return Err(bad(
-                        format!("box {i} color[{k}]"),
+                        format!("solid {i} color[{k}]"),
                         f64::from(*c),
                         "a value in [0, 1]",
                     ));
@@ -388,15 +538,15 @@ mod tests {
     #[test]
     fn bad_scenes_and_cameras_are_errors() {
         let mut s = Scene::default();
-        s.boxes.push(BoxInstance {
-            pose: Isometry3::identity(),
-            size: [1.0, f64::NAN, 1.0],
-            color: [1.0; 4],
-        });
+        s.solids.push(Solid::cuboid(
+            Isometry3::identity(),
+            [1.0, f64::NAN, 1.0],
+            [1.0; 4],
+        ));
         let e = s.validate().unwrap_err();
         assert_eq!(
             e.to_string(),
-            "invalid scene: box 0 size[1] = NaN, allowed: a finite length > 0 m"
+            "invalid scene: solid 0 size[1] = NaN, allowed: a finite length > 0 m"
         );
         let mut cam = Camera::look_at(Point3::new(1.0, 0.0, 0.0), Point3::origin());
         cam.up = Vector3::x();

@@ -4,9 +4,7 @@
 #![allow(clippy::panic, clippy::unwrap_used)] // test helpers fail loudly
 
 use nalgebra::{Isometry3, Point3};
-use rprkin_render::{
-    BoxInstance, Camera, RenderError, RenderOptions, Renderer, Scene, SequenceOptions,
-};
+use rprkin_render::{Camera, RenderError, RenderOptions, Renderer, Scene, SequenceOptions, Solid};
 
 fn renderer(width: u32, height: u32) -> Renderer {
     Renderer::new(RenderOptions {
@@ -21,11 +19,11 @@ fn renderer(width: u32, height: u32) -> Renderer {
 fn half_scene() -> (Scene, Camera) {
     let cam = Camera::look_at(Point3::new(0.0, -10.0, 0.0), Point3::origin());
     let scene = Scene {
-        boxes: vec![BoxInstance {
-            pose: Isometry3::translation(-50.0, 0.0, 0.0),
-            size: [100.0, 0.1, 100.0],
-            color: [1.0, 0.0, 0.0, 1.0],
-        }],
+        solids: vec![Solid::cuboid(
+            Isometry3::translation(-50.0, 0.0, 0.0),
+            [100.0, 0.1, 100.0],
+            [1.0, 0.0, 0.0, 1.0],
+        )],
         ..Scene::default()
     };
     (scene, cam)
@@ -129,11 +127,11 @@ fn bad_sizes_are_errors_not_panics() {
 fn nan_poses_are_errors() {
     let mut r = renderer(64, 48);
     let (mut scene, cam) = half_scene();
-    scene.boxes[0].pose.translation.vector.x = f64::NAN;
+    scene.solids[0].pose.translation.vector.x = f64::NAN;
     let e = r.render(&scene, &cam).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "invalid scene: box 0 pose = NaN, allowed: finite numbers"
+        "invalid scene: solid 0 pose = NaN, allowed: finite numbers"
     );
     let bad_cam = Camera::look_at(Point3::origin(), Point3::origin());
     assert!(matches!(
@@ -152,7 +150,7 @@ fn sequences_are_written_whole_with_a_gif() {
     let scenes: Vec<Scene> = (0..5)
         .map(|i| {
             let mut s = scene.clone();
-            s.boxes[0].pose.translation.vector.z = f64::from(i);
+            s.solids[0].pose.translation.vector.z = f64::from(i);
             s.overlay = Some(format!("frame {}/5", i + 1));
             s
         })
@@ -216,7 +214,7 @@ fn a_failing_sequence_leaves_the_earlier_output_alone() {
 
     // A NaN in the third scene is found before anything is written.
     let mut bad = scene.clone();
-    bad.boxes[0].size[1] = f64::NAN;
+    bad.solids[0].size[1] = f64::NAN;
     let e = r
         .render_sequence(
             &[scene.clone(), scene.clone(), bad],
@@ -249,4 +247,57 @@ fn a_failing_sequence_leaves_the_earlier_output_alone() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     assert_eq!(names.len(), 2, "{names:?}");
+}
+
+/// Looking down −y: a solid of size 2 at the origin seen by a camera 10 m away.
+fn one_solid(shape: rprkin_render::SolidShape) -> Scene {
+    Scene {
+        solids: vec![Solid {
+            shape,
+            pose: Isometry3::identity(),
+            size: [2.0, 2.0, 2.0],
+            color: [0.0, 0.0, 1.0, 1.0],
+        }],
+        ..Scene::default()
+    }
+}
+
+#[test]
+fn spheres_cylinders_and_meshes_are_drawn_as_themselves() {
+    use rprkin_render::{SolidShape, TriMesh};
+    use std::sync::Arc;
+    let mut r = renderer(200, 200);
+    let cam = Camera::look_at(Point3::new(0.0, -10.0, 0.0), Point3::origin());
+    // The background is light grey, the solid blue (no red at all).
+    let red =
+        |img: &rprkin_render::Image, x: u32, y: u32| img.rgba[4 * (y * img.width + x) as usize];
+    let bg = |img: &rprkin_render::Image, x: u32, y: u32| red(img, x, y) > 200;
+    let covered = |img: &rprkin_render::Image, x: u32, y: u32| red(img, x, y) < 100;
+    // The silhouette of a 2 m solid spans about 2 / (2·10·tan 20°) = 27 % of the view.
+    let (c, corner) = (100, 100 - 24);
+    let cube = r.render(&one_solid(SolidShape::Box), &cam).unwrap();
+    assert!(covered(&cube, c, c) && covered(&cube, corner, corner));
+    let sphere = r.render(&one_solid(SolidShape::Sphere), &cam).unwrap();
+    assert!(covered(&sphere, c, c) && bg(&sphere, corner, corner));
+    // A cylinder about z seen from the side is a rectangle: its corners are covered too.
+    let cyl = r.render(&one_solid(SolidShape::Cylinder), &cam).unwrap();
+    assert!(covered(&cyl, c, c) && covered(&cyl, corner, corner));
+    assert_ne!(cyl.rgba, cube.rgba, "a cylinder is shaded unlike a box");
+    // A mesh: one triangle in the x–z plane, lower-left half of a 2 m square.
+    let tri = TriMesh::new(
+        &[[-1.0, 0.0, -1.0], [1.0, 0.0, -1.0], [-1.0, 0.0, 1.0]],
+        None,
+        &[[0, 1, 2]],
+        None,
+    )
+    .unwrap();
+    let mut scene = one_solid(SolidShape::Mesh(Arc::new(tri)));
+    scene.solids[0].size = [1.0; 3];
+    let img = r.render(&scene, &cam).unwrap();
+    assert!(covered(&img, corner, 200 - corner), "lower left is covered");
+    assert!(bg(&img, 200 - corner, corner), "upper right is empty");
+    // The same mesh again is drawn from the uploaded copy, with the same pixels.
+    assert_eq!(r.render(&scene, &cam).unwrap().rgba, img.rgba);
+    // A mesh with a bad index is refused when it is made.
+    assert!(TriMesh::new(&[[0.0; 3]], None, &[[0, 1, 2]], None).is_err());
 }
