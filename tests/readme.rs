@@ -27,7 +27,7 @@ fn readme_commands_run() {
             .skip(1)
             .map(|a| {
                 // Paths in the README are relative to the repository root.
-                if a.starts_with("crates/") {
+                if a.starts_with("crates/") || a.starts_with("assets/") {
                     root.join(a).display().to_string()
                 } else {
                     a.to_owned()

@@ -72,10 +72,18 @@ pub(super) fn run(a: &AnimateArgs, json: bool) -> Result<(), CliError> {
     });
     bar.finish_and_clear();
     let report = report?;
+    warn(&report.warnings);
     if json {
         emit_json(&report)
     } else {
         emit(&summary(robot.model(), &report))
+    }
+}
+
+/// Each warning on standard error (also with `--json`, whose report lists them too).
+pub(super) fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("rprkin: warning: {w}");
     }
 }
 

@@ -7,7 +7,8 @@ use std::str::FromStr;
 use clap::builder::{PossibleValuesParser, TypedValueParser as _};
 use clap::{Args, Parser, Subcommand};
 use rprkin_app::{
-    BuiltinArm, Motion, MotionRequest, OutputRequest, Outputs, PathKind, Robot, TimingRequest,
+    BuiltinArm, Motion, MotionRequest, OutputRequest, Outputs, PackagePaths, PathKind, Robot,
+    TimingRequest,
 };
 use rprkin_kin::{KinError, Kinematics, Profile, ProfileKind};
 
@@ -78,6 +79,9 @@ pub(super) struct ArmArgs {
     /// Tip link of the URDF chain (default: its only leaf).
     #[arg(long, requires = "urdf", value_name = "LINK")]
     pub tip: Option<String>,
+    /// Where the ROS package NAME of `package://NAME/…` mesh URIs is (repeatable; searched before ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and the folders above the URDF).
+    #[arg(long = "package-path", requires = "urdf", value_name = "NAME=DIR", value_parser = package_spec)]
+    pub package_paths: Vec<(String, PathBuf)>,
     /// Revolute joint values and pitch in radians instead of degrees.
     #[arg(long)]
     pub radians: bool,
@@ -241,11 +245,25 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+/// `--package-path NAME=DIR`.
+fn package_spec(s: &str) -> Result<(String, PathBuf), String> {
+    PackagePaths::parse_spec(s)
+}
+
 impl ArmArgs {
     /// The robot: the URDF file, or the built-in arm (default RPR).
     pub fn load(&self) -> Result<Robot, CliError> {
         Ok(match &self.urdf {
-            Some(path) => Robot::from_urdf_file(path, self.tip.as_deref())?,
+            Some(path) => {
+                let robot = Robot::from_urdf_file(path, self.tip.as_deref())?;
+                let paths = self
+                    .package_paths
+                    .iter()
+                    .fold(robot.package_paths().clone(), |p, (name, dir)| {
+                        p.with_package(name.clone(), dir.clone())
+                    });
+                robot.with_package_paths(paths)
+            }
             None => Robot::builtin(self.arm.unwrap_or(BuiltinArm::Rpr)),
         })
     }

@@ -200,6 +200,9 @@ pub(super) fn workspace(a: &WorkspaceArgs, json: bool) -> Result<(), CliError> {
         ))
     })?;
     let report = sample_workspace(&robot, samples, image)?;
+    if report.image.is_some() {
+        super::animate::warn(&robot.visuals().warnings);
+    }
     if json {
         return emit_json(&report);
     }

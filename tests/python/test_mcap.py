@@ -150,3 +150,27 @@ def test_recording_decodes_and_reproduces_the_kinematics(rprkin_bin, tmp_path, n
     assert meta.name == "rprkin" and meta.metadata["samples"] == str(frames)
     if name == "rpr":
         assert meta.metadata["l1_m"] == "1.5"
+
+
+def test_the_scene_carries_meshes_cylinders_spheres_and_boxes(rprkin_bin, tmp_path):
+    """The mesh arm's /scene: meshes as indexed triangle lists in metres, cylinders
+    and spheres as themselves, boxes as cubes, each on its link's frame."""
+    urdf = ROOT / "assets/mesh_arm/urdf/mesh_arm.urdf"
+    path = record(
+        rprkin_bin, tmp_path, "--urdf", str(urdf),
+        "--from-joints", "0,20,30,0", "--to-joints", "90,60,-60,40", "--frames", "3",
+    )
+    messages, _, _ = read_all(path)
+    (scene,) = [m for t, _, m in messages if t == "/scene"]
+    by_link = {e.frame_id: e for e in scene.entities}
+    assert len(by_link["base_link"].cylinders) == 1
+    assert len(by_link["tool"].cubes) == 1
+    assert len(by_link["forearm"].spheres) == 1
+    for link in ("shoulder", "upper_arm", "forearm"):
+        (tris,) = by_link[link].triangles
+        assert len(tris.indices) % 3 == 0 and len(tris.indices) >= 3 * 24
+        assert max(tris.indices) < len(tris.points)
+        xs = [p.x for p in tris.points] + [p.z for p in tris.points]
+        assert 0.2 < max(xs) < 0.6  # metres, as the mesh files have them
+    # Colours come from the URDF materials.
+    assert abs(by_link["upper_arm"].triangles[0].color.b - 0.80) < 1e-6

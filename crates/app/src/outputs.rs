@@ -242,6 +242,9 @@ pub struct AnimateReport {
     pub adapter: Option<String>,
     /// Wall time of the run, seconds.
     pub wall_s: f64,
+    /// What could not be drawn or recorded as the URDF describes it (a mesh
+    /// not found, a visual left out), one sentence each.
+    pub warnings: Vec<String>,
 }
 
 /// Plans `motion` and writes its outputs: the whole job of `rprkin animate`.
@@ -271,5 +274,6 @@ pub fn animate(
         files: written.files,
         adapter: written.adapter,
         wall_s: started.elapsed().as_secs_f64(),
+        warnings: robot.visuals().warnings.clone(),
     })
 }

@@ -170,6 +170,14 @@ impl Robot {
         self
     }
 
+    /// The same robot with these model load warnings (what
+    /// [`SerialChain::warnings`] reported), listed in [`visuals`](Robot::visuals).
+    pub fn with_load_warnings(mut self, warnings: Vec<String>) -> Self {
+        self.load_warnings = warnings;
+        self.visuals = Arc::new(OnceLock::new());
+        self
+    }
+
     /// Where this robot's meshes are looked for.
     pub fn package_paths(&self) -> &PackagePaths {
         &self.package_paths

@@ -33,28 +33,31 @@ impl View {
         }
     }
 
-    /// A box around the arm's reach: the largest distance of a link frame from
-    /// the base at 512 spread configurations, plus the largest half-diagonal
-    /// of a visual (for a mesh, its farthest corner from the link frame), plus 10 %.
+    /// A box around the arm's reach: over 512 spread configurations, the
+    /// largest distance from the base of a link frame or of a visual's
+    /// bounding sphere, plus 10 %.
     pub fn around_reach(arm: &(impl Kinematics + ?Sized), visuals: &Visuals) -> View {
-        let mut reach: f64 = 0.0;
-        for q in sample_configurations(arm, 512) {
-            for f in arm.fk_frames_unchecked(&q) {
-                reach = reach.max(f.translation.vector.norm());
-            }
-        }
-        let pad = visuals
+        let spheres: Vec<(usize, Point3<f64>, f64)> = visuals
             .parts
             .iter()
-            .map(|p| match p.shape {
-                // A mesh's origin need not be its middle: from the link frame to its farthest corner.
-                PartShape::Mesh { .. } => {
-                    p.origin.translation.vector.norm() + half_diagonal(&p.shape)
-                }
-                _ => half_diagonal(&p.shape),
+            .map(|p| {
+                let (centre, radius) = bounding_sphere(&p.shape);
+                (p.link, p.origin * centre, radius)
             })
-            .fold(0.0, f64::max);
-        let r = ((reach + pad) * 1.1).max(0.1);
+            .collect();
+        let mut reach: f64 = 0.0;
+        for q in sample_configurations(arm, 512) {
+            let frames = arm.fk_frames_unchecked(&q);
+            for f in &frames {
+                reach = reach.max(f.translation.vector.norm());
+            }
+            for (link, centre, radius) in &spheres {
+                if let Some(f) = frames.get(*link) {
+                    reach = reach.max((f * centre).coords.norm() + radius);
+                }
+            }
+        }
+        let r = (reach * 1.1).max(0.1);
         View::new(Point3::new(-r, -r, 0.0), Point3::new(r, r, r))
     }
 
@@ -87,19 +90,25 @@ pub fn open_view(
     Ok((renderer, view, camera))
 }
 
-/// Half the diagonal of a part's bounding box, metres.
-fn half_diagonal(shape: &PartShape) -> f64 {
-    let size = match shape {
-        PartShape::Box(size) => *size,
-        PartShape::Cylinder { radius, length } => [2.0 * radius, 2.0 * radius, *length],
-        PartShape::Sphere(r) => [2.0 * r; 3],
+/// The centre (in the part's frame) and radius of a sphere around a part, metres.
+fn bounding_sphere(shape: &PartShape) -> (Point3<f64>, f64) {
+    let half = |size: [f64; 3]| 0.5 * size.iter().map(|s| s * s).sum::<f64>().sqrt();
+    match shape {
+        PartShape::Box(size) => (Point3::origin(), half(*size)),
+        PartShape::Cylinder { radius, length } => (
+            Point3::origin(),
+            half([2.0 * radius, 2.0 * radius, *length]),
+        ),
+        PartShape::Sphere(r) => (Point3::origin(), *r),
         PartShape::Mesh { mesh, scale } => {
             let (lo, hi) = mesh.mesh.bounds();
-            // From the mesh origin to its farthest corner, both ways, scaled.
-            std::array::from_fn(|k| 2.0 * f64::from(lo[k].abs().max(hi[k].abs())) * scale[k].abs())
+            let c = Point3::from(std::array::from_fn::<f64, 3, _>(|k| {
+                0.5 * f64::from(lo[k] + hi[k]) * scale[k]
+            }));
+            let size = std::array::from_fn(|k| f64::from(hi[k] - lo[k]) * scale[k].abs());
+            (c, half(size))
         }
-    };
-    0.5 * size.iter().map(|s| s * s).sum::<f64>().sqrt()
+    }
 }
 
 /// `n` joint vectors spread over the joint space, deterministically: a Weyl

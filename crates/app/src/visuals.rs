@@ -186,18 +186,19 @@ impl PackagePaths {
     }
 }
 
-/// A loaded mesh: triangles for the renderer, and the indexed vertices for
-/// recordings, both in the mesh file's frame and units (unscaled).
+/// One mesh of a mesh file (a COLLADA or OBJ file may hold several, each with
+/// its own material): triangles for the renderer, and the indexed vertices
+/// for recordings, in the file's frame and units (unscaled).
 #[derive(Debug, Clone)]
 pub struct LoadedMesh {
-    /// The triangles as the renderer draws them.
+    /// The triangles as the renderer draws them (with the file's colour, if any).
     pub mesh: Arc<TriMesh>,
-    /// The file's vertices.
+    /// The mesh's vertices.
     pub vertices: Arc<Vec<[f32; 3]>>,
     /// Its triangles, as indices into `vertices`.
     pub faces: Arc<Vec<[u32; 3]>>,
-    /// The file that was read.
-    pub path: PathBuf,
+    /// The file it came from.
+    pub path: Arc<PathBuf>,
 }
 
 /// The shape of a [`Part`].
@@ -214,7 +215,7 @@ pub enum PartShape {
     },
     /// A sphere, radius in metres.
     Sphere(f64),
-    /// A loaded mesh with its URDF scale.
+    /// One mesh of a loaded mesh file, with the URDF scale.
     Mesh {
         /// The mesh.
         mesh: LoadedMesh,
@@ -257,11 +258,11 @@ fn palette(link: usize) -> Rgba {
     PALETTE[link % PALETTE.len()].map(|c| c as f32)
 }
 
-/// Reads one mesh file into triangles (all its meshes merged), never panicking.
+/// Reads one mesh file into its meshes (one per material), never panicking.
 ///
 /// # Errors
 /// A message for an unreadable, too large, malformed or empty file.
-pub fn load_mesh(path: &Path) -> Result<LoadedMesh, String> {
+pub fn load_mesh(path: &Path) -> Result<Vec<LoadedMesh>, String> {
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
     if !meta.is_file() {
         return Err("not a regular file".into());
@@ -273,45 +274,48 @@ pub fn load_mesh(path: &Path) -> Result<LoadedMesh, String> {
         ));
     }
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
-    let parsed = std::panic::catch_unwind(|| {
-        mesh_loader::Loader::default()
-            .merge_meshes(true)
-            .load_from_slice(&bytes, path)
-    })
-    .map_err(|_| "the mesh reader failed on this file".to_owned())?
-    .map_err(|e| format!("cannot parse: {e}"))?;
-    let color = parsed
-        .materials
-        .first()
-        .and_then(|m| m.color.diffuse)
-        .filter(|c| c.iter().all(|v| (0.0..=1.0).contains(v)));
-    let Some(m) = parsed.meshes.into_iter().next() else {
-        return Err("the file has no mesh".into());
-    };
-    if m.faces.is_empty() {
-        return Err("the mesh has no triangles".into());
+    // mesh-loader is third-party code on untrusted input: a panic is a message too.
+    let parsed =
+        std::panic::catch_unwind(|| mesh_loader::Loader::default().load_from_slice(&bytes, path))
+            .map_err(|_| "the mesh reader failed on this file".to_owned())?
+            .map_err(|e| format!("cannot parse: {e}"))?;
+    let triangles: usize = parsed.meshes.iter().map(|m| m.faces.len()).sum();
+    if triangles == 0 {
+        return Err("the file has no triangles".into());
     }
-    if m.faces.len() > MAX_MESH_TRIANGLES {
+    if triangles > MAX_MESH_TRIANGLES {
         return Err(format!(
-            "{} triangles, more than the {MAX_MESH_TRIANGLES} drawn",
-            m.faces.len()
+            "{triangles} triangles, more than the {MAX_MESH_TRIANGLES} drawn"
         ));
     }
-    let normals = (m.normals.len() == m.vertices.len()).then_some(m.normals.as_slice());
-    let mesh = TriMesh::new(&m.vertices, normals, &m.faces, color)
-        .map_err(|e| format!("bad mesh data: {e}"))?;
-    Ok(LoadedMesh {
-        mesh: Arc::new(mesh),
-        vertices: Arc::new(m.vertices),
-        faces: Arc::new(m.faces),
-        path: path.to_path_buf(),
-    })
+    let source = Arc::new(path.to_path_buf());
+    let mut out = Vec::new();
+    for (k, m) in parsed.meshes.into_iter().enumerate() {
+        if m.faces.is_empty() {
+            continue;
+        }
+        let color = parsed
+            .materials
+            .get(k)
+            .and_then(|mat| mat.color.diffuse)
+            .filter(|c| c.iter().all(|v| (0.0..=1.0).contains(v)));
+        let normals = (m.normals.len() == m.vertices.len()).then_some(m.normals.as_slice());
+        let mesh = TriMesh::new(&m.vertices, normals, &m.faces, color)
+            .map_err(|e| format!("bad mesh data: {e}"))?;
+        out.push(LoadedMesh {
+            mesh: Arc::new(mesh),
+            vertices: Arc::new(m.vertices),
+            faces: Arc::new(m.faces),
+            path: Arc::clone(&source),
+        });
+    }
+    Ok(out)
 }
 
 /// The drawable visuals of `arm`, meshes looked for with `paths` (each file read once).
 pub fn load_visuals(arm: &(impl Kinematics + ?Sized), paths: &PackagePaths) -> Visuals {
     let names = arm.link_names();
-    let mut cache: HashMap<String, Result<LoadedMesh, String>> = HashMap::new();
+    let mut cache: HashMap<String, Result<Vec<LoadedMesh>, String>> = HashMap::new();
     let mut out = Visuals::default();
     for v in arm.link_visuals() {
         let link_name = names.get(v.link).map_or("?", String::as_str);
@@ -328,28 +332,33 @@ pub fn load_visuals(arm: &(impl Kinematics + ?Sized), paths: &PackagePaths) -> V
                     .entry(uri.clone())
                     .or_insert_with(|| paths.resolve(uri).and_then(|p| load_mesh(&p)));
                 match loaded {
-                    Ok(mesh) => PartShape::Mesh {
-                        mesh: mesh.clone(),
-                        scale: *scale,
-                    },
-                    Err(why) => {
-                        out.warnings.push(format!(
-                            "link \"{link_name}\": mesh \"{uri}\" is not drawn ({why}); the link is drawn as a bar"
-                        ));
-                        continue;
+                    Ok(pieces) => {
+                        for piece in pieces.iter() {
+                            out.parts.push(Part {
+                                link: v.link,
+                                origin: v.origin,
+                                rgba: urdf_color
+                                    .or(piece.mesh.color())
+                                    .unwrap_or_else(|| palette(v.link)),
+                                shape: PartShape::Mesh {
+                                    mesh: piece.clone(),
+                                    scale: *scale,
+                                },
+                            });
+                        }
                     }
+                    Err(why) => out.warnings.push(format!(
+                        "link \"{link_name}\": mesh \"{uri}\" is not drawn ({why}); the link is drawn as a bar"
+                    )),
                 }
+                continue;
             }
-        };
-        let file_color = match &shape {
-            PartShape::Mesh { mesh, .. } => mesh.mesh.color(),
-            _ => None,
         };
         out.parts.push(Part {
             link: v.link,
             origin: v.origin,
             shape,
-            rgba: urdf_color.or(file_color).unwrap_or_else(|| palette(v.link)),
+            rgba: urdf_color.unwrap_or_else(|| palette(v.link)),
         });
     }
     out

@@ -1,4 +1,5 @@
-//! Golden images: the RPR arm at two poses and the four-joint arm, rendered on the
+//! Golden images: the RPR arm at two poses, the four-joint arm and the mesh
+//! arm of `assets/mesh_arm` (STL, OBJ, cylinders, a sphere, a box, a bare link), rendered on the
 //! machine's adapter (Mesa's llvmpipe in CI) and compared with references made
 //! on llvmpipe, with a per-channel tolerance and a maximum fraction of differing
 //! pixels. On failure `target/golden/NAME-actual.png` and `NAME-diff.png` are
@@ -104,7 +105,19 @@ fn golden_images() {
     let mut renderer = Renderer::new(RenderOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     let rpr = Robot::builtin(BuiltinArm::Rpr);
     let arm4 = Robot::builtin(BuiltinArm::Arm4);
-    let cases: [(&str, &Robot, Vec<f64>, &str); 3] = [
+    let mesh_arm = Robot::from_urdf_file(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/mesh_arm/urdf/mesh_arm.urdf"),
+        None,
+    )
+    .unwrap();
+    // Every mesh is found (package://mesh_arm from the folders above the URDF) and read.
+    assert!(
+        mesh_arm.visuals().warnings.is_empty(),
+        "{:?}",
+        mesh_arm.visuals().warnings
+    );
+    assert_eq!(mesh_arm.visuals().parts.len(), 7);
+    let cases: [(&str, &Robot, Vec<f64>, &str); 4] = [
         (
             "rpr_reach",
             &rpr,
@@ -122,6 +135,12 @@ fn golden_images() {
             &arm4,
             vec![0.5, 1.1, -0.7, 0.3],
             "arm4  t1 28.6°  t2 63.0°  t3 −40.1°  t4 17.2°",
+        ),
+        (
+            "mesh_arm",
+            &mesh_arm,
+            vec![0.8, 0.9, -1.1, 0.6],
+            "mesh_arm  base_yaw 45.8°  shoulder_pitch 51.6°  elbow_pitch −63.0°",
         ),
     ];
     for (name, arm, q, text) in cases {

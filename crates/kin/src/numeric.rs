@@ -392,6 +392,18 @@ fn check_numeric_target(arm: &(impl Kinematics + ?Sized), target: &IkTarget) -> 
     Ok(position_only)
 }
 
+/// Smallest damping floor, m² or rad² (keeps the 6 × 6 solve well posed).
+const MIN_DAMPING: f64 = 1e-20;
+
+/// An attempt whose errors are within this factor of the tolerances when its
+/// iterations run out gets `max_iterations` more, up to [`MAX_EXTENSIONS`] times.
+const NEAR_FACTOR: f64 = 1e6;
+const MAX_EXTENSIONS: usize = 3;
+
+fn near(pe: f64, oe: f64, opts: &NumericIkOptions) -> bool {
+    pe <= NEAR_FACTOR * opts.position_tolerance && oe <= NEAR_FACTOR * opts.orientation_tolerance
+}
+
 /// One attempt: damped least-squares steps from `q` (updated in place) until
 /// the tolerances are met, the damping passes its ceiling or the iterations
 /// run out. Returns the position and orientation errors and the iterations spent.
@@ -410,12 +422,24 @@ fn descend(
     let (mut e, mut pe, mut oe) = error(target, &pose);
     let mut cost = e.norm_squared();
     let mut iterations = 0;
-    for _ in 0..opts.max_iterations {
+    let mut budget = opts.max_iterations;
+    let mut extensions = 0;
+    while iterations < budget {
         if converged(pe, oe) {
             break;
         }
         iterations += 1;
-        let lambda = boost * (ERROR_DAMPING * cost + opts.damping);
+        if iterations == budget && extensions < MAX_EXTENSIONS && near(pe, oe, opts) {
+            // Nearly there (within NEAR_FACTOR of the tolerances): finish here
+            // rather than start again from a random configuration.
+            budget += opts.max_iterations;
+            extensions += 1;
+        }
+        // Near the solution the damping floor gives way to the error itself
+        // (λ ∝ ‖e‖², Yamashita–Fukushima), so ill-conditioned directions still
+        // converge fast instead of being halved at every step.
+        let floor = opts.damping.min(cost).max(MIN_DAMPING);
+        let lambda = boost * (ERROR_DAMPING * cost + floor);
         if !limited_step(
             arm.joints(),
             q,

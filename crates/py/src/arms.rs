@@ -5,7 +5,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::PyClassInitializer;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
-use rprkin_app::Robot;
+use rprkin_app::{PackagePaths, Robot};
 use rprkin_kin::nalgebra::{Matrix4, Point3};
 use rprkin_kin::{
     Arm4, Arm4Dimensions, DhConvention, DhParams, IkSolutions, IkTarget, JointKind, JointLimits,
@@ -79,6 +79,13 @@ impl PyArm {
     #[getter]
     fn link_names(&self) -> Vec<String> {
         self.robot.model().link_names().to_vec()
+    }
+
+    /// What cannot be drawn or was passed over while loading, one sentence each
+    /// (a mesh not found, a visual with a bad number). Reads the mesh files on first use.
+    #[getter]
+    fn warnings(&self, py: Python<'_>) -> Vec<String> {
+        py.detach(|| self.robot.visuals().warnings.clone())
     }
 
     /// Tool point (3,) in metres.
@@ -368,8 +375,13 @@ pub(crate) struct PySerialChain {
 
 /// How a chain was made, to make it again (pickling).
 enum Recipe {
-    /// URDF text and the tip asked for.
-    Urdf(String, Option<String>),
+    /// URDF text, the tip asked for, the file it came from and the explicit mesh packages.
+    Urdf {
+        xml: String,
+        tip: Option<String>,
+        source: Option<std::path::PathBuf>,
+        packages: Vec<(String, std::path::PathBuf)>,
+    },
     /// DH rows and whether they are modified DH.
     Dh(Vec<DhParams>, bool),
 }
@@ -458,6 +470,65 @@ fn chain_object(
     )?)
 }
 
+/// The explicit mesh packages of a `package_paths={"NAME": folder}` argument.
+fn packages(d: Option<&Bound<'_, PyDict>>) -> Result<Vec<(String, std::path::PathBuf)>> {
+    let Some(d) = d else {
+        return Ok(Vec::new());
+    };
+    d.iter()
+        .map(|(k, v)| {
+            let name: String = k.extract().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(
+                    "package_paths keys must be package names (str)",
+                )
+            })?;
+            let dir: std::path::PathBuf = v.extract().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "package_paths[\"{name}\"] must be a folder (str or os.PathLike)"
+                ))
+            })?;
+            Ok((name, dir))
+        })
+        .collect()
+}
+
+/// A URDF chain and its robot, meshes looked for in `packages`, the
+/// environment and the folders above `source`.
+fn urdf_chain(
+    py: Python<'_>,
+    xml: String,
+    tip: Option<String>,
+    source: Option<std::path::PathBuf>,
+    packages: Vec<(String, std::path::PathBuf)>,
+) -> Result<Py<PySerialChain>> {
+    let name = source
+        .as_ref()
+        .map_or_else(|| "<string>".to_owned(), |p| p.display().to_string());
+    let chain = SerialChain::from_urdf_text(&xml, &name, tip.as_deref())?;
+    let mut paths = PackagePaths::from_env();
+    if let Some(p) = &source {
+        paths = paths.with_urdf_file(p);
+    }
+    for (n, d) in &packages {
+        paths = paths.with_package(n.clone(), d.clone());
+    }
+    let robot = Robot::from_shared(std::sync::Arc::new(chain.clone()))
+        .with_urdf(xml.clone())
+        .with_package_paths(paths)
+        .with_load_warnings(chain.warnings().to_vec());
+    chain_object(
+        py,
+        robot,
+        chain,
+        Recipe::Urdf {
+            xml,
+            tip,
+            source,
+            packages,
+        },
+    )
+}
+
 /// A numeric IK target from a (3,) point or a (4, 4) pose.
 fn chain_target(target: &Input<'_>, position_only: bool) -> Result<IkTarget> {
     let a = target.as_array();
@@ -481,32 +552,57 @@ fn chain_target(target: &Input<'_>, position_only: bool) -> Result<IkTarget> {
 
 #[pymethods]
 impl PySerialChain {
-    /// A chain from the URDF file at `path` (str or os.PathLike), root link to `tip` (default: the only leaf).
+    /// A chain from the URDF file at `path` (str or os.PathLike), root link to `tip` (default: the only leaf);
+    /// meshes are looked for in `package_paths` ({"NAME": folder}), ROS_PACKAGE_PATH, AMENT_PREFIX_PATH
+    /// and the folders above the file.
     #[staticmethod]
-    #[pyo3(signature = (path, tip=None))]
+    #[pyo3(signature = (path, tip=None, *, package_paths=None))]
     fn from_urdf(
         py: Python<'_>,
         path: std::path::PathBuf,
         tip: Option<String>,
+        package_paths: Option<&Bound<'_, PyDict>>,
     ) -> Result<Py<PySerialChain>> {
         let text = rprkin_kin::read_urdf_file(&path)?;
-        let chain =
-            SerialChain::from_urdf_text(&text, &path.display().to_string(), tip.as_deref())?;
-        let robot = Robot::new(chain.clone()).with_urdf(text.clone());
-        chain_object(py, robot, chain, Recipe::Urdf(text, tip))
+        let packages = packages(package_paths)?;
+        urdf_chain(py, text, tip, Some(path), packages)
     }
 
-    /// A chain from URDF text, root link to `tip` (default: the only leaf).
+    /// A chain from URDF text, root link to `tip` (default: the only leaf);
+    /// meshes are looked for in `package_paths` ({"NAME": folder}) and the environment.
     #[staticmethod]
-    #[pyo3(signature = (xml, tip=None))]
+    #[pyo3(signature = (xml, tip=None, *, package_paths=None))]
     fn from_urdf_string(
         py: Python<'_>,
         xml: String,
         tip: Option<String>,
+        package_paths: Option<&Bound<'_, PyDict>>,
     ) -> Result<Py<PySerialChain>> {
-        let chain = SerialChain::from_urdf_str(&xml, tip.as_deref())?;
-        let robot = Robot::new(chain.clone()).with_urdf(xml.clone());
-        chain_object(py, robot, chain, Recipe::Urdf(xml, tip))
+        let packages = packages(package_paths)?;
+        urdf_chain(py, xml, tip, None, packages)
+    }
+
+    /// Rebuilds a pickled URDF chain (its text, tip, file and packages).
+    #[staticmethod]
+    fn _from_urdf_state(
+        py: Python<'_>,
+        xml: String,
+        tip: Option<String>,
+        source: Option<std::path::PathBuf>,
+        packages: Vec<(String, std::path::PathBuf)>,
+    ) -> Result<Py<PySerialChain>> {
+        urdf_chain(py, xml, tip, source, packages)
+    }
+
+    /// The mimic joints (URDF `<mimic>`): (name, index of the joint followed, multiplier, offset);
+    /// a mimic joint's value is multiplier * q[index] + offset and is not part of q.
+    #[getter]
+    fn mimic_joints(&self) -> Vec<(String, usize, f64, f64)> {
+        self.chain
+            .mimic_joints()
+            .iter()
+            .map(|m| (m.name.clone(), m.index, m.multiplier, m.offset))
+            .collect()
     }
 
     /// A chain from DH rows: dicts {a, alpha, d, theta=0, lower=-pi, upper=pi, kind="revolute", name} or
@@ -542,9 +638,14 @@ impl PySerialChain {
         let py = slf.py();
         let cls = slf.get_type();
         match &slf.get().recipe {
-            Recipe::Urdf(xml, tip) => Ok((
-                cls.getattr("from_urdf_string")?,
-                (xml.clone(), tip.clone()).into_pyobject(py)?,
+            Recipe::Urdf {
+                xml,
+                tip,
+                source,
+                packages,
+            } => Ok((
+                cls.getattr("_from_urdf_state")?,
+                (xml.clone(), tip.clone(), source.clone(), packages.clone()).into_pyobject(py)?,
             )),
             Recipe::Dh(rows, modified) => {
                 let dicts = rows

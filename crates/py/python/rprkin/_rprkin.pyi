@@ -1,7 +1,7 @@
 """Type stubs of the rprkin extension module. All units SI (metres, radians, seconds)."""
 
 from os import PathLike
-from typing import Optional, Sequence, Union, final
+from typing import Mapping, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -77,6 +77,8 @@ class _Arm:
     @property
     def link_names(self) -> list[str]: ...
     @property
+    def warnings(self) -> list[str]: ...
+    @property
     def limits(self) -> _FloatArray: ...
     def fk(self, q: _ArrayLike) -> _FloatArray: ...
     def fk_pose(self, q: _ArrayLike) -> _FloatArray: ...
@@ -113,9 +115,28 @@ class Arm4(_Arm):
 @final
 class SerialChain(_Arm):
     @staticmethod
-    def from_urdf(path: Union[str, PathLike[str]], tip: Optional[str] = None) -> "SerialChain": ...
+    def from_urdf(
+        path: Union[str, PathLike[str]],
+        tip: Optional[str] = None,
+        *,
+        package_paths: Optional[Mapping[str, Union[str, PathLike[str]]]] = None,
+    ) -> "SerialChain": ...
     @staticmethod
-    def from_urdf_string(xml: str, tip: Optional[str] = None) -> "SerialChain": ...
+    def from_urdf_string(
+        xml: str,
+        tip: Optional[str] = None,
+        *,
+        package_paths: Optional[Mapping[str, Union[str, PathLike[str]]]] = None,
+    ) -> "SerialChain": ...
+    @staticmethod
+    def _from_urdf_state(
+        xml: str,
+        tip: Optional[str],
+        source: Optional[Union[str, PathLike[str]]],
+        packages: Sequence[tuple[str, Union[str, PathLike[str]]]],
+    ) -> "SerialChain": ...
+    @property
+    def mimic_joints(self) -> list[tuple[str, int, float, float]]: ...
     @staticmethod
     def from_dh(rows: Sequence[object], modified: bool = False) -> "SerialChain": ...
     def ik(
