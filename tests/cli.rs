@@ -485,3 +485,33 @@ fn json_errors_are_json_on_stdout() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["error"]["kind"], "usage");
 }
+
+#[test]
+fn messages_about_huge_robots_stay_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut xml = String::from("<robot name=\"long\"><link name=\"l0\"/>\n");
+    for k in 0..20_000 {
+        xml.push_str(&format!(
+            "<link name=\"l{}\"/><joint name=\"joint_number_{k}\" type=\"revolute\"><parent link=\"l{k}\"/><child link=\"l{}\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\"/></joint>\n",
+            k + 1,
+            k + 1
+        ));
+    }
+    xml.push_str("</robot>\n");
+    let urdf = dir.path().join("long.urdf");
+    std::fs::write(&urdf, xml).unwrap();
+    let u = urdf.to_str().unwrap();
+    for args in [
+        vec!["fk", "--urdf", u, "--joints", "0"],
+        vec!["fk", "--urdf", u, "--tip", "nowhere", "--joints", "0"],
+    ] {
+        let out = rprkin(&args, dir.path());
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.len() < 1500, "{} bytes: {}", err.len(), &err[..200]);
+        assert!(
+            err.contains("more") || err.contains("the usual tips: l20000"),
+            "{err}"
+        );
+    }
+}

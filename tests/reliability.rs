@@ -278,3 +278,27 @@ fn closed_pipes_end_quietly_and_full_disks_are_errors() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
 }
+
+#[test]
+fn too_little_memory_for_the_image_is_a_clean_error_before_anything_is_allocated() {
+    // Under `ulimit -v` (1.2 GB of address space) an 8192 × 4096 renderer
+    // (about 2.1 GB of targets and buffers) is refused up front: exit 1, a
+    // message, nothing written — not an abort from a failed allocation.
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v 1200000 && exec '{}' animate --size 8192x4096 --frames 2 --out out",
+            exe()
+        ))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("not enough memory for 8192 × 4096 px images"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!dir.path().join("out/rpr.gif").exists());
+}

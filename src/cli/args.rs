@@ -281,7 +281,7 @@ impl ArmArgs {
                 "{what} has {} values, the arm has {} joints ({})",
                 values.len(),
                 arm.dof(),
-                arm.joint_names().join(", ")
+                rprkin_kin::name_list(arm.joint_names().into_iter())
             )));
         }
         Ok(arm

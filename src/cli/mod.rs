@@ -112,7 +112,12 @@ fn kin_json(e: &rprkin_kin::KinError) -> (&'static str, serde_json::Value) {
                 "unreachable_in_limits"
             },
             e.limit_violation().map_or(json!({}), |v| {
-                json!({ "joint": v.joint, "index": v.index, "value": v.value, "lower": v.lower, "upper": v.upper, "unit": v.unit.to_string() })
+                let mut data = json!({ "joint": v.joint, "index": v.index, "value": v.value, "lower": v.lower, "upper": v.upper, "unit": v.unit.to_string() });
+                if let KinError::UnreachableInLimits { distance, target, .. } = e {
+                    data["distance_m"] = json!(distance);
+                    data["target_m"] = json!(target);
+                }
+                data
             }),
         ),
         KinError::Unreachable {

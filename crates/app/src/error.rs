@@ -83,9 +83,18 @@ impl AppError {
         }
     }
 
+    /// Whether the machine has not the memory a renderer of the requested
+    /// size needs (`MemoryError` in Python, exit status 1 on the command line).
+    pub fn is_out_of_memory(&self) -> bool {
+        matches!(
+            self,
+            AppError::Render(rprkin_render::RenderError::OutOfMemory { .. })
+        )
+    }
+
     /// Whether the error is the caller's input (exit status 2 on the command
     /// line, `ValueError` in Python) rather than a failure of the machine (no
-    /// GPU adapter, a full disk).
+    /// GPU adapter, a full disk, too little memory).
     pub fn is_input_error(&self) -> bool {
         match self {
             AppError::Kin(_)

@@ -355,7 +355,9 @@ impl Arm4 {
         let mut free = None;
         let (branches, n, distance) = self.raw_branches(target, pitch, free_t1, &mut free);
         if n > 0 {
-            return nearest_violation(&self.joints, target, &branches[..n]);
+            return nearest_violation(&self.joints, target, &branches[..n], |q| {
+                self.fk_point_unchecked(q)
+            });
         }
         let Arm4Dimensions { l2, l3, l4, .. } = self.dims;
         KinError::Unreachable {

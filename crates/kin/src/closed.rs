@@ -225,12 +225,25 @@ fn nearest_representation(kind: JointKind, limits: &JointLimits, raw: f64) -> (f
 }
 
 /// Among the raw (limit-free) branches, the one whose worst joint violation
-/// is smallest, as an [`KinError::UnreachableInLimits`] error.
+/// is smallest, as an [`KinError::UnreachableInLimits`] error; its `distance`
+/// is the smallest miss of any branch clamped into the limits (`fk` gives the
+/// tool point of a joint vector).
 pub(crate) fn nearest_violation<const N: usize>(
     joints: &[Joint],
     target: &Point3<f64>,
     branches: &[[f64; N]],
+    fk: impl Fn(&[f64]) -> Point3<f64>,
 ) -> KinError {
+    let distance = branches
+        .iter()
+        .map(|raw| {
+            let clamped: [f64; N] = std::array::from_fn(|i| {
+                let (_, v) = nearest_representation(joints[i].kind, &joints[i].limits, raw[i]);
+                joints[i].limits.clamp(v)
+            });
+            (fk(&clamped) - target).norm()
+        })
+        .fold(f64::INFINITY, f64::min);
     let mut best: Option<(f64, usize, f64)> = None;
     for raw in branches {
         let mut worst = (0.0, 0usize, raw[0]);
@@ -248,6 +261,7 @@ pub(crate) fn nearest_violation<const N: usize>(
     let joint = &joints[index];
     KinError::UnreachableInLimits {
         target: [target.x, target.y, target.z],
+        distance,
         joint: joint.name.clone(),
         index,
         value,

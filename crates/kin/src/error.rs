@@ -99,6 +99,10 @@ pub enum KinError {
     UnreachableInLimits {
         /// The target point in metres.
         target: [f64; 3],
+        /// How far from the target the tool lands, metres, with the joints
+        /// of the nearest branch clamped into their limits: an upper bound on
+        /// the distance from the target to what the arm reaches inside its limits.
+        distance: f64,
         /// The joint that the nearest branch violates.
         joint: String,
         /// Its index in chain order.
@@ -404,6 +408,41 @@ impl KinError {
             reason: reason.into(),
         }
     }
+}
+
+/// Longest name quoted in an error message, characters.
+pub const MAX_NAME_CHARS: usize = 80;
+
+/// Most names listed in one error message.
+pub const MAX_LISTED: usize = 12;
+
+/// A name shortened to [`MAX_NAME_CHARS`] for a message (a 10 kB link name
+/// does not make a 10 kB error).
+pub fn brief(name: &str) -> String {
+    if name.chars().count() <= MAX_NAME_CHARS {
+        name.to_owned()
+    } else {
+        let head: String = name.chars().take(MAX_NAME_CHARS).collect();
+        format!("{head}…")
+    }
+}
+
+/// At most [`MAX_LISTED`] names (each [`brief`]), comma-separated, with how
+/// many more there are: every list in a message is bounded.
+///
+/// ```
+/// let names: Vec<String> = (0..20).map(|k| format!("j{k}")).collect();
+/// let s = rprkin_kin::name_list(names.iter().map(String::as_str));
+/// assert!(s.starts_with("j0, j1,") && s.ends_with("j11 and 8 more"));
+/// ```
+pub fn name_list<'a>(names: impl ExactSizeIterator<Item = &'a str>) -> String {
+    let total = names.len();
+    let shown: Vec<String> = names.take(MAX_LISTED).map(brief).collect();
+    let mut s = shown.join(", ");
+    if total > MAX_LISTED {
+        s.push_str(&format!(" and {} more", total - MAX_LISTED));
+    }
+    s
 }
 
 /// The choice among `choices` whose `name_of` is `name`, or

@@ -418,7 +418,9 @@ impl Rpr {
     fn why_unreachable(&self, p: &Point3<f64>) -> KinError {
         let mut free = None;
         match self.raw_branches(p, 0.0, &mut free) {
-            Some(branches) => nearest_violation(&self.joints, p, &branches),
+            Some(branches) => {
+                nearest_violation(&self.joints, p, &branches, |q| self.fk_point_unchecked(q))
+            }
             None => {
                 let RprDimensions { l1, l2, .. } = self.dims;
                 KinError::Unreachable {

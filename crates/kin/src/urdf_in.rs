@@ -23,19 +23,13 @@ use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use quick_xml::events::{BytesStart, Event};
 
 use crate::chain::{Mimic, Segment, SerialChain};
-use crate::error::{KinError, Result};
+use crate::error::{KinError, Result, brief, name_list as listing};
 use crate::joint::{JointKind, JointLimits};
 use crate::visual::{LinkVisual, Shape};
 
 /// Deepest element kept below `<robot>` (a link's `<visual><geometry><mesh>`
 /// is depth 4); deeper content (plugin configuration) is skipped unread.
 const MAX_DEPTH: usize = 8;
-
-/// Longest name quoted in an error message, characters.
-const MAX_NAME_CHARS: usize = 80;
-
-/// Most names listed in one error message.
-const MAX_LISTED: usize = 12;
 
 /// An XML element: its name, attributes, children and 1-based line.
 #[derive(Debug, Default)]
@@ -61,27 +55,6 @@ impl El {
     fn children<'a>(&'a self, name: &'a str) -> impl Iterator<Item = &'a El> + 'a {
         self.children.iter().filter(move |c| c.name == name)
     }
-}
-
-/// A name shortened for a message (a 10 kB link name does not make a 10 kB error).
-pub(crate) fn brief(name: &str) -> String {
-    if name.chars().count() <= MAX_NAME_CHARS {
-        name.to_owned()
-    } else {
-        let head: String = name.chars().take(MAX_NAME_CHARS).collect();
-        format!("{head}…")
-    }
-}
-
-/// At most [`MAX_LISTED`] names, comma-separated, with how many more there are.
-fn listing<'a>(names: impl ExactSizeIterator<Item = &'a str>) -> String {
-    let total = names.len();
-    let shown: Vec<String> = names.take(MAX_LISTED).map(brief).collect();
-    let mut s = shown.join(", ");
-    if total > MAX_LISTED {
-        s.push_str(&format!(" and {} more", total - MAX_LISTED));
-    }
-    s
 }
 
 /// Counts lines as the reader moves forward (each byte is looked at once).

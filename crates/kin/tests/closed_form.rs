@@ -216,10 +216,13 @@ fn rpr_workspace_boundary_on_and_just_outside() {
             joint,
             value,
             upper,
+            distance,
             ..
         } => {
             assert_eq!(joint, "s_a");
             assert!((value - upper - 0.001).abs() < 1e-9, "{value}");
+            // The branch clamped to s_max lands 1 mm short.
+            assert!((distance - 0.001).abs() < 1e-9, "{distance}");
         }
         other => panic!("{other}"),
     }

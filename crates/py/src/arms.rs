@@ -148,7 +148,7 @@ impl PyArm {
             "<rprkin {} arm, {} joints: {}>",
             self.robot.name(),
             self.dof(),
-            self.joint_names().join(", ")
+            rprkin_kin::name_list(self.joint_names().iter().map(String::as_str))
         )
     }
 }

@@ -89,6 +89,9 @@ impl From<Error> for PyErr {
         match e {
             Error::Kin(k) => Python::attach(|py| kin_err(py, k)),
             Error::App(a) if a.is_input_error() => KinematicsError::new_err(a.to_string()),
+            Error::App(a) if a.is_out_of_memory() => {
+                pyo3::exceptions::PyMemoryError::new_err(a.to_string())
+            }
             Error::App(a) => RenderError::new_err(a.to_string()),
             Error::Input(m) => KinematicsError::new_err(m),
             Error::Py(p) => p,
@@ -131,9 +134,11 @@ fn kin_err(py: Python<'_>, e: KinError) -> PyErr {
                 .setattr("target", (target[0], target[1], target[2]));
             err
         }
-        KinError::UnreachableInLimits { target, .. } => {
+        KinError::UnreachableInLimits {
+            target, distance, ..
+        } => {
             let err = UnreachableError::new_err(msg);
-            let _ = err.value(py).setattr("distance", py.None());
+            let _ = err.value(py).setattr("distance", *distance);
             let _ = err
                 .value(py)
                 .setattr("target", (target[0], target[1], target[2]));

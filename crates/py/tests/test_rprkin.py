@@ -340,7 +340,8 @@ def test_exception_attributes_and_edge_shapes():
     assert e.value.lower == pytest.approx(-math.pi / 2) and e.value.sample is None
     with pytest.raises(rprkin.UnreachableError) as u:
         arm.ik([3.5, 0.0, 1.5])
-    assert u.value.distance is None and u.value.joint == "s_a" and u.value.target == (3.5, 0.0, 1.5)
+    # Only the limits stand in the way: the distance is that of the branch clamped into them.
+    assert u.value.distance == pytest.approx(0.5) and u.value.joint == "s_a" and u.value.target == (3.5, 0.0, 1.5)
     with pytest.raises(rprkin.JointLimitError) as b:
         arm.fk_batch([[0, 1, 0], [0, 1, 0], [0, 9, 0]])
     assert b.value.row == 2 and str(b.value).startswith("row 2: ")
@@ -430,3 +431,27 @@ def test_inputs_are_strict_real_numbers():
     for kw in ({"max_attempts": -1}, {"max_iterations": 10**30}, {"rng_seed": -5}):
         with pytest.raises(rprkin.KinematicsError):
             chain.ik([0.4, 0.0, 0.6], **kw)
+
+
+def test_too_little_memory_for_an_image_is_a_memory_error(tmp_path):
+    """Under a 1.5 GB address-space limit an 8192 × 4096 render is refused up
+    front with MemoryError (not an abort of the interpreter)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import resource, sys, numpy as np, rprkin\n"
+        "resource.setrlimit(resource.RLIMIT_AS, (1_500_000_000, resource.RLIM_INFINITY))\n"
+        "arm = rprkin.Rpr()\n"
+        "tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=2)\n"
+        "try:\n"
+        "    rprkin.render(arm, tr, sys.argv[1], size=(8192, 4096))\n"
+        "except MemoryError as e:\n"
+        "    print('MemoryError:', e)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path / "out")], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "MemoryError: not enough memory for 8192 × 4096 px images" in proc.stdout, proc.stdout + proc.stderr
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())

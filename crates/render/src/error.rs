@@ -49,6 +49,21 @@ pub enum RenderError {
         /// What is allowed.
         allowed: &'static str,
     },
+    /// The machine has not the memory a renderer of this size needs (refused
+    /// before anything is allocated).
+    #[error(
+        "not enough memory for {width} × {height} px images: the renderer needs about {needed} bytes, {available} are available; use a smaller size"
+    )]
+    OutOfMemory {
+        /// Requested width, pixels.
+        width: u32,
+        /// Requested height, pixels.
+        height: u32,
+        /// Bytes the renderer would need (an estimate).
+        needed: u64,
+        /// Bytes this process can still allocate.
+        available: u64,
+    },
     /// The GPU device failed.
     #[error("GPU device error: {0}")]
     Device(String),

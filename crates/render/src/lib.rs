@@ -28,6 +28,7 @@
 mod error;
 mod gpu;
 mod image;
+mod memory;
 mod mesh;
 mod scene;
 mod sequence;
@@ -133,9 +134,22 @@ impl Renderer {
     /// # Errors
     /// [`RenderError::NoAdapter`] with the backends tried and the remedy;
     /// [`RenderError::InvalidSize`] for a zero or too large size;
-    /// [`RenderError::InvalidScene`] for bad options; [`RenderError::Device`].
+    /// [`RenderError::InvalidScene`] for bad options;
+    /// [`RenderError::OutOfMemory`] when the machine (or `ulimit -v`, or the
+    /// cgroup) has less memory left than the targets need; [`RenderError::Device`].
     pub fn new(opts: RenderOptions) -> Result<Self> {
         let light = opts.validate()?;
+        let needed = memory::renderer_bytes(opts.width, opts.height, opts.msaa);
+        if let Some(available) = memory::available_bytes()
+            && needed > available
+        {
+            return Err(RenderError::OutOfMemory {
+                width: opts.width,
+                height: opts.height,
+                needed,
+                available,
+            });
+        }
         let gpu = gpu::Gpu::new(opts.width, opts.height, opts.msaa)?;
         Ok(Renderer {
             gpu,

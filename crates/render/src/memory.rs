@@ -1,0 +1,65 @@
+//! How much memory this process may still take (Linux: `/proc` and cgroup v2;
+//! elsewhere unknown), so that an image too large for the machine is refused
+//! before anything is allocated: an allocation that fails later aborts the
+//! process, which no caller can handle.
+
+/// Bytes this process can still allocate: the least of the memory the system
+/// has available, the address space left under `ulimit -v`, and the cgroup's
+/// memory left. `None` where none of these can be read.
+pub(crate) fn available_bytes() -> Option<u64> {
+    let read = |path: &str| std::fs::read_to_string(path).ok();
+    let mut limits: Vec<u64> = Vec::new();
+    if let Some(meminfo) = read("/proc/meminfo") {
+        limits.extend(kib_field(&meminfo, "MemAvailable:").map(|k| k * 1024));
+    }
+    if let (Some(l), Some(status)) = (read("/proc/self/limits"), read("/proc/self/status")) {
+        let max_as = l
+            .lines()
+            .find(|line| line.starts_with("Max address space"))
+            .and_then(|line| line.split_whitespace().nth(3))
+            .and_then(|soft| soft.parse::<u64>().ok());
+        let used = kib_field(&status, "VmSize:").map(|k| k * 1024);
+        if let (Some(max), Some(used)) = (max_as, used) {
+            limits.push(max.saturating_sub(used));
+        }
+    }
+    if let (Some(max), Some(current)) = (
+        read("/sys/fs/cgroup/memory.max"),
+        read("/sys/fs/cgroup/memory.current"),
+    ) && let (Ok(max), Ok(current)) = (max.trim().parse::<u64>(), current.trim().parse::<u64>())
+    {
+        limits.push(max.saturating_sub(current));
+    }
+    limits.into_iter().min()
+}
+
+/// The number of kB after `key` in a `/proc` status file.
+fn kib_field(text: &str, key: &str) -> Option<u64> {
+    text.lines()
+        .find(|l| l.starts_with(key))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse().ok())
+}
+
+/// Bytes a renderer of `width` × `height` with `samples` MSAA needs, about:
+/// colour and depth targets (`samples` each), the resolve target, the
+/// readback buffer, the frame read back, a copy being annotated or encoded,
+/// and one frame per encoding thread (up to four) — `(2·samples + 8)` frames
+/// of 4 bytes a pixel.
+pub(crate) fn renderer_bytes(width: u32, height: u32, samples: u32) -> u64 {
+    u64::from(width) * u64::from(height) * 4 * (2 * u64::from(samples) + 8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn this_machine_reports_its_memory() {
+        let a = available_bytes();
+        if cfg!(target_os = "linux") {
+            assert!(a.is_some_and(|b| b > 1 << 20), "{a:?}");
+        }
+        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 16);
+    }
+}
