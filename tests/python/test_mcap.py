@@ -123,8 +123,8 @@ def test_recording_decodes_and_reproduces_the_kinematics(rprkin_bin, tmp_path, n
 
     scene = by_topic["/scene"][0][1]
     assert all(e.frame_locked for e in scene.entities)
-    if name != "iiwa14":  # the iiwa test URDF has no visuals
-        assert sum(len(e.cubes) for e in scene.entities) >= 3
+    # Boxes of the built-in arms; for the iiwa test URDF (no visuals) a bar a link, as the pictures draw it.
+    assert sum(len(e.cubes) for e in scene.entities) >= (7 if name == "iiwa14" else 3)
     path_msg = by_topic["/tool_path"][0][1]
     assert len(path_msg.poses) == frames
 

@@ -161,6 +161,9 @@ impl<W: Write + Seek> Recorder<W> {
     }
 }
 
+/// The colour of the bars drawn for links without a visual.
+const BAR_COLOR: [f32; 4] = [0.55, 0.58, 0.64, 1.0];
+
 fn color(c: [f32; 4]) -> Color {
     Color {
         r: f64::from(c[0]),
@@ -180,9 +183,11 @@ fn vector(v: [f64; 3]) -> Vector3 {
 
 /// The robot's geometry, one frame-locked entity per link with its visuals:
 /// boxes as cubes, cylinders and spheres as themselves, meshes as indexed
-/// triangle lists (scaled into metres).
+/// triangle lists (scaled into metres), and a bar (a cube) to the next link
+/// frame for a link without a visual, as the pictures draw it.
 fn scene_update(robot: &Robot, t0: u64) -> SceneUpdate {
     let visuals = robot.visuals();
+    let bars = crate::scene::link_bars(robot, &robot.view());
     let entities = robot
         .model()
         .link_names()
@@ -196,6 +201,13 @@ fn scene_update(robot: &Robot, t0: u64) -> SceneUpdate {
                 frame_locked: true,
                 ..SceneEntity::default()
             };
+            for (_, at, size) in bars.iter().filter(|(link, ..)| *link == i) {
+                e.cubes.push(CubePrimitive {
+                    pose: Some(pose(at)),
+                    size: Some(vector(*size)),
+                    color: Some(color(BAR_COLOR)),
+                });
+            }
             for p in visuals.parts.iter().filter(|p| p.link == i) {
                 let at = Some(pose(&p.origin));
                 match &p.shape {

@@ -142,6 +142,49 @@ fn nice_spacing(x: f64) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
+/// The bars [`arm_scene`] draws for links without a visual, fixed in their
+/// link's frame: for link `i`, the box (its pose in link `i`'s frame and
+/// size, metres) from the frame's origin to link `i + 1`'s, where that offset
+/// does not move with the joints (it does for a prismatic joint, whose bar
+/// is then left out). For recordings, whose shapes are frame-locked.
+pub fn link_bars(robot: &Robot, view: &View) -> Vec<(usize, Isometry3<f64>, [f64; 3])> {
+    let arm = robot.model();
+    let visuals = robot.visuals();
+    let width = view.extent() / 80.0;
+    let configs = sample_configurations(arm, 3);
+    let relative = |q: &[f64]| {
+        let f = arm.fk_frames_unchecked(q);
+        f.windows(2)
+            .map(|w| w[0].inverse() * w[1])
+            .collect::<Vec<_>>()
+    };
+    let mid = relative(&arm.mid_configuration());
+    let others: Vec<Vec<Isometry3<f64>>> = configs.iter().map(|q| relative(q)).collect();
+    let mut out = Vec::new();
+    for (i, rel) in mid.iter().enumerate() {
+        if visuals.link_has_parts(i) {
+            continue;
+        }
+        let d = rel.translation.vector;
+        let fixed = others
+            .iter()
+            .all(|o| (o[i].translation.vector - d).norm() < 1e-9);
+        let len = d.norm();
+        if !fixed || len < 1e-9 {
+            continue;
+        }
+        let rot = UnitQuaternion::rotation_between(&Vector3::x(), &d).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+        });
+        out.push((
+            i,
+            Isometry3::from_parts(Translation3::from(0.5 * d), rot),
+            [len, width, width],
+        ));
+    }
+    out
+}
+
 /// For links without a drawable visual (a DH table, a URDF link without
 /// `<visual>`, a mesh that was not found): a bar of `width` metres from the
 /// link frame's origin to the next frame, in turning colours.
