@@ -6,6 +6,7 @@ use std::str::FromStr;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser as _};
 use clap::{Args, Parser, Subcommand};
+use rprkin_app::scene::{Decorations, ViewAngles};
 use rprkin_app::{
     BuiltinArm, Motion, MotionRequest, OutputRequest, Outputs, PackagePaths, PathKind, Robot,
     TimingRequest,
@@ -161,6 +162,23 @@ pub(super) struct AnimateArgs {
     /// Do not render (no frames, no GIF): plan, validate and record only.
     #[arg(long)]
     pub no_render: bool,
+    /// Camera direction: iso (default), front, side, top, or AZ,EL in degrees.
+    #[arg(
+        long,
+        default_value = "iso",
+        value_name = "VIEW",
+        allow_negative_numbers = true
+    )]
+    pub view: String,
+    /// Camera zoom (1 frames the whole motion; 2 is twice as close).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub zoom: f64,
+    /// Do not draw the tool path and the start and target markers.
+    #[arg(long)]
+    pub no_path: bool,
+    /// Draw every link frame's x, y, z axes (red, green, blue).
+    #[arg(long)]
+    pub triads: bool,
     /// Start of the recording's clock, seconds since the Unix epoch (default: now).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub start_time: Option<f64>,
@@ -428,7 +446,26 @@ impl AnimateArgs {
             },
             cancel: rprkin_app::Cancel::new(),
             start_time_ns: self.start_time.map(epoch_ns).transpose()?,
+            angles: self.view.parse::<ViewAngles>()?,
+            zoom: self.zoom,
+            decorations: Decorations {
+                path: !self.no_path,
+                markers: !self.no_path,
+                triads: self.triads,
+                grid_label: true,
+            },
         };
+        if !(self.zoom.is_finite()
+            && (rprkin_app::scene::ZOOM_RANGE.0..=rprkin_app::scene::ZOOM_RANGE.1)
+                .contains(&self.zoom))
+        {
+            return Err(CliError::Usage(format!(
+                "--zoom {} must lie in [{}, {}]",
+                self.zoom,
+                rprkin_app::scene::ZOOM_RANGE.0,
+                rprkin_app::scene::ZOOM_RANGE.1
+            )));
+        }
         Ok((motion, out))
     }
 }

@@ -7,13 +7,13 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use rprkin_render::SequenceOptions;
+use rprkin_render::{RenderOptions, Renderer, SequenceOptions};
 use serde::Serialize;
 
 use crate::error::{AppError, Result};
 use crate::plan::{Motion, MotionRequest, PathKind, Plan, plan};
 use crate::robot::Robot;
-use crate::scene::{open_view, trajectory_scenes};
+use crate::scene::{Decorations, View, ViewAngles, animation_scenes};
 use crate::writer::{OutputKind, OutputWriter};
 
 /// A file-name-safe version of an arm name: ASCII letters, digits, `-` and
@@ -103,6 +103,12 @@ pub struct OutputRequest {
     /// When the recording's clock starts, nanoseconds since the Unix epoch;
     /// `None` (default): the moment it is written.
     pub start_time_ns: Option<u64>,
+    /// Where the camera looks from. Default the three-quarter view.
+    pub angles: ViewAngles,
+    /// Camera zoom (1 frames the whole motion). Default 1.
+    pub zoom: f64,
+    /// What the frames show besides the arm. Default tool path, markers and grid label.
+    pub decorations: Decorations,
 }
 
 impl OutputRequest {
@@ -118,6 +124,9 @@ impl OutputRequest {
             },
             cancel: Cancel::new(),
             start_time_ns: None,
+            angles: ViewAngles::ISO,
+            zoom: 1.0,
+            decorations: Decorations::default(),
         }
     }
 }
@@ -180,7 +189,7 @@ pub fn write_outputs(
                 None => ControlFlow::Continue(()),
             }
         };
-        let rendered = render_frames(robot, plan, req.size, dir, gif_path, &mut progress);
+        let rendered = render_frames(robot, plan, req, dir, gif_path, &mut progress);
         adapter = Some(rendered.map_err(|e| match req.cancel.requested() {
             Some(signal) => AppError::Interrupted { signal },
             None => e,
@@ -196,17 +205,35 @@ pub fn write_outputs(
     })
 }
 
-/// Renders every sample of `plan` into `frames_dir` (and the GIF); returns the adapter's name.
+/// Renders every sample of `plan` into `frames_dir` (and the GIF), the camera
+/// fitted to the whole motion; returns the adapter's name.
 fn render_frames(
     robot: &Robot,
     plan: &Plan,
-    size: (u32, u32),
+    req: &OutputRequest,
     frames_dir: PathBuf,
     gif: Option<PathBuf>,
     progress: &mut impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<String> {
-    let (mut renderer, view, camera) = open_view(robot, size)?;
-    let scenes = trajectory_scenes(robot, &plan.trajectory.q, &view)?;
+    let view = View::around_motion(robot, &plan.trajectory.q).looking(req.angles, req.zoom)?;
+    let scenes = animation_scenes(
+        robot,
+        &plan.trajectory.q,
+        Some(&plan.motion),
+        &view,
+        &req.decorations,
+    )?;
+    let (width, height) = req.size;
+    let mut renderer = Renderer::new(RenderOptions {
+        width,
+        height,
+        ..RenderOptions::default()
+    })?;
+    let camera = view.motion_camera(
+        robot,
+        &plan.trajectory.q,
+        f64::from(width) / f64::from(height),
+    );
     let opts = SequenceOptions {
         gif,
         fps: plan.fps,

@@ -12,6 +12,100 @@ pub const VIEW_AZIMUTH: f64 = -0.55;
 /// Elevation of the three-quarter view, radians.
 pub const VIEW_ELEVATION: f64 = 0.45;
 
+/// Where the camera looks from: azimuth and elevation, radians (see
+/// [`Camera::framing`]); the presets and `AZ,EL` in degrees parse from text.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewAngles {
+    /// Azimuth of the eye about z from +x, radians.
+    pub azimuth: f64,
+    /// Elevation of the eye above the floor, radians (within ±89°).
+    pub elevation: f64,
+}
+
+impl ViewAngles {
+    /// The three-quarter view, from the front right and above (the lab report's).
+    pub const ISO: ViewAngles = ViewAngles {
+        azimuth: VIEW_AZIMUTH,
+        elevation: VIEW_ELEVATION,
+    };
+    /// From −y, level: the x–z plane, x to the right, z up.
+    pub const FRONT: ViewAngles = ViewAngles {
+        azimuth: -std::f64::consts::FRAC_PI_2,
+        elevation: 0.0,
+    };
+    /// From +x, level: the y–z plane, y to the right, z up.
+    pub const SIDE: ViewAngles = ViewAngles {
+        azimuth: 0.0,
+        elevation: 0.0,
+    };
+    /// From above (89°, so that "up" stays defined): x to the right, y up.
+    pub const TOP: ViewAngles = ViewAngles {
+        azimuth: -std::f64::consts::FRAC_PI_2,
+        elevation: 89f64.to_radians(),
+    };
+    /// The names [`FromStr`](std::str::FromStr) accepts besides `AZ,EL`.
+    pub const NAMES: [&'static str; 4] = ["iso", "front", "side", "top"];
+}
+
+impl Default for ViewAngles {
+    fn default() -> Self {
+        ViewAngles::ISO
+    }
+}
+
+impl std::str::FromStr for ViewAngles {
+    type Err = KinError;
+
+    /// `iso`, `front`, `side`, `top`, or `AZ,EL` in degrees (elevation within ±89°).
+    ///
+    /// ```
+    /// use rprkin_app::scene::ViewAngles;
+    /// assert_eq!("front".parse::<ViewAngles>()?, ViewAngles::FRONT);
+    /// let v: ViewAngles = "30,20".parse()?;
+    /// assert!((v.azimuth - 30f64.to_radians()).abs() < 1e-15);
+    /// assert!("30,95".parse::<ViewAngles>().is_err());
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    fn from_str(s: &str) -> Result<Self, KinError> {
+        match s {
+            "iso" => return Ok(ViewAngles::ISO),
+            "front" => return Ok(ViewAngles::FRONT),
+            "side" => return Ok(ViewAngles::SIDE),
+            "top" => return Ok(ViewAngles::TOP),
+            _ => {}
+        }
+        let bad = || KinError::UnknownName {
+            what: "view",
+            name: s.to_owned(),
+            allowed: "iso, front, side, top, or AZ,EL in degrees".into(),
+        };
+        let (az, el) = s.split_once(',').ok_or_else(bad)?;
+        let az: f64 = az.trim().parse().map_err(|_| bad())?;
+        let el: f64 = el.trim().parse().map_err(|_| bad())?;
+        if !(az.is_finite() && el.is_finite()) {
+            return Err(bad());
+        }
+        if el.abs() > 89.0 {
+            return Err(KinError::InvalidParameter {
+                name: "view elevation".into(),
+                value: el,
+                reason: "must lie within ±89° (straight down or up has no \"up\" direction)".into(),
+            });
+        }
+        Ok(ViewAngles {
+            azimuth: az.to_radians(),
+            elevation: el.to_radians(),
+        })
+    }
+}
+
+/// Where an animation's swept points are fitted, `[left, bottom, right, top]`
+/// in normalised device coordinates: the top eighth free for the overlay.
+pub const MOTION_WINDOW: [f64; 4] = [-0.95, -0.92, 0.95, 0.78];
+
+/// Smallest and largest camera zoom (1 frames the view volume).
+pub const ZOOM_RANGE: (f64, f64) = (0.1, 10.0);
+
 /// The view volume of an arm: where the camera looks and how big grid and axes are.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct View {
@@ -21,30 +115,86 @@ pub struct View {
     pub max: Point3<f64>,
     /// Floor grid spacing, metres (1, 2 or 5 × 10ⁿ, about a sixth of the half-width).
     pub grid_spacing: f64,
+    /// Where the camera looks from.
+    pub angles: ViewAngles,
+    /// Zoom: the camera's distance is divided by it (1 frames the volume).
+    pub zoom: f64,
 }
 
 impl View {
-    /// The volume `[min, max]` (metres) with a grid spacing to match.
+    /// The volume `[min, max]` (metres) with a grid spacing to match, seen from the three-quarter view.
     pub fn new(min: Point3<f64>, max: Point3<f64>) -> Self {
         View {
             min,
             max,
             grid_spacing: nice_spacing(0.5 * (max.x - min.x).max(max.y - min.y) / 6.0),
+            angles: ViewAngles::ISO,
+            zoom: 1.0,
         }
+    }
+
+    /// The same volume seen from `angles` with `zoom`.
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] for a zoom outside [`ZOOM_RANGE`].
+    pub fn looking(mut self, angles: ViewAngles, zoom: f64) -> Result<Self, KinError> {
+        if !(zoom.is_finite() && zoom >= ZOOM_RANGE.0 && zoom <= ZOOM_RANGE.1) {
+            return Err(KinError::InvalidParameter {
+                name: "zoom".into(),
+                value: zoom,
+                reason: format!("must lie in [{}, {}]", ZOOM_RANGE.0, ZOOM_RANGE.1),
+            });
+        }
+        self.angles = angles;
+        self.zoom = zoom;
+        Ok(self)
+    }
+
+    /// A box around everything the robot sweeps through over the joint
+    /// vectors `qs` (every link frame and every visual's bounding sphere, at
+    /// up to 400 samples spread over them) and its base, plus a 5 % margin:
+    /// the camera then fits the motion, not the arm's full reach.
+    pub fn around_motion(robot: &Robot, qs: &[Vec<f64>]) -> View {
+        let arm = robot.model();
+        let spheres = part_spheres(robot.visuals());
+        let mut lo: Point3<f64> = Point3::origin();
+        let mut hi: Point3<f64> = Point3::origin();
+        let mut grow = |p: Point3<f64>, r: f64| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k] - r);
+                hi[k] = hi[k].max(p[k] + r);
+            }
+        };
+        let step = qs.len().div_ceil(400).max(1);
+        for q in qs.iter().step_by(step).chain(qs.last()) {
+            let frames = arm.fk_frames_unchecked(q);
+            for f in &frames {
+                grow(Point3::from(f.translation.vector), 0.0);
+            }
+            for (link, centre, radius) in &spheres {
+                if let Some(f) = frames.get(*link) {
+                    grow(f * centre, *radius);
+                }
+            }
+        }
+        let size = (hi - lo).norm().max(0.1);
+        let pad = Vector3::repeat(0.05 * size);
+        let min = lo - pad;
+        let mut max = hi + pad;
+        // A motion in a plane still gets a volume to look at.
+        for k in 0..3 {
+            if max[k] - min[k] < 0.02 * size {
+                max[k] = min[k] + 0.02 * size;
+            }
+        }
+        View::new(Point3::new(min.x, min.y, min.z.max(lo.z.min(0.0))), max)
     }
 
     /// A box around the arm's reach: over 512 spread configurations, the
     /// largest distance from the base of a link frame or of a visual's
     /// bounding sphere, plus 10 %.
     pub fn around_reach(arm: &(impl Kinematics + ?Sized), visuals: &Visuals) -> View {
-        let spheres: Vec<(usize, Point3<f64>, f64)> = visuals
-            .parts
-            .iter()
-            .map(|p| {
-                let (centre, radius) = bounding_sphere(&p.shape);
-                (p.link, p.origin * centre, radius)
-            })
-            .collect();
+        let spheres = part_spheres(visuals);
         let mut reach: f64 = 0.0;
         for q in sample_configurations(arm, 512) {
             let frames = arm.fk_frames_unchecked(&q);
@@ -63,7 +213,70 @@ impl View {
 
     /// The three-quarter camera on this view for an image of `aspect` = width / height.
     pub fn camera(&self, aspect: f64) -> Camera {
-        Camera::framing(self.min, self.max, aspect, VIEW_AZIMUTH, VIEW_ELEVATION)
+        let mut cam = Camera::framing(
+            self.min,
+            self.max,
+            aspect,
+            self.angles.azimuth,
+            self.angles.elevation,
+        );
+        if self.zoom != 1.0 {
+            let d = cam.eye - cam.target;
+            cam.eye = cam.target + d / self.zoom;
+            cam.near /= self.zoom;
+        }
+        cam
+    }
+
+    /// The camera for an animation of `robot` through `qs`: it fits what the
+    /// arm actually sweeps (every link frame and the corners of every
+    /// visual's bounding box, at up to 60 samples spread over the motion, and
+    /// the base) rather than this view's box, from this view's angles and
+    /// zoom, for an image of `aspect` = width / height.
+    pub fn motion_camera(&self, robot: &Robot, qs: &[Vec<f64>], aspect: f64) -> Camera {
+        let arm = robot.model();
+        let boxes: Vec<(usize, [Point3<f64>; 8])> = robot
+            .visuals()
+            .parts
+            .iter()
+            .map(|p| {
+                let (c, h) = local_box(&p.shape);
+                let corners = std::array::from_fn(|k| {
+                    let s = Vector3::new(
+                        if k & 1 == 0 { -h[0] } else { h[0] },
+                        if k & 2 == 0 { -h[1] } else { h[1] },
+                        if k & 4 == 0 { -h[2] } else { h[2] },
+                    );
+                    p.origin * (c + s)
+                });
+                (p.link, corners)
+            })
+            .collect();
+        let mut points = vec![Point3::origin()];
+        let step = qs.len().div_ceil(60).max(1);
+        for q in qs.iter().step_by(step).chain(qs.last()) {
+            let frames = arm.fk_frames_unchecked(q);
+            points.extend(frames.iter().map(|f| Point3::from(f.translation.vector)));
+            for (link, corners) in &boxes {
+                if let Some(f) = frames.get(*link) {
+                    points.extend(corners.iter().map(|c| f * c));
+                }
+            }
+        }
+        // The top eighth stays free for the overlay, a sliver at the bottom for the grid label.
+        let mut cam = Camera::framing_points_in(
+            &points,
+            aspect,
+            self.angles.azimuth,
+            self.angles.elevation,
+            MOTION_WINDOW,
+        );
+        if self.zoom != 1.0 {
+            let d = cam.eye - cam.target;
+            cam.eye = cam.target + d / self.zoom;
+            cam.near /= self.zoom;
+        }
+        cam
     }
 
     /// The larger horizontal side of the volume, metres.
@@ -88,6 +301,38 @@ pub fn open_view(
     let view = robot.view();
     let camera = view.camera(f64::from(width) / f64::from(height));
     Ok((renderer, view, camera))
+}
+
+/// The centre and half-extents of a part's bounding box in the part's frame, metres.
+fn local_box(shape: &PartShape) -> (Point3<f64>, [f64; 3]) {
+    match shape {
+        PartShape::Box(size) => (Point3::origin(), size.map(|s| 0.5 * s)),
+        PartShape::Cylinder { radius, length } => {
+            (Point3::origin(), [*radius, *radius, 0.5 * length])
+        }
+        PartShape::Sphere(r) => (Point3::origin(), [*r; 3]),
+        PartShape::Mesh { mesh, scale } => {
+            let (lo, hi) = mesh.mesh.bounds();
+            (
+                Point3::from(std::array::from_fn::<f64, 3, _>(|k| {
+                    0.5 * f64::from(lo[k] + hi[k]) * scale[k]
+                })),
+                std::array::from_fn(|k| 0.5 * f64::from(hi[k] - lo[k]) * scale[k].abs()),
+            )
+        }
+    }
+}
+
+/// Each part's link and bounding sphere (centre in the link frame, radius), metres.
+fn part_spheres(visuals: &Visuals) -> Vec<(usize, Point3<f64>, f64)> {
+    visuals
+        .parts
+        .iter()
+        .map(|p| {
+            let (centre, radius) = bounding_sphere(&p.shape);
+            (p.link, p.origin * centre, radius)
+        })
+        .collect()
 }
 
 /// The centre (in the part's frame) and radius of a sphere around a part, metres.
@@ -251,10 +496,15 @@ pub fn arm_scene(
             color: p.rgba,
         })
     }));
+    // The grid covers the view volume (centred on the base, as the floor is).
+    let half = [view.min.x, view.max.x, view.min.y, view.max.y]
+        .iter()
+        .fold(0.5 * extent, |h, v| h.max(v.abs()));
+    let half = (half / view.grid_spacing).ceil() * view.grid_spacing;
     Ok(Scene {
         solids,
         grid: Some(Grid {
-            half_extent: 0.5 * extent,
+            half_extent: half,
             spacing: view.grid_spacing,
             ..Grid::default()
         }),
@@ -263,6 +513,8 @@ pub fn arm_scene(
             thickness: extent / 200.0,
         }),
         overlay,
+        labels: Vec::new(),
+        footer: None,
     })
 }
 
@@ -287,6 +539,144 @@ pub fn overlay(arm: &(impl Kinematics + ?Sized), k: usize, n: usize, q: &[f64]) 
         c.x, c.y, c.z
     )));
     s
+}
+
+/// What an animation's frames show besides the arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Decorations {
+    /// The tool's path as a polyline, the part already travelled brighter. Default on.
+    pub path: bool,
+    /// The start and target tool points as markers (labelled Ps and Pf in inverse mode). Default on.
+    pub markers: bool,
+    /// Every link frame's x, y, z axes (red, green, blue). Default off.
+    pub triads: bool,
+    /// The grid spacing written at the bottom left. Default on.
+    pub grid_label: bool,
+}
+
+impl Default for Decorations {
+    fn default() -> Self {
+        Decorations {
+            path: true,
+            markers: true,
+            triads: false,
+            grid_label: true,
+        }
+    }
+}
+
+/// Most segments of a drawn tool path (longer paths are drawn through every k-th sample).
+const MAX_PATH_SEGMENTS: usize = 300;
+
+const TRAVELLED: [f32; 4] = [0.95, 0.42, 0.08, 1.0];
+const AHEAD: [f32; 4] = [0.62, 0.66, 0.74, 1.0];
+const START: [f32; 4] = [0.15, 0.65, 0.3, 1.0];
+const TARGET: [f32; 4] = [0.85, 0.18, 0.18, 1.0];
+
+/// A thin cylinder from `a` to `b` of diameter `width`.
+fn segment(a: Point3<f64>, b: Point3<f64>, width: f64, color: [f32; 4]) -> Option<Solid> {
+    let d = b - a;
+    let len = d.norm();
+    (len > 1e-12).then(|| {
+        let rot = UnitQuaternion::rotation_between(&Vector3::z(), &d).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
+        Solid {
+            shape: SolidShape::Cylinder,
+            pose: Isometry3::from_parts(Translation3::from(a.coords + 0.5 * d), rot),
+            size: [width, width, len],
+            color,
+        }
+    })
+}
+
+/// A grid spacing for people: `grid 0.5 m`, `grid 20 mm`.
+fn spacing_text(s: f64) -> String {
+    if s >= 1.0 {
+        format!("grid {} m", s)
+    } else if s >= 0.01 {
+        format!("grid {} cm", (s * 100.0 * 1e6).round() / 1e6)
+    } else {
+        format!("grid {} mm", (s * 1000.0 * 1e6).round() / 1e6)
+    }
+}
+
+/// The frames of an animation: the arm at every sample of `q` with its
+/// overlay, and the `decorations` (tool path, start and target markers, link
+/// triads, grid label). `motion` gives the markers' labels.
+///
+/// # Errors
+/// The errors of [`Kinematics::validate`] for the first bad sample.
+pub fn animation_scenes(
+    robot: &Robot,
+    q: &[Vec<f64>],
+    motion: Option<&crate::plan::Motion>,
+    view: &View,
+    decorations: &Decorations,
+) -> Result<Vec<Scene>, KinError> {
+    let arm = robot.model();
+    let n = q.len();
+    let extent = view.extent();
+    let points: Vec<Point3<f64>> = q.iter().map(|qk| arm.fk_point_unchecked(qk)).collect();
+    let step = n.div_ceil(MAX_PATH_SEGMENTS).max(1);
+    let mut stops: Vec<usize> = (0..n).step_by(step).collect();
+    if stops.last() != Some(&(n.saturating_sub(1))) && n > 0 {
+        stops.push(n - 1);
+    }
+    let width = extent / 300.0;
+    let marker = extent / 45.0;
+    let inverse = matches!(motion, Some(crate::plan::Motion::Inverse { .. }));
+    q.iter()
+        .enumerate()
+        .map(|(k, qk)| {
+            let mut scene = arm_scene(robot, qk, view, Some(overlay(arm, k, n, qk)))?;
+            if decorations.path {
+                for w in stops.windows(2) {
+                    let color = if w[1] <= k { TRAVELLED } else { AHEAD };
+                    scene
+                        .solids
+                        .extend(segment(points[w[0]], points[w[1]], width, color));
+                }
+            }
+            if decorations.markers && n > 0 {
+                for (p, color, label) in [(points[0], START, "Ps"), (points[n - 1], TARGET, "Pf")] {
+                    scene.solids.push(Solid {
+                        shape: SolidShape::Sphere,
+                        pose: Isometry3::translation(p.x, p.y, p.z),
+                        size: [marker; 3],
+                        color,
+                    });
+                    if inverse {
+                        scene
+                            .labels
+                            .push((p + Vector3::new(0.0, 0.0, 1.6 * marker), label.to_owned()));
+                    }
+                }
+            }
+            if decorations.triads {
+                let len = extent / 14.0;
+                for f in arm.fk_frames_unchecked(qk) {
+                    let o = Point3::from(f.translation.vector);
+                    for (axis, color) in [
+                        (Vector3::x(), [0.85, 0.15, 0.15, 1.0]),
+                        (Vector3::y(), [0.15, 0.65, 0.2, 1.0]),
+                        (Vector3::z(), [0.15, 0.3, 0.9, 1.0]),
+                    ] {
+                        scene.solids.extend(segment(
+                            o,
+                            o + f.rotation * axis * len,
+                            width * 1.5,
+                            color,
+                        ));
+                    }
+                }
+            }
+            if decorations.grid_label {
+                scene.footer = Some(spacing_text(view.grid_spacing));
+            }
+            Ok(scene)
+        })
+        .collect()
 }
 
 /// The scene of every sample of a trajectory, with its overlay line.

@@ -10,8 +10,8 @@
 
 use std::path::{Path, PathBuf};
 
-use rprkin_app::scene::arm_scene;
-use rprkin_app::{BuiltinArm, Robot};
+use rprkin_app::scene::{Decorations, View, ViewAngles, animation_scenes, arm_scene};
+use rprkin_app::{BuiltinArm, MotionRequest, Robot, plan};
 use rprkin_render::{Image, PngCompression, RenderOptions, Renderer};
 
 /// A channel may differ by this much (of 255) before the pixel counts as different.
@@ -145,6 +145,26 @@ fn golden_images() {
     ];
     for (name, arm, q, text) in cases {
         let img = render(&mut renderer, arm, &q, text);
+        compare(name, &img, &renderer);
+    }
+    // Animation frames: the camera fitted to the motion, the tool path (travelled
+    // part bright), the start and target markers labelled Ps and Pf, the grid
+    // label; and the four-joint arm from the front with link triads.
+    for (name, robot, angles, triads, k) in [
+        ("rpr_motion", &rpr, ViewAngles::ISO, false, 30),
+        ("arm4_front_triads", &arm4, ViewAngles::FRONT, true, 45),
+    ] {
+        let request = MotionRequest::default_for(robot).unwrap();
+        let p = plan(robot, &request).unwrap();
+        let q = &p.trajectory.q;
+        let view = View::around_motion(robot, q).looking(angles, 1.0).unwrap();
+        let decorations = Decorations {
+            triads,
+            ..Decorations::default()
+        };
+        let scenes = animation_scenes(robot, q, Some(&p.motion), &view, &decorations).unwrap();
+        let camera = view.motion_camera(robot, q, 640.0 / 480.0);
+        let img = renderer.render(&scenes[k], &camera).unwrap();
         compare(name, &img, &renderer);
     }
     assert!(Path::new(&golden_dir().join("ADAPTER.txt")).is_file());

@@ -20,7 +20,9 @@ pub use arm4::{Arm4, Arm4Dimensions};
 pub use chain::{MimicJoint, SerialChain};
 pub use closed::{ClosedFormTolerances, IkSolution, IkSolutions};
 pub use dh::{DhConvention, DhParams};
-pub use error::{KinError, LimitViolation, Result, brief, name_list, parse_choice};
+pub use error::{
+    KinError, LimitViolation, MAX_LISTED, MAX_NAME_CHARS, Result, brief, name_list, parse_choice,
+};
 pub use joint::{DisplayUnit, Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
 pub use model::{IkSolutionSet, Kinematics, Parameter, WorkspaceEnvelope};
 pub use numeric::{

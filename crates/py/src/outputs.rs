@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
+use rprkin_app::scene::{Decorations, ViewAngles};
 use rprkin_app::{OutputKind, OutputRequest, OutputWriter, Outputs, Plan, write_outputs};
 
 use crate::arms::PyArm;
@@ -26,8 +27,11 @@ fn plan_for(arm: &PyArm, trajectory: &PyTrajectory, fps: Option<f64>) -> Result<
 
 /// Renders a trajectory into out_dir/NAME_frames/frame_0000.png … (and out_dir/NAME.gif) at `size` (default
 /// (640, 480)) pixels, the GIF at `fps` (default: the trajectory's rate); returns the paths written.
+/// The camera fits the whole motion, seen from `view` ("iso", "front", "side", "top" or "AZ,EL" in degrees)
+/// with `zoom`; `path` draws the tool path and start/target markers, `triads` every link frame's axes.
 #[pyfunction]
-#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None))]
+#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn render(
     py: Python<'_>,
     arm: &Bound<'_, PyArm>,
@@ -36,6 +40,10 @@ pub(crate) fn render(
     size: Option<(Count, Count)>,
     gif: bool,
     fps: Option<f64>,
+    view: &str,
+    zoom: f64,
+    path: bool,
+    triads: bool,
 ) -> Result<Vec<String>> {
     let a = arm.get();
     let plan = plan_for(a, trajectory.get(), fps)?;
@@ -55,6 +63,14 @@ pub(crate) fn render(
         },
         cancel: rprkin_app::Cancel::new(),
         start_time_ns: None,
+        angles: view.parse::<ViewAngles>()?,
+        zoom,
+        decorations: Decorations {
+            path,
+            markers: path,
+            triads,
+            grid_label: true,
+        },
     };
     let written = py.detach(|| write_outputs(&a.robot, &plan, &req, |_, _| {}))?;
     let mut paths = Vec::new();

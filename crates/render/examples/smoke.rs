@@ -37,6 +37,7 @@ fn main() -> Result<(), rprkin_render::RenderError> {
         overlay: Some(
             "frame 12/60  θA 45.0°  S_A 1.20 m  θB −10.0°  C (1.02, 1.02, 1.58) m".into(),
         ),
+        ..Scene::default()
     };
     let t = std::time::Instant::now();
     let cam = match std::env::var("SMOKE_CAM").as_deref() {

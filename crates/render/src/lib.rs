@@ -17,6 +17,7 @@
 //!     grid: Some(Default::default()),
 //!     axes: Some(Default::default()),
 //!     overlay: Some("frame 1/1".into()),
+//!     ..Scene::default()
 //! };
 //! let camera = Camera::look_at(Point3::new(4.0, -3.0, 2.5), Point3::new(0.0, 0.0, 0.75));
 //! let image = renderer.render(&scene, &camera)?;
@@ -230,41 +231,76 @@ impl Renderer {
     }
 }
 
-/// Draws the axis labels and the overlay line onto a rendered frame.
+/// `line` split at its double spaces into lines no wider than `max` (a
+/// piece wider than `max` on its own stays whole).
+fn wrap(text: &text::Text, line: &str, px: f32, max: f32) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for piece in line.split("  ").filter(|p| !p.is_empty()) {
+        match lines.last_mut() {
+            Some(last) if text.width(&format!("{last}  {piece}"), px) <= max => {
+                last.push_str("  ");
+                last.push_str(piece);
+            }
+            _ => lines.push(piece.to_owned()),
+        }
+    }
+    lines
+}
+
+/// Draws the labels, the axis labels, the overlay lines and the footer onto a rendered frame.
 fn annotate(img: &mut Image, scene: &Scene, camera: &Camera) {
     let Some(text) = text::Text::shared() else {
         return;
     };
     let px = text::size_for_width(img.width);
+    let centred = |img: &mut Image, p: &nalgebra::Point3<f64>, s: &str| {
+        if let Some((x, y)) = camera.project(p, img.width, img.height) {
+            let w = text.width(s, px);
+            let h = text.line_height(px);
+            text.draw(
+                img,
+                x as f32 - 0.5 * w,
+                y as f32 - 0.5 * h,
+                s,
+                px,
+                [20, 20, 30],
+            );
+        }
+    };
     if let Some(axes) = &scene.axes {
         for (label, p) in mesh::axis_label_points(axes) {
-            if let Some((x, y)) = camera.project(&p, img.width, img.height) {
-                let s = label.to_string();
-                let w = text.width(&s, px);
-                let h = text.line_height(px);
-                text.draw(
-                    img,
-                    x as f32 - 0.5 * w,
-                    y as f32 - 0.5 * h,
-                    &s,
-                    px,
-                    [20, 20, 30],
-                );
-            }
+            centred(img, &p, &label.to_string());
         }
     }
+    for (p, s) in &scene.labels {
+        centred(img, p, s);
+    }
+    let pad = (0.4 * px).round();
+    let h = text.line_height(px);
     if let Some(line) = &scene.overlay {
-        let pad = (0.4 * px).round();
-        let w = text.width(line, px);
-        let h = text.line_height(px);
+        let lines = wrap(text, line, px, img.width as f32 - 8.0 - 2.0 * pad);
+        let w = lines.iter().map(|l| text.width(l, px)).fold(0.0, f32::max);
         img.fill_rect(
             4,
             4,
             (w + 2.0 * pad) as i64,
-            (h + pad) as i64,
+            (h * lines.len() as f32 + pad) as i64,
             [255, 255, 255],
             200,
         );
-        text.draw(img, 4.0 + pad, 4.0 + 0.5 * pad, line, px, [15, 15, 25]);
+        for (k, l) in lines.iter().enumerate() {
+            text.draw(
+                img,
+                4.0 + pad,
+                4.0 + 0.5 * pad + h * k as f32,
+                l,
+                px,
+                [15, 15, 25],
+            );
+        }
+    }
+    if let Some(footer) = &scene.footer {
+        let y = img.height as f32 - 4.0 - h - 0.5 * pad;
+        text.draw(img, 4.0 + pad, y, footer, px, [60, 60, 70]);
     }
 }

@@ -221,8 +221,13 @@ pub struct Scene {
     pub grid: Option<Grid>,
     /// World axes, if any.
     pub axes: Option<Axes>,
-    /// One line of overlay text at the top left, if any.
+    /// Overlay text at the top left, if any: wrapped onto more lines at its
+    /// double spaces where it would run off the frame.
     pub overlay: Option<String>,
+    /// Text labels at world points (drawn centred on the point's image, where in view).
+    pub labels: Vec<(Point3<f64>, String)>,
+    /// One line of text at the bottom left (for example the grid spacing), if any.
+    pub footer: Option<String>,
 }
 
 impl Scene {
@@ -348,7 +353,67 @@ impl Camera {
         azimuth: f64,
         elevation: f64,
     ) -> Self {
-        let radius = 0.5 * (max - min).norm();
+        let corners: Vec<Point3<f64>> = (0..8)
+            .map(|k| {
+                Point3::new(
+                    if k & 1 == 0 { min.x } else { max.x },
+                    if k & 2 == 0 { min.y } else { max.y },
+                    if k & 4 == 0 { min.z } else { max.z },
+                )
+            })
+            .collect();
+        Camera::framing_points(&corners, aspect, azimuth, elevation)
+    }
+
+    /// A camera that frames every point of `points` (metres; at least one)
+    /// as [`Camera::framing`] frames a box's corners: as near as it can with
+    /// all of them inside 95 % of the frame, centred.
+    ///
+    /// ```
+    /// use nalgebra::Point3;
+    /// use rprkin_render::Camera;
+    /// let pts = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.5, 2.0)];
+    /// assert!(Camera::framing_points(&pts, 4.0 / 3.0, 0.6, 0.45).validate().is_ok());
+    /// ```
+    pub fn framing_points(
+        points: &[Point3<f64>],
+        aspect: f64,
+        azimuth: f64,
+        elevation: f64,
+    ) -> Self {
+        Camera::framing_points_in(
+            points,
+            aspect,
+            azimuth,
+            elevation,
+            [-0.95, -0.95, 0.95, 0.95],
+        )
+    }
+
+    /// As [`Camera::framing_points`], fitting the points into `window`
+    /// instead: `[left, bottom, right, top]` in normalised device coordinates
+    /// (−1 to 1; for example a top of 0.75 keeps the top eighth free for text).
+    pub fn framing_points_in(
+        points: &[Point3<f64>],
+        aspect: f64,
+        azimuth: f64,
+        elevation: f64,
+        window: [f64; 4],
+    ) -> Self {
+        let [wx0, wy0, wx1, wy1] = window;
+        let (wcx, wcy) = (0.5 * (wx0 + wx1), 0.5 * (wy0 + wy1));
+        let scale = (0.5 * (wx1 - wx0)).min(0.5 * (wy1 - wy0)).clamp(0.05, 1.0);
+        let (mut min, mut max) = (Point3::origin(), Point3::origin());
+        if let Some(first) = points.first() {
+            (min, max) = (*first, *first);
+        }
+        for p in points {
+            for k in 0..3 {
+                min[k] = min[k].min(p[k]);
+                max[k] = max[k].max(p[k]);
+            }
+        }
+        let radius = (0.5 * (max - min).norm()).max(1e-3);
         let dir = Vector3::new(
             elevation.cos() * azimuth.cos(),
             elevation.cos() * azimuth.sin(),
@@ -363,15 +428,7 @@ impl Camera {
             near: (distance - 2.0 * radius).max(distance * 0.02),
             far: distance + radius * 2.0,
         };
-        let corners: Vec<Point3<f64>> = (0..8)
-            .map(|k| {
-                Point3::new(
-                    if k & 1 == 0 { min.x } else { max.x },
-                    if k & 2 == 0 { min.y } else { max.y },
-                    if k & 4 == 0 { min.z } else { max.z },
-                )
-            })
-            .collect();
+        let corners = points;
         // The corners' extent in normalised device coordinates, or None if one is behind the eye.
         let extent = |cam: &Camera| {
             let m = cam.view_proj(aspect);
@@ -381,7 +438,7 @@ impl Camera {
                 f64::NEG_INFINITY,
                 f64::NEG_INFINITY,
             ];
-            for p in &corners {
+            for p in corners {
                 let c = m * p.to_homogeneous();
                 if c.w <= 0.0 {
                     return None;
@@ -391,11 +448,13 @@ impl Camera {
             }
             Some(e)
         };
-        let fits = |cam: &Camera| extent(cam).is_some_and(|e| e.iter().all(|v| v.abs() <= 0.95));
+        let fits = |cam: &Camera| {
+            extent(cam).is_some_and(|e| e[0] >= wx0 && e[1] >= wy0 && e[2] <= wx1 && e[3] <= wy1)
+        };
         // The bounding sphere's fit always suffices; bisect for the nearest distance that fits,
         // then shift the target so the corners' extent is centred, and fit again.
         let fov_x = 2.0 * ((0.5 * fov_y).tan() * aspect).atan();
-        let far_enough = 2.0 * radius / (0.5 * fov_y.min(fov_x)).sin() / 0.95;
+        let far_enough = 2.0 * radius / (0.5 * fov_y.min(fov_x)).sin() / scale;
         let right = dir.cross(&Vector3::z()).normalize() * -1.0;
         let cam_up = right.cross(&-dir).normalize();
         let mut target = nalgebra::center(&min, &max);
@@ -414,7 +473,8 @@ impl Camera {
             let Some(e) = extent(&at(target, distance)) else {
                 break;
             };
-            let (cx, cy) = (0.5 * (e[0] + e[2]), 0.5 * (e[1] + e[3]));
+            // Centre the extent on the window's centre.
+            let (cx, cy) = (0.5 * (e[0] + e[2]) - wcx, 0.5 * (e[1] + e[3]) - wcy);
             let half_h = distance * (0.5 * fov_y).tan();
             target += right * (cx * half_h * aspect) + cam_up * (cy * half_h);
         }

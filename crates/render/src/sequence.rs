@@ -50,35 +50,95 @@ pub struct SequenceOutput {
     pub gif: Option<PathBuf>,
 }
 
-/// The fixed GIF palette: 6 levels of red × 7 of green × 6 of blue (252 colours).
-/// Boxes are flat-shaded, so a frame holds few colours and a fixed palette
-/// costs a lookup per pixel instead of a quantiser run per frame.
-const LEVELS: [u32; 3] = [6, 7, 6];
-
-fn gif_palette() -> Vec<u8> {
-    let mut p = Vec::with_capacity(256 * 3);
-    for r in 0..LEVELS[0] {
-        for g in 0..LEVELS[1] {
-            for b in 0..LEVELS[2] {
-                for (v, n) in [(r, LEVELS[0]), (g, LEVELS[1]), (b, LEVELS[2])] {
-                    p.push((v * 255 / (n - 1)) as u8);
-                }
-            }
-        }
-    }
-    p.resize(256 * 3, 0);
-    p
+/// A GIF's global palette, trained on frames of the animation: 255 colours
+/// from NeuQuant (the `color_quant` crate, the quantiser of the `gif` crate)
+/// plus the exact background as the last entry, so the background stays
+/// exactly the background.
+#[derive(Debug, Clone)]
+pub(crate) struct GifPalette {
+    /// 256 RGB triples.
+    rgb: Vec<u8>,
+    background: [u8; 3],
 }
 
-fn gif_indices(img: &Image) -> Vec<u8> {
-    let q = |v: u8, n: u32| (u32::from(v) * (n - 1) + 127) / 255;
-    img.rgba
-        .chunks_exact(4)
-        .map(|px| {
-            ((q(px[0], LEVELS[0]) * LEVELS[1] + q(px[1], LEVELS[1])) * LEVELS[2]
-                + q(px[2], LEVELS[2])) as u8
-        })
-        .collect()
+/// Bits per channel of the colour cells whose nearest palette entry is cached.
+const CELL_BITS: u32 = 6;
+const UNSET: u16 = u16::MAX;
+
+impl GifPalette {
+    /// Index of the exact background.
+    const BACKGROUND: u8 = 255;
+
+    /// Trains the palette on `images` (all their pixels) with `background` kept exact.
+    pub(crate) fn train(images: &[&Image], background: [u8; 3]) -> Self {
+        let mut pixels = Vec::new();
+        for img in images {
+            pixels.extend_from_slice(&img.rgba);
+        }
+        // NeuQuant needs some pixels to learn from.
+        if pixels.len() < 4 * 256 {
+            pixels.resize(4 * 256, 0);
+        }
+        let nq = color_quant::NeuQuant::new(10, 255, &pixels);
+        let mut rgb = nq.color_map_rgb();
+        rgb.resize(255 * 3, 0);
+        rgb.extend_from_slice(&background);
+        GifPalette { rgb, background }
+    }
+
+    /// The nearest palette entry to an RGB colour (the background exactly).
+    fn nearest(&self, c: [u8; 3]) -> u8 {
+        if c == self.background {
+            return Self::BACKGROUND;
+        }
+        let mut best = (u32::MAX, 0u8);
+        for (k, p) in self.rgb.chunks_exact(3).enumerate() {
+            let d: u32 = (0..3)
+                .map(|i| {
+                    let e = i32::from(p[i]) - i32::from(c[i]);
+                    (e * e) as u32
+                })
+                .sum();
+            if d < best.0 {
+                best = (d, k as u8);
+            }
+        }
+        best.1
+    }
+
+    /// Palette indices of `img`: each pixel's colour cell looked up in
+    /// `cache` (filled on first use: one nearest-entry search per cell), the
+    /// background exact.
+    fn indices(&self, img: &Image, cache: &mut Vec<u16>) -> Vec<u8> {
+        let cells = 1usize << (3 * CELL_BITS);
+        if cache.len() != cells {
+            *cache = vec![UNSET; cells];
+        }
+        let shift = 8 - CELL_BITS;
+        img.rgba
+            .chunks_exact(4)
+            .map(|px| {
+                let c = [px[0], px[1], px[2]];
+                if c == self.background {
+                    return Self::BACKGROUND;
+                }
+                let cell = ((usize::from(c[0] >> shift) << (2 * CELL_BITS))
+                    | (usize::from(c[1] >> shift) << CELL_BITS))
+                    | usize::from(c[2] >> shift);
+                match cache[cell] {
+                    UNSET => {
+                        // The cell's centre stands for every colour in it.
+                        let half = 1u8 << (shift - 1);
+                        let centre = c.map(|v| ((v >> shift) << shift) | half);
+                        let k = self.nearest(centre);
+                        cache[cell] = u16::from(k);
+                        k
+                    }
+                    k => k as u8,
+                }
+            })
+            .collect()
+    }
 }
 
 fn frame_name(index: usize, total: usize) -> String {
@@ -167,12 +227,25 @@ impl Renderer {
         } else {
             std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
         };
+        let palette = match gif_path {
+            Some(_) => Some(self.train_palette(scenes, camera)?),
+            None => None,
+        };
         let encoder = FrameEncoder {
             scenes,
             camera,
             dir,
             png: opts.png,
-            gif_fps: gif_path.is_some().then_some(opts.fps),
+            gif: palette.as_ref().map(|p| (opts.fps, p)),
+        };
+        let mut gif = match (gif_path, &palette) {
+            (Some(path), Some(p)) => Some(GifWriter::create(
+                path,
+                p,
+                self.opts.width,
+                self.opts.height,
+            )?),
+            _ => None,
         };
         let failed = AtomicBool::new(false);
         let (job_tx, job_rx) = mpsc::sync_channel::<Job>(2 * workers);
@@ -185,14 +258,41 @@ impl Renderer {
                 s.spawn(move || encoder.serve(&job_rx, &done_tx, failed));
             }
             drop(done_tx);
+            // The GIF is written as frames arrive, in order (its memory stays
+            // flat in the number of frames); a writer thread takes them.
+            let writer = s.spawn(|| collect(done_rx, gif.as_mut(), &failed));
             let render_error = self.feed(scenes, camera, &job_tx, &failed, progress);
             drop(job_tx);
-            let gif_frames = collect(done_rx, scenes.len(), render_error)?;
-            if let Some(path) = gif_path {
-                write_gif(path, &gif_frames, self.opts.width, self.opts.height)?;
+            let written = writer.join().unwrap_or_else(|_| {
+                Err(RenderError::Device("the GIF writer thread panicked".into()))
+            });
+            match (render_error, written) {
+                (Some(e), _) | (None, Err(e)) => Err(e),
+                (None, Ok(())) => Ok(()),
             }
-            Ok(())
-        })
+        })?;
+        if let Some(g) = gif {
+            g.finish()?;
+        }
+        Ok(())
+    }
+
+    /// A palette trained on the first, middle and last frames, text drawn.
+    fn train_palette(&mut self, scenes: &[Scene], camera: &Camera) -> Result<GifPalette> {
+        let mut picks = vec![0, scenes.len() / 2, scenes.len().saturating_sub(1)];
+        picks.dedup();
+        let mut images = Vec::new();
+        for &k in picks.iter().filter(|&&k| k < scenes.len()) {
+            let mut img = self.render_raw(&scenes[k], camera)?;
+            annotate(&mut img, &scenes[k], camera);
+            images.push(img);
+        }
+        let bg = self.opts.background;
+        let background = [0, 1, 2].map(|i| (bg[i].clamp(0.0, 1.0) * 255.0).round() as u8);
+        Ok(GifPalette::train(
+            &images.iter().collect::<Vec<_>>(),
+            background,
+        ))
     }
 
     /// Renders each scene and hands it to the encoders, calling `progress`;
@@ -236,8 +336,8 @@ struct FrameEncoder<'a> {
     camera: &'a Camera,
     dir: &'a Path,
     png: PngCompression,
-    /// The GIF's frame rate, frames/s, when a GIF is written.
-    gif_fps: Option<f64>,
+    /// The GIF's frame rate, frames/s, and palette, when a GIF is written.
+    gif: Option<(f64, &'a GifPalette)>,
 }
 
 impl FrameEncoder<'_> {
@@ -248,13 +348,14 @@ impl FrameEncoder<'_> {
         done: &mpsc::Sender<Result<(usize, Option<GifFrame>)>>,
         failed: &AtomicBool,
     ) {
+        let mut cache = Vec::new();
         loop {
             let job = match jobs.lock() {
                 Ok(rx) => rx.recv(),
                 Err(_) => return,
             };
             let Ok(job) = job else { return };
-            let r = self.encode(job);
+            let r = self.encode(job, &mut cache);
             if r.is_err() {
                 failed.store(true, Ordering::Relaxed);
             }
@@ -265,18 +366,18 @@ impl FrameEncoder<'_> {
     }
 
     /// Draws a frame's text, writes its PNG and, for the GIF, its palette frame.
-    fn encode(&self, mut job: Job) -> Result<(usize, Option<GifFrame>)> {
+    fn encode(&self, mut job: Job, cache: &mut Vec<u16>) -> Result<(usize, Option<GifFrame>)> {
         annotate(&mut job.image, &self.scenes[job.scene_index], self.camera);
         let path = self.dir.join(frame_name(job.index, self.scenes.len()));
         let file = std::fs::File::create(&path).map_err(|e| RenderError::io(&path, e))?;
         job.image
             .write_png(std::io::BufWriter::new(file), self.png)?;
-        let gif = self.gif_fps.map(|fps| {
+        let gif = self.gif.map(|(fps, palette)| {
             let delay = gif_delay(job.index, fps);
             let mut frame = gif::Frame {
                 width: job.image.width as u16,
                 height: job.image.height as u16,
-                buffer: Cow::Owned(gif_indices(&job.image)),
+                buffer: Cow::Owned(palette.indices(&job.image, cache)),
                 delay,
                 ..gif::Frame::default()
             };
@@ -287,17 +388,31 @@ impl FrameEncoder<'_> {
     }
 }
 
-/// Gathers the encoders' results in frame order; the first error (the render's first) wins.
+/// Takes the encoders' results; hands GIF frames to `gif` in frame order as
+/// they become ready (a few wait at most: the encoders run a few frames
+/// ahead). The first error wins; an error sets `failed` so the renderer stops.
 fn collect(
     done: mpsc::Receiver<Result<(usize, Option<GifFrame>)>>,
-    total: usize,
-    render_error: Option<RenderError>,
-) -> Result<Vec<Option<GifFrame>>> {
-    let mut gif_frames: Vec<Option<GifFrame>> = (0..total).map(|_| None).collect();
-    let mut first_error = render_error;
+    mut gif: Option<&mut GifWriter>,
+    failed: &AtomicBool,
+) -> Result<()> {
+    let mut waiting = std::collections::BTreeMap::new();
+    let mut next = 0usize;
+    let mut first_error = None;
     for r in done {
         match r {
-            Ok((i, f)) => gif_frames[i] = f,
+            Ok((i, f)) => {
+                waiting.insert(i, f);
+                while let Some(f) = waiting.remove(&next) {
+                    if let (Some(g), Some(f), None) = (gif.as_deref_mut(), f, &first_error)
+                        && let Err(e) = g.write(&f)
+                    {
+                        failed.store(true, Ordering::Relaxed);
+                        first_error = Some(e);
+                    }
+                    next += 1;
+                }
+            }
             Err(e) => {
                 first_error.get_or_insert(e);
             }
@@ -305,36 +420,55 @@ fn collect(
     }
     match first_error {
         Some(e) => Err(e),
-        None => Ok(gif_frames),
+        None => Ok(()),
     }
 }
 
-fn write_gif(path: &Path, frames: &[Option<GifFrame>], width: u32, height: u32) -> Result<()> {
-    let enc_err = |e: gif::EncodingError| RenderError::Encode {
+/// An animated GIF being written frame by frame.
+struct GifWriter {
+    enc: gif::Encoder<std::io::BufWriter<std::fs::File>>,
+    path: PathBuf,
+}
+
+fn gif_err(e: gif::EncodingError) -> RenderError {
+    RenderError::Encode {
         what: "GIF",
         message: e.to_string(),
-    };
-    if width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
-        return Err(RenderError::Encode {
-            what: "GIF",
-            message: format!("{width} × {height} px exceeds GIF's 65535 px sides"),
-        });
     }
-    let file = std::fs::File::create(path).map_err(|e| RenderError::io(path, e))?;
-    let palette = gif_palette();
-    let mut enc = gif::Encoder::new(
-        std::io::BufWriter::new(file),
-        width as u16,
-        height as u16,
-        &palette,
-    )
-    .map_err(enc_err)?;
-    enc.set_repeat(gif::Repeat::Infinite).map_err(enc_err)?;
-    for f in frames.iter().flatten() {
-        enc.write_lzw_pre_encoded_frame(f).map_err(enc_err)?;
+}
+
+impl GifWriter {
+    fn create(path: &Path, palette: &GifPalette, width: u32, height: u32) -> Result<Self> {
+        if width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
+            return Err(RenderError::Encode {
+                what: "GIF",
+                message: format!("{width} × {height} px exceeds GIF's 65535 px sides"),
+            });
+        }
+        let file = std::fs::File::create(path).map_err(|e| RenderError::io(path, e))?;
+        let mut enc = gif::Encoder::new(
+            std::io::BufWriter::new(file),
+            width as u16,
+            height as u16,
+            &palette.rgb,
+        )
+        .map_err(gif_err)?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        Ok(GifWriter {
+            enc,
+            path: path.to_path_buf(),
+        })
     }
-    let mut w = enc.into_inner().map_err(enc_err)?;
-    std::io::Write::flush(&mut w).map_err(|e| RenderError::io(path, e))
+
+    fn write(&mut self, frame: &GifFrame) -> Result<()> {
+        self.enc.write_lzw_pre_encoded_frame(frame).map_err(gif_err)
+    }
+
+    fn finish(self) -> Result<()> {
+        let path = self.path;
+        let mut w = self.enc.into_inner().map_err(gif_err)?;
+        std::io::Write::flush(&mut w).map_err(|e| RenderError::io(&path, e))
+    }
 }
 
 #[cfg(test)]
@@ -342,18 +476,40 @@ mod tests {
     use super::*;
 
     #[test]
-    fn palette_indices_round_trip_palette_colours() {
-        let p = gif_palette();
+    fn a_trained_palette_keeps_the_background_and_stays_close() {
+        // A shaded blue box on a grey background: a few hundred colours.
+        let bg = [245u8, 246, 249];
+        let (w, h) = (200u32, 100u32);
+        let mut rgba = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let c = if (50..150).contains(&x) && (20..80).contains(&y) {
+                    [20 + (x / 2) as u8, 60 + (y / 2) as u8, 200 - (x / 4) as u8]
+                } else {
+                    bg
+                };
+                rgba.extend_from_slice(&[c[0], c[1], c[2], 255]);
+            }
+        }
         let img = Image {
-            width: 252,
-            height: 1,
-            rgba: p[..252 * 3]
-                .chunks(3)
-                .flat_map(|c| [c[0], c[1], c[2], 255])
-                .collect(),
+            width: w,
+            height: h,
+            rgba,
         };
-        let idx = gif_indices(&img);
-        assert_eq!(idx, (0..252).map(|i| i as u8).collect::<Vec<_>>());
+        let p = GifPalette::train(&[&img], bg);
+        let mut cache = Vec::new();
+        let idx = p.indices(&img, &mut cache);
+        let mut err = 0u64;
+        for (px, &k) in img.rgba.chunks_exact(4).zip(&idx) {
+            let q = &p.rgb[3 * usize::from(k)..3 * usize::from(k) + 3];
+            if px[..3] == bg {
+                assert_eq!(k, GifPalette::BACKGROUND);
+                assert_eq!(q, &bg);
+            }
+            err += (0..3).map(|i| u64::from(px[i].abs_diff(q[i]))).sum::<u64>();
+        }
+        let mean = err as f64 / (3.0 * f64::from(w * h));
+        assert!(mean < 1.5, "mean channel error {mean}");
     }
 
     #[test]

@@ -194,6 +194,10 @@ def render(
     size: Optional[tuple[int, int]] = None,
     gif: bool = True,
     fps: Optional[float] = None,
+    view: str = "iso",
+    zoom: float = 1.0,
+    path: bool = True,
+    triads: bool = False,
 ) -> list[str]: ...
 def record_mcap(
     arm: _Arm,
