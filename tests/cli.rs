@@ -515,3 +515,27 @@ fn messages_about_huge_robots_stay_short() {
         );
     }
 }
+
+#[test]
+fn bad_views_and_zooms_are_input_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, words) in [
+        (
+            vec!["animate", "--view", "sideways"],
+            "view \"sideways\" is not one of",
+        ),
+        (vec!["animate", "--view", "10,95"], "within ±89°"),
+        (
+            vec!["animate", "--zoom", "0"],
+            "--zoom 0 must lie in [0.1, 10]",
+        ),
+    ] {
+        let out = rprkin(&args, dir.path());
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(words),
+            "{args:?}"
+        );
+        assert!(!dir.path().join("out").exists());
+    }
+}

@@ -13,7 +13,7 @@ use serde::Serialize;
 use crate::error::{AppError, Result};
 use crate::plan::{Motion, MotionRequest, PathKind, Plan, plan};
 use crate::robot::Robot;
-use crate::scene::{Decorations, View, ViewAngles, animation_scenes};
+use crate::scene::{Animation, Decorations, View, ViewAngles};
 use crate::writer::{OutputKind, OutputWriter};
 
 /// A file-name-safe version of an arm name: ASCII letters, digits, `-` and
@@ -216,13 +216,13 @@ fn render_frames(
     progress: &mut impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<String> {
     let view = View::around_motion(robot, &plan.trajectory.q).looking(req.angles, req.zoom)?;
-    let scenes = animation_scenes(
+    let anim = Animation::new(
         robot,
         &plan.trajectory.q,
         Some(&plan.motion),
         &view,
         &req.decorations,
-    )?;
+    );
     let (width, height) = req.size;
     let mut renderer = Renderer::new(RenderOptions {
         width,
@@ -239,8 +239,26 @@ fn render_frames(
         fps: plan.fps,
         ..SequenceOptions::new(frames_dir)
     };
-    let n = scenes.len();
-    renderer.render_sequence(&scenes, &camera, &opts, |k| progress(k, n))?;
+    let n = anim.len();
+    // Scenes are made as frames are drawn; a sample that fails (none should:
+    // the plan validated every one) ends the run with its own error.
+    let mut failed_sample = None;
+    let rendered = renderer.render_sequence_from(
+        n,
+        |k| {
+            anim.scene(k).map_err(|e| {
+                failed_sample = Some(e);
+                rprkin_render::RenderError::Cancelled
+            })
+        },
+        &camera,
+        &opts,
+        |k| progress(k, n),
+    );
+    if let Some(e) = failed_sample {
+        return Err(e.into());
+    }
+    rendered?;
     Ok(renderer.adapter().name.clone())
 }
 

@@ -614,69 +614,121 @@ pub fn animation_scenes(
     view: &View,
     decorations: &Decorations,
 ) -> Result<Vec<Scene>, KinError> {
-    let arm = robot.model();
-    let n = q.len();
-    let extent = view.extent();
-    let points: Vec<Point3<f64>> = q.iter().map(|qk| arm.fk_point_unchecked(qk)).collect();
-    let step = n.div_ceil(MAX_PATH_SEGMENTS).max(1);
-    let mut stops: Vec<usize> = (0..n).step_by(step).collect();
-    if stops.last() != Some(&(n.saturating_sub(1))) && n > 0 {
-        stops.push(n - 1);
+    let anim = Animation::new(robot, q, motion, view, decorations);
+    (0..q.len()).map(|k| anim.scene(k)).collect()
+}
+
+/// An animation's frames made one at a time (see [`animation_scenes`]): the
+/// tool path is computed once, each scene on demand.
+pub struct Animation<'a> {
+    robot: &'a Robot,
+    q: &'a [Vec<f64>],
+    view: &'a View,
+    decorations: Decorations,
+    points: Vec<Point3<f64>>,
+    stops: Vec<usize>,
+    inverse: bool,
+}
+
+impl<'a> Animation<'a> {
+    /// The animation of `robot` through `q` (see [`animation_scenes`]).
+    pub fn new(
+        robot: &'a Robot,
+        q: &'a [Vec<f64>],
+        motion: Option<&crate::plan::Motion>,
+        view: &'a View,
+        decorations: &Decorations,
+    ) -> Self {
+        let arm = robot.model();
+        let n = q.len();
+        let points: Vec<Point3<f64>> = q.iter().map(|qk| arm.fk_point_unchecked(qk)).collect();
+        let step = n.div_ceil(MAX_PATH_SEGMENTS).max(1);
+        let mut stops: Vec<usize> = (0..n).step_by(step).collect();
+        if n > 0 && stops.last() != Some(&(n - 1)) {
+            stops.push(n - 1);
+        }
+        Animation {
+            robot,
+            q,
+            view,
+            decorations: *decorations,
+            points,
+            stops,
+            inverse: matches!(motion, Some(crate::plan::Motion::Inverse { .. })),
+        }
     }
-    let width = extent / 300.0;
-    let marker = extent / 45.0;
-    let inverse = matches!(motion, Some(crate::plan::Motion::Inverse { .. }));
-    q.iter()
-        .enumerate()
-        .map(|(k, qk)| {
-            let mut scene = arm_scene(robot, qk, view, Some(overlay(arm, k, n, qk)))?;
-            if decorations.path {
-                for w in stops.windows(2) {
-                    let color = if w[1] <= k { TRAVELLED } else { AHEAD };
+
+    /// Frames in the animation.
+    pub fn len(&self) -> usize {
+        self.q.len()
+    }
+
+    /// Whether it has no frames.
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+
+    /// Frame `k`'s scene.
+    ///
+    /// # Errors
+    /// The errors of [`Kinematics::validate`] for sample `k`.
+    ///
+    /// # Panics
+    /// If `k` is not below [`len`](Animation::len).
+    pub fn scene(&self, k: usize) -> Result<Scene, KinError> {
+        let (arm, view, n) = (self.robot.model(), self.view, self.q.len());
+        let extent = view.extent();
+        let width = extent / 300.0;
+        let marker = extent / 45.0;
+        let qk = &self.q[k];
+        let mut scene = arm_scene(self.robot, qk, view, Some(overlay(arm, k, n, qk)))?;
+        let points = &self.points;
+        if self.decorations.path {
+            for w in self.stops.windows(2) {
+                let color = if w[1] <= k { TRAVELLED } else { AHEAD };
+                scene
+                    .solids
+                    .extend(segment(points[w[0]], points[w[1]], width, color));
+            }
+        }
+        if self.decorations.markers && n > 0 {
+            for (p, color, label) in [(points[0], START, "Ps"), (points[n - 1], TARGET, "Pf")] {
+                scene.solids.push(Solid {
+                    shape: SolidShape::Sphere,
+                    pose: Isometry3::translation(p.x, p.y, p.z),
+                    size: [marker; 3],
+                    color,
+                });
+                if self.inverse {
                     scene
-                        .solids
-                        .extend(segment(points[w[0]], points[w[1]], width, color));
+                        .labels
+                        .push((p + Vector3::new(0.0, 0.0, 1.6 * marker), label.to_owned()));
                 }
             }
-            if decorations.markers && n > 0 {
-                for (p, color, label) in [(points[0], START, "Ps"), (points[n - 1], TARGET, "Pf")] {
-                    scene.solids.push(Solid {
-                        shape: SolidShape::Sphere,
-                        pose: Isometry3::translation(p.x, p.y, p.z),
-                        size: [marker; 3],
+        }
+        if self.decorations.triads {
+            let len = extent / 14.0;
+            for f in arm.fk_frames_unchecked(qk) {
+                let o = Point3::from(f.translation.vector);
+                for (axis, color) in [
+                    (Vector3::x(), [0.85, 0.15, 0.15, 1.0]),
+                    (Vector3::y(), [0.15, 0.65, 0.2, 1.0]),
+                    (Vector3::z(), [0.15, 0.3, 0.9, 1.0]),
+                ] {
+                    scene.solids.extend(segment(
+                        o,
+                        o + f.rotation * axis * len,
+                        width * 1.5,
                         color,
-                    });
-                    if inverse {
-                        scene
-                            .labels
-                            .push((p + Vector3::new(0.0, 0.0, 1.6 * marker), label.to_owned()));
-                    }
+                    ));
                 }
             }
-            if decorations.triads {
-                let len = extent / 14.0;
-                for f in arm.fk_frames_unchecked(qk) {
-                    let o = Point3::from(f.translation.vector);
-                    for (axis, color) in [
-                        (Vector3::x(), [0.85, 0.15, 0.15, 1.0]),
-                        (Vector3::y(), [0.15, 0.65, 0.2, 1.0]),
-                        (Vector3::z(), [0.15, 0.3, 0.9, 1.0]),
-                    ] {
-                        scene.solids.extend(segment(
-                            o,
-                            o + f.rotation * axis * len,
-                            width * 1.5,
-                            color,
-                        ));
-                    }
-                }
-            }
-            if decorations.grid_label {
-                scene.footer = Some(spacing_text(view.grid_spacing));
-            }
-            Ok(scene)
-        })
-        .collect()
+        }
+        if self.decorations.grid_label {
+            scene.footer = Some(spacing_text(view.grid_spacing));
+        }
+        Ok(scene)
+    }
 }
 
 /// The scene of every sample of a trajectory, with its overlay line.

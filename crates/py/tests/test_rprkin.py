@@ -455,3 +455,27 @@ def test_too_little_memory_for_an_image_is_a_memory_error(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "MemoryError: not enough memory for 8192 × 4096 px images" in proc.stdout, proc.stdout + proc.stderr
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_view_options_match_the_program(tmp_path):
+    import subprocess
+
+    exe = os.environ.get("RPRKIN_BIN") or str(ROOT / "target/debug/rprkin")
+    cli_out = tmp_path / "cli"
+    subprocess.run(
+        [exe, "animate", "--arm", "rpr", "--radians", "--from-joints", "0,1,0", "--to-joints", "1,2,0.5",
+         "--frames", "3", "--size", "160x120", "--out", str(cli_out), "--no-mcap", "--no-gif",
+         "--view", "30,20", "--zoom", "1.5", "--triads", "--no-path"],
+        check=True, capture_output=True,
+    )
+    arm = rprkin.Rpr()
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=3)
+    py_out = tmp_path / "py"
+    rprkin.render(arm, tr, py_out, size=(160, 120), gif=False, view="30,20", zoom=1.5, triads=True, path=False)
+    for k in range(3):
+        rel = f"rpr_frames/frame_{k:04}.png"
+        assert (cli_out / rel).read_bytes() == (py_out / rel).read_bytes(), rel
+    with pytest.raises(ValueError, match='view "sideways" is not one of'):
+        rprkin.render(arm, tr, tmp_path / "bad", view="sideways")
+    with pytest.raises(ValueError, match="zoom"):
+        rprkin.render(arm, tr, tmp_path / "bad", zoom=0.0)

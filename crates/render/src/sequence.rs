@@ -162,8 +162,13 @@ type GifFrame = gif::Frame<'static>;
 struct Job {
     index: usize,
     image: Image,
-    scene_index: usize,
+    /// The frame's scene (its text is drawn by the encoder).
+    scene: Scene,
 }
+
+/// Where a sequence's scenes come from: `count` scenes, the `k`-th made on demand
+/// (so a long animation never holds all its scenes at once).
+type SceneSource<'s> = dyn FnMut(usize) -> Result<Scene> + 's;
 
 impl Renderer {
     /// Renders `scenes` with `camera` into numbered PNG files in
@@ -182,11 +187,37 @@ impl Renderer {
         scenes: &[Scene],
         camera: &Camera,
         opts: &SequenceOptions,
-        mut progress: impl FnMut(usize) -> ControlFlow<()>,
+        progress: impl FnMut(usize) -> ControlFlow<()>,
     ) -> Result<SequenceOutput> {
         for s in scenes {
             s.validate()?;
         }
+        self.render_sequence_from(
+            scenes.len(),
+            |k| Ok(scenes[k].clone()),
+            camera,
+            opts,
+            progress,
+        )
+    }
+
+    /// As [`render_sequence`](Renderer::render_sequence), with the `count`
+    /// scenes made by `scene(k)` as they are rendered (and the first, middle
+    /// and last ones once more for the GIF's palette), so memory stays flat
+    /// in the number of frames. Each scene is validated before it is drawn;
+    /// an error from `scene` or a bad scene stops the sequence (frames
+    /// written before it stay: write into a staging folder).
+    ///
+    /// # Errors
+    /// As [`render_sequence`](Renderer::render_sequence), and the first error of `scene`.
+    pub fn render_sequence_from(
+        &mut self,
+        count: usize,
+        mut scene: impl FnMut(usize) -> Result<Scene>,
+        camera: &Camera,
+        opts: &SequenceOptions,
+        mut progress: impl FnMut(usize) -> ControlFlow<()>,
+    ) -> Result<SequenceOutput> {
         camera.validate()?;
         if !(opts.fps.is_finite() && opts.fps > 0.0 && opts.fps <= 100.0) {
             return Err(RenderError::InvalidScene {
@@ -198,7 +229,8 @@ impl Renderer {
         let frames_dir = &opts.frames_dir;
         std::fs::create_dir_all(frames_dir).map_err(|e| RenderError::io(frames_dir, e))?;
         self.write_sequence(
-            scenes,
+            count,
+            &mut scene,
             camera,
             opts,
             frames_dir,
@@ -206,16 +238,18 @@ impl Renderer {
             &mut progress,
         )?;
         Ok(SequenceOutput {
-            frames: (0..scenes.len())
-                .map(|i| frames_dir.join(frame_name(i, scenes.len())))
+            frames: (0..count)
+                .map(|i| frames_dir.join(frame_name(i, count)))
                 .collect(),
             gif: opts.gif.clone(),
         })
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn write_sequence(
         &mut self,
-        scenes: &[Scene],
+        count: usize,
+        scenes: &mut SceneSource<'_>,
         camera: &Camera,
         opts: &SequenceOptions,
         dir: &Path,
@@ -228,11 +262,11 @@ impl Renderer {
             std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
         };
         let palette = match gif_path {
-            Some(_) => Some(self.train_palette(scenes, camera)?),
+            Some(_) => Some(self.train_palette(count, scenes, camera)?),
             None => None,
         };
         let encoder = FrameEncoder {
-            scenes,
+            count,
             camera,
             dir,
             png: opts.png,
@@ -261,7 +295,7 @@ impl Renderer {
             // The GIF is written as frames arrive, in order (its memory stays
             // flat in the number of frames); a writer thread takes them.
             let writer = s.spawn(|| collect(done_rx, gif.as_mut(), &failed));
-            let render_error = self.feed(scenes, camera, &job_tx, &failed, progress);
+            let render_error = self.feed(count, scenes, camera, &job_tx, &failed, progress);
             drop(job_tx);
             let written = writer.join().unwrap_or_else(|_| {
                 Err(RenderError::Device("the GIF writer thread panicked".into()))
@@ -278,13 +312,19 @@ impl Renderer {
     }
 
     /// A palette trained on the first, middle and last frames, text drawn.
-    fn train_palette(&mut self, scenes: &[Scene], camera: &Camera) -> Result<GifPalette> {
-        let mut picks = vec![0, scenes.len() / 2, scenes.len().saturating_sub(1)];
+    fn train_palette(
+        &mut self,
+        count: usize,
+        scenes: &mut SceneSource<'_>,
+        camera: &Camera,
+    ) -> Result<GifPalette> {
+        let mut picks = vec![0, count / 2, count.saturating_sub(1)];
         picks.dedup();
         let mut images = Vec::new();
-        for &k in picks.iter().filter(|&&k| k < scenes.len()) {
-            let mut img = self.render_raw(&scenes[k], camera)?;
-            annotate(&mut img, &scenes[k], camera);
+        for &k in picks.iter().filter(|&&k| k < count) {
+            let scene = scenes(k)?;
+            let mut img = self.render_raw(&scene, camera)?;
+            annotate(&mut img, &scene, camera);
             images.push(img);
         }
         let bg = self.opts.background;
@@ -299,22 +339,27 @@ impl Renderer {
     /// stops at the first render error (returned) or when an encoder failed.
     fn feed(
         &mut self,
-        scenes: &[Scene],
+        count: usize,
+        scenes: &mut SceneSource<'_>,
         camera: &Camera,
         jobs: &mpsc::SyncSender<Job>,
         failed: &AtomicBool,
         progress: &mut impl FnMut(usize) -> ControlFlow<()>,
     ) -> Option<RenderError> {
-        for (i, scene) in scenes.iter().enumerate() {
+        for i in 0..count {
             if failed.load(Ordering::Relaxed) {
                 return None;
             }
-            match self.render_raw(scene, camera) {
+            let scene = match scenes(i).and_then(|s| s.validate().map(|()| s)) {
+                Ok(s) => s,
+                Err(e) => return Some(e),
+            };
+            match self.render_raw(&scene, camera) {
                 Ok(image) => {
                     let job = Job {
                         index: i,
                         image,
-                        scene_index: i,
+                        scene,
                     };
                     if jobs.send(job).is_err() {
                         return None;
@@ -330,9 +375,9 @@ impl Renderer {
     }
 }
 
-/// What the encoder threads share: the scenes (for their text), where and how to write.
+/// What the encoder threads share: the frame count, the camera (for text), where and how to write.
 struct FrameEncoder<'a> {
-    scenes: &'a [Scene],
+    count: usize,
     camera: &'a Camera,
     dir: &'a Path,
     png: PngCompression,
@@ -367,8 +412,8 @@ impl FrameEncoder<'_> {
 
     /// Draws a frame's text, writes its PNG and, for the GIF, its palette frame.
     fn encode(&self, mut job: Job, cache: &mut Vec<u16>) -> Result<(usize, Option<GifFrame>)> {
-        annotate(&mut job.image, &self.scenes[job.scene_index], self.camera);
-        let path = self.dir.join(frame_name(job.index, self.scenes.len()));
+        annotate(&mut job.image, &job.scene, self.camera);
+        let path = self.dir.join(frame_name(job.index, self.count));
         let file = std::fs::File::create(&path).map_err(|e| RenderError::io(&path, e))?;
         job.image
             .write_png(std::io::BufWriter::new(file), self.png)?;
