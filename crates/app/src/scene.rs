@@ -566,14 +566,15 @@ impl Default for Decorations {
 }
 
 /// Most segments of a drawn tool path (longer paths are drawn through every k-th sample).
-const MAX_PATH_SEGMENTS: usize = 300;
+const MAX_PATH_SEGMENTS: usize = 100;
 
 const TRAVELLED: [f32; 4] = [0.95, 0.42, 0.08, 1.0];
 const AHEAD: [f32; 4] = [0.62, 0.66, 0.74, 1.0];
 const START: [f32; 4] = [0.15, 0.65, 0.3, 1.0];
 const TARGET: [f32; 4] = [0.85, 0.18, 0.18, 1.0];
 
-/// A thin cylinder from `a` to `b` of diameter `width`.
+/// A thin bar (a box: 12 triangles, where a cylinder has 384 and a path has
+/// hundreds of segments) from `a` to `b`, `width` across.
 fn segment(a: Point3<f64>, b: Point3<f64>, width: f64, color: [f32; 4]) -> Option<Solid> {
     let d = b - a;
     let len = d.norm();
@@ -582,7 +583,7 @@ fn segment(a: Point3<f64>, b: Point3<f64>, width: f64, color: [f32; 4]) -> Optio
             UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
         });
         Solid {
-            shape: SolidShape::Cylinder,
+            shape: SolidShape::Box,
             pose: Isometry3::from_parts(Translation3::from(a.coords + 0.5 * d), rot),
             size: [width, width, len],
             color,

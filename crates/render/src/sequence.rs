@@ -71,15 +71,18 @@ impl GifPalette {
 
     /// Trains the palette on `images` (all their pixels) with `background` kept exact.
     pub(crate) fn train(images: &[&Image], background: [u8; 3]) -> Self {
+        // Every 3rd pixel of each frame: enough to learn from, a third of the time.
         let mut pixels = Vec::new();
         for img in images {
-            pixels.extend_from_slice(&img.rgba);
+            for px in img.rgba.chunks_exact(4).step_by(3) {
+                pixels.extend_from_slice(px);
+            }
         }
         // NeuQuant needs some pixels to learn from.
         if pixels.len() < 4 * 256 {
             pixels.resize(4 * 256, 0);
         }
-        let nq = color_quant::NeuQuant::new(10, 255, &pixels);
+        let nq = color_quant::NeuQuant::new(20, 255, &pixels);
         let mut rgb = nq.color_map_rgb();
         rgb.resize(255 * 3, 0);
         rgb.extend_from_slice(&background);
