@@ -159,9 +159,12 @@ pub(super) struct AnimateArgs {
     /// Do not write the MCAP recording.
     #[arg(long)]
     pub no_mcap: bool,
-    /// Do not render (no frames, no GIF): plan, validate and record only.
+    /// Do not render (no frames, no GIF, no joint plot): plan, validate and record only.
     #[arg(long)]
     pub no_render: bool,
+    /// Do not write the joint plot (NAME_joints.png: position, velocity, acceleration over time).
+    #[arg(long)]
+    pub no_plot: bool,
     /// Camera direction: iso (default), front, side, top, or AZ,EL in degrees.
     #[arg(
         long,
@@ -443,6 +446,7 @@ impl AnimateArgs {
                 frames: !self.no_render,
                 gif: !self.no_render && !self.no_gif,
                 mcap: !self.no_mcap,
+                plot: !self.no_render && !self.no_plot,
             },
             cancel: rprkin_app::Cancel::new(),
             start_time_ns: self.start_time.map(epoch_ns).transpose()?,

@@ -12,7 +12,7 @@
 //! * [`scene`]: a pose into the solids (boxes, cylinders, spheres, meshes),
 //!   grid, axes and text the renderer draws, and the camera that frames them;
 //!   [`visuals`] finds and loads the robot's mesh files for it.
-//! * [`outputs`]: frames, GIF and MCAP ([`record`]) written into staging and
+//! * [`outputs`]: frames, GIF, MCAP ([`record`]) and the joint plot ([`plot`](mod@plot)) written into staging and
 //!   committed at one point by the [`OutputWriter`] ([`writer`]).
 //!
 //! [`animate`] runs them all. The library takes typed values only: parsing
@@ -32,6 +32,7 @@
 mod error;
 pub mod outputs;
 pub mod plan;
+pub mod plot;
 pub mod record;
 pub mod robot;
 pub mod scene;

@@ -41,6 +41,8 @@ pub struct Outputs {
     pub gif: bool,
     /// The Foxglove recording, `NAME.mcap`.
     pub mcap: bool,
+    /// The joint plot, `NAME_joints.png` (position, velocity, acceleration over time).
+    pub plot: bool,
 }
 
 impl Outputs {
@@ -121,6 +123,7 @@ impl OutputRequest {
                 frames: true,
                 gif: true,
                 mcap: true,
+                plot: true,
             },
             cancel: Cancel::new(),
             start_time_ns: None,
@@ -156,10 +159,15 @@ pub fn write_outputs(
     req: &OutputRequest,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<Written> {
-    let Outputs { frames, gif, mcap } = req.outputs;
-    if !(frames || gif || mcap) {
+    let Outputs {
+        frames,
+        gif,
+        mcap,
+        plot,
+    } = req.outputs;
+    if !(frames || gif || mcap || plot) {
         return Err(AppError::Request(
-            "nothing to write: frames, GIF and MCAP are all turned off".into(),
+            "nothing to write: frames, GIF, MCAP and joint plot are all turned off".into(),
         ));
     }
     let stem = file_stem(robot.name());
@@ -175,6 +183,12 @@ pub fn write_outputs(
     let mcap_path = mcap
         .then(|| writer.stage(&format!("{stem}.mcap"), OutputKind::File))
         .transpose()?;
+    let plot_path = plot
+        .then(|| writer.stage(&format!("{stem}_joints.png"), OutputKind::File))
+        .transpose()?;
+    if let Some(path) = plot_path {
+        crate::plot::write_joint_plot(robot.model(), &plan.trajectory, &path)?;
+    }
     if let Some(path) = mcap_path {
         let start = req.start_time_ns.unwrap_or_else(crate::record::now_ns);
         crate::record::write_mcap(&path, robot, plan, start)?;

@@ -131,6 +131,7 @@ fn the_gif_shows_the_frames_colours_and_the_exact_background() {
         frames: true,
         gif: true,
         mcap: false,
+        plot: true,
     };
     let req = MotionRequest::default_for(&robot).unwrap();
     animate(&robot, &req, &out, |_, _| {}).unwrap();

@@ -149,7 +149,15 @@ fn a_planar_arm_animates_into_frames_gif_and_mcap() {
         .iter()
         .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names, ["planar2_frames", "planar2.gif", "planar2.mcap"]);
+    assert_eq!(
+        names,
+        [
+            "planar2_frames",
+            "planar2.gif",
+            "planar2.mcap",
+            "planar2_joints.png"
+        ]
+    );
     assert_eq!(
         std::fs::read_dir(out.dir.join("planar2_frames"))
             .unwrap()
@@ -157,5 +165,5 @@ fn a_planar_arm_animates_into_frames_gif_and_mcap() {
         4
     );
     // Only the outputs are left: no staging folder.
-    assert_eq!(std::fs::read_dir(&out.dir).unwrap().count(), 3);
+    assert_eq!(std::fs::read_dir(&out.dir).unwrap().count(), 4);
 }

@@ -28,6 +28,7 @@ fn _rprkin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trajectory::cartesian_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(outputs::render, m)?)?;
     m.add_function(wrap_pyfunction!(outputs::record_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(outputs::plot_joints, m)?)?;
     errors::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

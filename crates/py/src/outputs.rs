@@ -28,9 +28,10 @@ fn plan_for(arm: &PyArm, trajectory: &PyTrajectory, fps: Option<f64>) -> Result<
 /// Renders a trajectory into out_dir/NAME_frames/frame_0000.png … (and out_dir/NAME.gif) at `size` (default
 /// (640, 480)) pixels, the GIF at `fps` (default: the trajectory's rate); returns the paths written.
 /// The camera fits the whole motion, seen from `view` ("iso", "front", "side", "top" or "AZ,EL" in degrees)
-/// with `zoom`; `path` draws the tool path and start/target markers, `triads` every link frame's axes.
+/// with `zoom`; `path` draws the tool path and start/target markers, `triads` every link frame's axes;
+/// `plot` also writes the joint plot out_dir/NAME_joints.png.
 #[pyfunction]
-#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false))]
+#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn render(
     py: Python<'_>,
@@ -44,6 +45,7 @@ pub(crate) fn render(
     zoom: f64,
     path: bool,
     triads: bool,
+    plot: bool,
 ) -> Result<Vec<String>> {
     let a = arm.get();
     let plan = plan_for(a, trajectory.get(), fps)?;
@@ -60,6 +62,7 @@ pub(crate) fn render(
             frames: true,
             gif,
             mcap: false,
+            plot,
         },
         cancel: rprkin_app::Cancel::new(),
         start_time_ns: None,
@@ -119,6 +122,32 @@ pub(crate) fn record_mcap(
             &a.robot,
             &plan,
             start,
+        )?;
+        writer.commit()?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+/// Writes the joint plot of the trajectory to `path` (a PNG): position,
+/// velocity and acceleration of every joint over time in degrees or metres,
+/// each joint's limits as a band — the picture `render` writes as NAME_joints.png.
+#[pyfunction]
+pub(crate) fn plot_joints(
+    py: Python<'_>,
+    arm: &Bound<'_, PyArm>,
+    trajectory: &Bound<'_, PyTrajectory>,
+    path: PathBuf,
+) -> Result<()> {
+    rprkin_app::plot::check_png_path(&path)?;
+    let a = arm.get();
+    let plan = plan_for(a, trajectory.get(), None)?;
+    py.detach(|| -> rprkin_app::Result<()> {
+        let (mut writer, name) = OutputWriter::for_file(&path)?;
+        rprkin_app::plot::write_joint_plot(
+            a.robot.model(),
+            &plan.trajectory,
+            &writer.stage(&name, OutputKind::File)?,
         )?;
         writer.commit()?;
         Ok(())

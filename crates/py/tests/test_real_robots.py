@@ -195,7 +195,7 @@ def test_missing_meshes_are_warnings_and_explicit_packages_are_searched(
     assert not found.warnings
     # Rendering falls back to bars for the links whose mesh is missing.
     traj = rprkin.joint_trajectory(chain, np.zeros(6), np.full(6, 0.3), frames=2)
-    assert len(rprkin.render(chain, traj, tmp_path / "out", gif=False)) == 2
+    assert len(rprkin.render(chain, traj, tmp_path / "out", gif=False, plot=False)) == 2
     with pytest.raises(TypeError):
         rprkin.SerialChain.from_urdf_string(text, "tool0", package_paths={"a": 3})
 

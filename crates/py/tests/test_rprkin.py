@@ -185,8 +185,12 @@ def test_render_and_record(tmp_path):
     arm = rprkin.Rpr()
     tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=4)
     written = rprkin.render(arm, tr, tmp_path / "out", size=(160, 120))
-    assert len(written) == 5 and all(Path(p).is_file() for p in written)
-    assert written[-1].endswith("rpr.gif")
+    assert len(written) == 6 and all(Path(p).is_file() for p in written)
+    assert written[-2].endswith("rpr.gif") and written[-1].endswith("rpr_joints.png")
+    rprkin.plot_joints(arm, tr, tmp_path / "joints.png")
+    assert (tmp_path / "joints.png").read_bytes() == Path(written[-1]).read_bytes()
+    with pytest.raises(ValueError):
+        rprkin.plot_joints(arm, tr, tmp_path / "joints.txt")
     rprkin.record_mcap(arm, tr, tmp_path / "rpr.mcap")
     assert (tmp_path / "rpr.mcap").stat().st_size > 1000
     with pytest.raises(ValueError, match="image size 0"):
@@ -263,7 +267,7 @@ def test_python_and_the_program_write_the_same_outputs(tmp_path):
     rprkin.record_mcap(arm, tr, py_out / "rpr.mcap", start_time=1700000000.25)
     cli_files = sorted(p.relative_to(cli_out) for p in cli_out.rglob("*") if p.is_file())
     py_files = sorted(p.relative_to(py_out) for p in py_out.rglob("*") if p.is_file())
-    assert cli_files == py_files and len(cli_files) == 7
+    assert cli_files == py_files and len(cli_files) == 8  # 5 frames, GIF, MCAP, joint plot
     for rel in cli_files:
         assert (cli_out / rel).read_bytes() == (py_out / rel).read_bytes(), rel
 

@@ -43,6 +43,11 @@ pub use sequence::{SequenceOptions, SequenceOutput};
 
 use nalgebra::Vector3;
 
+/// The font the frames' text is drawn with (DejaVu Sans Mono, bundled; its
+/// licence is `crates/render/assets/DejaVu-LICENSE.txt`), for other pictures
+/// that should match.
+pub const FONT: &[u8] = text::FONT_TTF;
+
 /// Largest image side accepted before asking the adapter (which may allow less), pixels.
 pub const MAX_SIDE: u32 = 16_384;
 

@@ -6,7 +6,7 @@ use std::sync::{OnceLock, RwLock};
 use crate::image::Image;
 
 /// DejaVu Sans Mono, shipped under the Bitstream Vera licence (`assets/DejaVu-LICENSE.txt`).
-const FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSansMono.ttf");
+pub(crate) const FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSansMono.ttf");
 
 struct Glyph {
     metrics: fontdue::Metrics,

@@ -29,6 +29,7 @@ from ._rprkin import (
     __version__,
     cartesian_trajectory,
     joint_trajectory,
+    plot_joints,
     record_mcap,
     render,
 )
@@ -47,6 +48,7 @@ __all__ = [
     "__version__",
     "cartesian_trajectory",
     "joint_trajectory",
+    "plot_joints",
     "record_mcap",
     "render",
 ]

@@ -26,6 +26,7 @@ __all__ = [
     "__version__",
     "cartesian_trajectory",
     "joint_trajectory",
+    "plot_joints",
     "record_mcap",
     "render",
 ]
@@ -198,7 +199,13 @@ def render(
     zoom: float = 1.0,
     path: bool = True,
     triads: bool = False,
+    plot: bool = True,
 ) -> list[str]: ...
+def plot_joints(
+    arm: _Arm,
+    trajectory: Trajectory,
+    path: Union[str, PathLike[str]],
+) -> None: ...
 def record_mcap(
     arm: _Arm,
     trajectory: Trajectory,

@@ -1,0 +1,216 @@
+//! The joint plot of a motion: position, velocity and acceleration of every
+//! joint over time, in the units people read (degrees, metres), with each
+//! joint's limits as a band — drawn with `plotters` into a PNG.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use rprkin_kin::{Kinematics, Trajectory};
+use rprkin_render::{Image, PngCompression, RenderError};
+
+use crate::error::{AppError, Result};
+
+/// Refuses a joint-plot path whose name does not end in `.png`.
+///
+/// # Errors
+/// [`AppError::InvalidOption`] naming the path.
+pub fn check_png_path(path: &Path) -> Result<()> {
+    if path
+        .extension()
+        .is_none_or(|e| !e.eq_ignore_ascii_case("png"))
+    {
+        return Err(AppError::option(
+            "path",
+            path.display(),
+            "the joint plot is a PNG: its name must end in .png",
+        ));
+    }
+    Ok(())
+}
+
+/// Size of the joint plot, pixels.
+pub const PLOT_SIZE: (u32, u32) = (960, 720);
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+fn plot_err(e: impl std::fmt::Display) -> AppError {
+    AppError::Render(RenderError::Encode {
+        what: "joint plot",
+        message: e.to_string(),
+    })
+}
+
+/// Central differences of `y` over `t` (one-sided at the ends).
+fn derivative(t: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = y.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            let dt = t[b] - t[a];
+            if dt > 0.0 { (y[b] - y[a]) / dt } else { 0.0 }
+        })
+        .collect()
+}
+
+/// The joint plot of `traj` for `arm` as an image of [`PLOT_SIZE`]: three
+/// rows (position, velocity, acceleration; velocity and acceleration by
+/// central differences of the samples), one column per unit (degrees for
+/// rotational joints, metres for prismatic ones), a line per joint with a
+/// legend, and each joint's limits as a translucent band in its colour.
+///
+/// # Errors
+/// [`AppError::Render`] when drawing fails.
+pub fn joint_plot(arm: &(impl Kinematics + ?Sized), traj: &Trajectory) -> Result<Image> {
+    static FONT: Once = Once::new();
+    FONT.call_once(|| {
+        // Without it text is left out; the plot is still drawn.
+        let _ =
+            plotters::style::register_font("sans-serif", FontStyle::Normal, rprkin_render::FONT);
+    });
+    let (w, h) = PLOT_SIZE;
+    let joints = arm.joints();
+    let groups: Vec<(bool, Vec<usize>)> = [true, false]
+        .into_iter()
+        .map(|rot| {
+            let members = (0..joints.len())
+                .filter(|&i| joints[i].kind.is_rotational() == rot)
+                .collect::<Vec<_>>();
+            (rot, members)
+        })
+        .filter(|(_, m)| !m.is_empty())
+        .collect();
+    let t = &traj.t;
+    let t_end = t.last().copied().unwrap_or(0.0).max(1e-9);
+    // Per joint: position, velocity, acceleration in display units.
+    let series: Vec<[Vec<f64>; 3]> = (0..joints.len())
+        .map(|i| {
+            let unit = joints[i].display_unit();
+            let p: Vec<f64> = traj.q.iter().map(|q| unit.from_si(q[i])).collect();
+            let v = derivative(t, &p);
+            let a = derivative(t, &v);
+            [p, v, a]
+        })
+        .collect();
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let areas = root.split_evenly((3, groups.len()));
+        for (row, quantity) in ["position", "velocity", "acceleration"].iter().enumerate() {
+            for (col, (rot, members)) in groups.iter().enumerate() {
+                let area = &areas[row * groups.len() + col];
+                let unit = match (rot, row) {
+                    (true, 0) => "°",
+                    (true, 1) => "°/s",
+                    (true, _) => "°/s²",
+                    (false, 0) => "m",
+                    (false, 1) => "m/s",
+                    (false, _) => "m/s²",
+                };
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for &i in members {
+                    for v in &series[i][row] {
+                        lo = lo.min(*v);
+                        hi = hi.max(*v);
+                    }
+                }
+                if !(lo.is_finite() && hi.is_finite()) {
+                    (lo, hi) = (-1.0, 1.0);
+                }
+                let pad = ((hi - lo) * 0.08).max(1e-6 * hi.abs().max(1.0)).max(1e-9);
+                let (lo, hi) = (lo - pad, hi + pad);
+                let mut chart = ChartBuilder::on(area)
+                    .caption(format!("{quantity} ({unit})"), ("sans-serif", 15))
+                    .margin(6)
+                    .x_label_area_size(26)
+                    .y_label_area_size(58)
+                    .build_cartesian_2d(0.0..t_end, lo..hi)
+                    .map_err(plot_err)?;
+                chart
+                    .configure_mesh()
+                    .x_desc(if row == 2 { "t (s)" } else { "" })
+                    .label_style(("sans-serif", 11))
+                    .light_line_style(RGBColor(238, 238, 238))
+                    .max_light_lines(2)
+                    .draw()
+                    .map_err(plot_err)?;
+                for &i in members {
+                    let color = COLORS[i % COLORS.len()];
+                    if row == 0 {
+                        let unit = joints[i].display_unit();
+                        let l = joints[i].limits;
+                        if l.lower.is_finite() && l.upper.is_finite() {
+                            let (a, b) =
+                                (unit.from_si(l.lower).max(lo), unit.from_si(l.upper).min(hi));
+                            if a < b {
+                                chart
+                                    .draw_series(std::iter::once(Rectangle::new(
+                                        [(0.0, a), (t_end, b)],
+                                        color.mix(0.08).filled(),
+                                    )))
+                                    .map_err(plot_err)?;
+                            }
+                        }
+                    }
+                    let line = chart
+                        .draw_series(LineSeries::new(
+                            t.iter().copied().zip(series[i][row].iter().copied()),
+                            color.stroke_width(2),
+                        ))
+                        .map_err(plot_err)?;
+                    if row == 0 {
+                        line.label(joints[i].display_name().to_owned())
+                            .legend(move |(x, y)| {
+                                PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2))
+                            });
+                    }
+                }
+                if row == 0 {
+                    chart
+                        .configure_series_labels()
+                        .background_style(WHITE.mix(0.85))
+                        .border_style(RGBColor(200, 200, 200))
+                        .label_font(("sans-serif", 11))
+                        .position(SeriesLabelPosition::UpperRight)
+                        .draw()
+                        .map_err(plot_err)?;
+                }
+            }
+        }
+        root.present().map_err(plot_err)?;
+    }
+    let rgba = buf
+        .chunks_exact(3)
+        .flat_map(|c| [c[0], c[1], c[2], 255])
+        .collect();
+    Ok(Image {
+        width: w,
+        height: h,
+        rgba,
+    })
+}
+
+/// Writes [`joint_plot`] of `traj` to `path` as a PNG (as given: write into
+/// a staging path and commit it, as [`write_outputs`](crate::write_outputs) does).
+///
+/// # Errors
+/// As [`joint_plot`], and [`AppError::Render`] when the file cannot be written.
+pub fn write_joint_plot(
+    arm: &(impl Kinematics + ?Sized),
+    traj: &Trajectory,
+    path: &Path,
+) -> Result<()> {
+    joint_plot(arm, traj)?
+        .save_png(path, PngCompression::Fast)
+        .map_err(AppError::Render)
+}
