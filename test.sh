@@ -19,6 +19,20 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa\.so'; then
   fi
 fi
 
+# Videos (`--video`) are made by ffmpeg: install it when missing (as root), and
+# then require it in the tests (RPRKIN_REQUIRE_FFMPEG) rather than skip them.
+if ! command -v ffmpeg >/dev/null || ! command -v ffprobe >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    step "installing ffmpeg (apt-get)"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq ffmpeg >/dev/null
+  else
+    echo "warning: ffmpeg is missing; the video test checks only the error without it" >&2
+  fi
+fi
+if command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null; then
+  export RPRKIN_REQUIRE_FFMPEG=1
+fi
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 

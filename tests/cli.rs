@@ -539,3 +539,66 @@ fn bad_views_and_zooms_are_input_errors() {
         assert!(!dir.path().join("out").exists());
     }
 }
+
+/// Whether ffmpeg runs here; `RPRKIN_REQUIRE_FFMPEG=1` (set by `./test.sh`,
+/// which installs it as root) makes its absence a failure, not a skip.
+fn ffmpeg_here() -> bool {
+    let found = Command::new("ffprobe")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        found || std::env::var_os("RPRKIN_REQUIRE_FFMPEG").is_none(),
+        "RPRKIN_REQUIRE_FFMPEG is set but ffmpeg/ffprobe do not run"
+    );
+    found
+}
+
+#[test]
+fn videos_have_every_frame_at_the_exact_rate_and_need_ffmpeg() {
+    let dir = tempfile::tempdir().unwrap();
+    // Without ffmpeg on the PATH: exit 1, how to get it, nothing written.
+    let out = Command::new(env!("CARGO_BIN_EXE_rprkin"))
+        .args(["animate", "--video", "mp4", "--out", "out"])
+        .env("PATH", "/nonexistent")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("apt-get install ffmpeg"));
+    assert!(!dir.path().join("out").exists());
+    let out = rprkin(&["animate", "--video", "avi"], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    if !ffmpeg_here() {
+        eprintln!("ffmpeg is not installed here: the video itself is not checked");
+        return;
+    }
+    for (format, fps, frames) in [("mp4", "25", "12"), ("webm", "24", "9")] {
+        let out = rprkin(
+            &[
+                "animate", "--video", format, "--fps", fps, "--frames", frames, "--no-gif",
+                "--out", format,
+            ],
+            dir.path(),
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let file = dir.path().join(format).join(format!("rpr.{format}"));
+        let probe = Command::new("ffprobe")
+            .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+            .args([
+                "-show_entries",
+                "stream=nb_read_frames,r_frame_rate,width,height",
+                "-of",
+                "csv=p=0",
+            ])
+            .arg(&file)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&probe.stdout);
+        assert_eq!(text.trim(), format!("640,480,{fps}/1,{frames}"), "{format}");
+    }
+}

@@ -6,6 +6,7 @@ use std::str::FromStr;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser as _};
 use clap::{Args, Parser, Subcommand};
+use rprkin_app::VideoFormat;
 use rprkin_app::scene::{Decorations, ViewAngles};
 use rprkin_app::{
     BuiltinArm, Motion, MotionRequest, OutputRequest, Outputs, PackagePaths, PathKind, Robot,
@@ -165,6 +166,9 @@ pub(super) struct AnimateArgs {
     /// Do not write the joint plot (NAME_joints.png: position, velocity, acceleration over time).
     #[arg(long)]
     pub no_plot: bool,
+    /// Also write a video, NAME.mp4 or NAME.webm, by piping the frames into ffmpeg (on the PATH).
+    #[arg(long, value_name = "FORMAT", value_parser = PossibleValuesParser::new(VideoFormat::NAMES))]
+    pub video: Option<String>,
     /// Camera direction: iso (default), front, side, top, or AZ,EL in degrees.
     #[arg(
         long,
@@ -447,6 +451,15 @@ impl AnimateArgs {
                 gif: !self.no_render && !self.no_gif,
                 mcap: !self.no_mcap,
                 plot: !self.no_render && !self.no_plot,
+                video: match self.video.as_deref() {
+                    Some(_) if self.no_render => {
+                        return Err(CliError::Usage(
+                            "--video needs the frames: it does not go with --no-render".into(),
+                        ));
+                    }
+                    Some(name) => VideoFormat::ALL.into_iter().find(|v| v.name() == name),
+                    None => None,
+                },
             },
             cancel: rprkin_app::Cancel::new(),
             start_time_ns: self.start_time.map(epoch_ns).transpose()?,

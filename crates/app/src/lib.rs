@@ -52,5 +52,8 @@ pub use visuals::{PackagePaths, Visuals};
 pub use workspace::{WorkspaceReport, workspace};
 pub use writer::{OutputKind, OutputWriter};
 
+/// Video formats (`Outputs::video`).
+pub use rprkin_render::VideoFormat;
+
 /// Largest image side, pixels.
 pub use rprkin_render::MAX_SIDE as MAX_IMAGE_SIDE;

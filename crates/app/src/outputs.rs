@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use rprkin_render::{RenderOptions, Renderer, SequenceOptions};
+use rprkin_render::{RenderOptions, Renderer, SequenceOptions, VideoFormat, VideoOptions};
 use serde::Serialize;
 
 use crate::error::{AppError, Result};
@@ -43,12 +43,14 @@ pub struct Outputs {
     pub mcap: bool,
     /// The joint plot, `NAME_joints.png` (position, velocity, acceleration over time).
     pub plot: bool,
+    /// A video, `NAME.mp4` or `NAME.webm`, through ffmpeg (found on the PATH). Default none.
+    pub video: Option<VideoFormat>,
 }
 
 impl Outputs {
-    /// Whether the run renders (frames or GIF need a GPU adapter).
+    /// Whether the run renders (frames, GIF or video need a GPU adapter).
     pub fn renders(&self) -> bool {
-        self.frames || self.gif
+        self.frames || self.gif || self.video.is_some()
     }
 }
 
@@ -124,6 +126,7 @@ impl OutputRequest {
                 gif: true,
                 mcap: true,
                 plot: true,
+                video: None,
             },
             cancel: Cancel::new(),
             start_time_ns: None,
@@ -164,8 +167,13 @@ pub fn write_outputs(
         gif,
         mcap,
         plot,
+        video,
     } = req.outputs;
-    if !(frames || gif || mcap || plot) {
+    if video.is_some() {
+        // Before anything is written: without ffmpeg the run writes nothing.
+        rprkin_render::check_ffmpeg()?;
+    }
+    if !(frames || gif || mcap || plot || video.is_some()) {
         return Err(AppError::Request(
             "nothing to write: frames, GIF, MCAP and joint plot are all turned off".into(),
         ));
@@ -174,7 +182,7 @@ pub fn write_outputs(
     let frames_name = format!("{stem}_frames");
     let mut writer = OutputWriter::new(&req.dir)?;
     // Staged (and so committed) in the order frames, GIF, MCAP.
-    let frames_dir = (frames || gif)
+    let frames_dir = (frames || gif || video.is_some())
         .then(|| writer.stage(&frames_name, OutputKind::Frames))
         .transpose()?;
     let gif_path = gif
@@ -182,6 +190,13 @@ pub fn write_outputs(
         .transpose()?;
     let mcap_path = mcap
         .then(|| writer.stage(&format!("{stem}.mcap"), OutputKind::File))
+        .transpose()?;
+    let video_path = video
+        .map(|v| {
+            writer
+                .stage(&format!("{stem}.{}", v.name()), OutputKind::File)
+                .map(|path| VideoOptions { path, format: v })
+        })
         .transpose()?;
     let plot_path = plot
         .then(|| writer.stage(&format!("{stem}_joints.png"), OutputKind::File))
@@ -203,7 +218,7 @@ pub fn write_outputs(
                 None => ControlFlow::Continue(()),
             }
         };
-        let rendered = render_frames(robot, plan, req, dir, gif_path, &mut progress);
+        let rendered = render_frames(robot, plan, req, dir, gif_path, video_path, &mut progress);
         adapter = Some(rendered.map_err(|e| match req.cancel.requested() {
             Some(signal) => AppError::Interrupted { signal },
             None => e,
@@ -227,6 +242,7 @@ fn render_frames(
     req: &OutputRequest,
     frames_dir: PathBuf,
     gif: Option<PathBuf>,
+    video: Option<VideoOptions>,
     progress: &mut impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<String> {
     let view = View::around_motion(robot, &plan.trajectory.q).looking(req.angles, req.zoom)?;
@@ -251,6 +267,7 @@ fn render_frames(
     let opts = SequenceOptions {
         gif,
         fps: plan.fps,
+        video,
         ..SequenceOptions::new(frames_dir)
     };
     let n = anim.len();

@@ -132,6 +132,7 @@ fn the_gif_shows_the_frames_colours_and_the_exact_background() {
         gif: true,
         mcap: false,
         plot: true,
+        video: None,
     };
     let req = MotionRequest::default_for(&robot).unwrap();
     animate(&robot, &req, &out, |_, _| {}).unwrap();

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use rprkin_app::scene::{Decorations, ViewAngles};
-use rprkin_app::{OutputKind, OutputRequest, OutputWriter, Outputs, Plan, write_outputs};
+use rprkin_app::{
+    OutputKind, OutputRequest, OutputWriter, Outputs, Plan, VideoFormat, write_outputs,
+};
 
 use crate::arms::PyArm;
 use crate::convert::Count;
@@ -29,9 +31,10 @@ fn plan_for(arm: &PyArm, trajectory: &PyTrajectory, fps: Option<f64>) -> Result<
 /// (640, 480)) pixels, the GIF at `fps` (default: the trajectory's rate); returns the paths written.
 /// The camera fits the whole motion, seen from `view` ("iso", "front", "side", "top" or "AZ,EL" in degrees)
 /// with `zoom`; `path` draws the tool path and start/target markers, `triads` every link frame's axes;
-/// `plot` also writes the joint plot out_dir/NAME_joints.png.
+/// `plot` also writes the joint plot out_dir/NAME_joints.png, `video` ("mp4" or "webm") a video through
+/// ffmpeg (on the PATH; a RenderError saying how to get it when missing).
 #[pyfunction]
-#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true))]
+#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true, video=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn render(
     py: Python<'_>,
@@ -46,7 +49,17 @@ pub(crate) fn render(
     path: bool,
     triads: bool,
     plot: bool,
+    video: Option<&str>,
 ) -> Result<Vec<String>> {
+    let video = match video {
+        None => None,
+        Some(name) => Some(rprkin_kin::parse_choice(
+            "video format",
+            name,
+            &VideoFormat::ALL,
+            VideoFormat::name,
+        )?),
+    };
     let a = arm.get();
     let plan = plan_for(a, trajectory.get(), fps)?;
     let req = OutputRequest {
@@ -63,6 +76,7 @@ pub(crate) fn render(
             gif,
             mcap: false,
             plot,
+            video,
         },
         cancel: rprkin_app::Cancel::new(),
         start_time_ns: None,

@@ -483,3 +483,24 @@ def test_view_options_match_the_program(tmp_path):
         rprkin.render(arm, tr, tmp_path / "bad", view="sideways")
     with pytest.raises(ValueError, match="zoom"):
         rprkin.render(arm, tr, tmp_path / "bad", zoom=0.0)
+
+
+def test_render_writes_a_video_through_ffmpeg(tmp_path):
+    import shutil
+    import subprocess
+
+    arm = rprkin.Rpr()
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=6)
+    with pytest.raises(ValueError, match='video format "avi" is not one of: mp4, webm'):
+        rprkin.render(arm, tr, tmp_path / "bad", video="avi")
+    if shutil.which("ffprobe") is None:
+        assert not os.environ.get("RPRKIN_REQUIRE_FFMPEG"), "ffmpeg is required here"
+        pytest.skip("ffmpeg is not installed")
+    written = rprkin.render(arm, tr, tmp_path / "out", size=(160, 120), video="mp4", gif=False, plot=False)
+    assert written[-1].endswith("rpr.mp4")
+    probe = subprocess.run(
+        ["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0",
+         "-show_entries", "stream=nb_read_frames,r_frame_rate", "-of", "csv=p=0", written[-1]],
+        capture_output=True, text=True, check=True,
+    )
+    assert probe.stdout.strip() == "30/1,6"

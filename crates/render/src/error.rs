@@ -64,6 +64,9 @@ pub enum RenderError {
         /// Bytes this process can still allocate.
         available: u64,
     },
+    /// Writing the video failed (ffmpeg missing, or it refused the frames).
+    #[error("video: {0}")]
+    Video(String),
     /// The GPU device failed.
     #[error("GPU device error: {0}")]
     Device(String),

@@ -34,12 +34,14 @@ mod mesh;
 mod scene;
 mod sequence;
 mod text;
+mod video;
 
 pub use error::{RenderError, Result};
 pub use gpu::AdapterSummary;
 pub use image::{Image, PngCompression};
 pub use scene::{Axes, Camera, Grid, Rgba, Scene, Solid, SolidShape, TriMesh};
 pub use sequence::{SequenceOptions, SequenceOutput};
+pub use video::{VideoFormat, VideoOptions, check_ffmpeg};
 
 use nalgebra::Vector3;
 

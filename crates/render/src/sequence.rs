@@ -26,6 +26,8 @@ pub struct SequenceOptions {
     pub png: PngCompression,
     /// Encoder threads; 0 (default) means one per core beyond the first, at least one.
     pub workers: usize,
+    /// A video to write as well (through ffmpeg), if any.
+    pub video: Option<crate::video::VideoOptions>,
 }
 
 impl SequenceOptions {
@@ -37,6 +39,7 @@ impl SequenceOptions {
             fps: 30.0,
             png: PngCompression::Fast,
             workers: 0,
+            video: None,
         }
     }
 }
@@ -274,6 +277,16 @@ impl Renderer {
             dir,
             png: opts.png,
             gif: palette.as_ref().map(|p| (opts.fps, p)),
+            video: opts.video.is_some(),
+        };
+        let mut video = match &opts.video {
+            Some(v) => Some(crate::video::VideoWriter::start(
+                v,
+                self.opts.width,
+                self.opts.height,
+                opts.fps,
+            )?),
+            None => None,
         };
         let mut gif = match (gif_path, &palette) {
             (Some(path), Some(p)) => Some(GifWriter::create(
@@ -287,7 +300,7 @@ impl Renderer {
         let failed = AtomicBool::new(false);
         let (job_tx, job_rx) = mpsc::sync_channel::<Job>(2 * workers);
         let job_rx = Arc::new(Mutex::new(job_rx));
-        let (done_tx, done_rx) = mpsc::channel::<Result<(usize, Option<GifFrame>)>>();
+        let (done_tx, done_rx) = mpsc::channel::<Result<Done>>();
         std::thread::scope(|s| -> Result<()> {
             for _ in 0..workers {
                 let (job_rx, done_tx) = (Arc::clone(&job_rx), done_tx.clone());
@@ -297,7 +310,7 @@ impl Renderer {
             drop(done_tx);
             // The GIF is written as frames arrive, in order (its memory stays
             // flat in the number of frames); a writer thread takes them.
-            let writer = s.spawn(|| collect(done_rx, gif.as_mut(), &failed));
+            let writer = s.spawn(|| collect(done_rx, gif.as_mut(), video.as_mut(), &failed));
             let render_error = self.feed(count, scenes, camera, &job_tx, &failed, progress);
             drop(job_tx);
             let written = writer.join().unwrap_or_else(|_| {
@@ -310,6 +323,9 @@ impl Renderer {
         })?;
         if let Some(g) = gif {
             g.finish()?;
+        }
+        if let Some(v) = video {
+            v.finish()?;
         }
         Ok(())
     }
@@ -386,14 +402,19 @@ struct FrameEncoder<'a> {
     png: PngCompression,
     /// The GIF's frame rate, frames/s, and palette, when a GIF is written.
     gif: Option<(f64, &'a GifPalette)>,
+    /// Whether frames go on to the video.
+    video: bool,
 }
+
+/// An encoded frame: its index, its GIF frame, and the image for the video.
+type Done = (usize, Option<GifFrame>, Option<Image>);
 
 impl FrameEncoder<'_> {
     /// An encoder thread: takes rendered frames until the queue closes.
     fn serve(
         &self,
         jobs: &Mutex<mpsc::Receiver<Job>>,
-        done: &mpsc::Sender<Result<(usize, Option<GifFrame>)>>,
+        done: &mpsc::Sender<Result<Done>>,
         failed: &AtomicBool,
     ) {
         let mut cache = Vec::new();
@@ -414,7 +435,7 @@ impl FrameEncoder<'_> {
     }
 
     /// Draws a frame's text, writes its PNG and, for the GIF, its palette frame.
-    fn encode(&self, mut job: Job, cache: &mut Vec<u16>) -> Result<(usize, Option<GifFrame>)> {
+    fn encode(&self, mut job: Job, cache: &mut Vec<u16>) -> Result<Done> {
         annotate(&mut job.image, &job.scene, self.camera);
         let path = self.dir.join(frame_name(job.index, self.count));
         let file = std::fs::File::create(&path).map_err(|e| RenderError::io(&path, e))?;
@@ -432,16 +453,18 @@ impl FrameEncoder<'_> {
             frame.make_lzw_pre_encoded();
             frame
         });
-        Ok((job.index, gif))
+        let image = self.video.then_some(job.image);
+        Ok((job.index, gif, image))
     }
 }
 
-/// Takes the encoders' results; hands GIF frames to `gif` in frame order as
+/// Takes the encoders' results; hands GIF frames to `gif` (and images to `video`) in frame order as
 /// they become ready (a few wait at most: the encoders run a few frames
 /// ahead). The first error wins; an error sets `failed` so the renderer stops.
 fn collect(
-    done: mpsc::Receiver<Result<(usize, Option<GifFrame>)>>,
+    done: mpsc::Receiver<Result<Done>>,
     mut gif: Option<&mut GifWriter>,
+    mut video: Option<&mut crate::video::VideoWriter>,
     failed: &AtomicBool,
 ) -> Result<()> {
     let mut waiting = std::collections::BTreeMap::new();
@@ -449,14 +472,23 @@ fn collect(
     let mut first_error = None;
     for r in done {
         match r {
-            Ok((i, f)) => {
-                waiting.insert(i, f);
-                while let Some(f) = waiting.remove(&next) {
-                    if let (Some(g), Some(f), None) = (gif.as_deref_mut(), f, &first_error)
-                        && let Err(e) = g.write(&f)
-                    {
-                        failed.store(true, Ordering::Relaxed);
-                        first_error = Some(e);
+            Ok((i, f, img)) => {
+                waiting.insert(i, (f, img));
+                while let Some((f, img)) = waiting.remove(&next) {
+                    if first_error.is_none() {
+                        let step = || -> Result<()> {
+                            if let (Some(g), Some(f)) = (gif.as_deref_mut(), f) {
+                                g.write(&f)?;
+                            }
+                            if let (Some(v), Some(img)) = (video.as_deref_mut(), img) {
+                                v.write(&img)?;
+                            }
+                            Ok(())
+                        };
+                        if let Err(e) = step() {
+                            failed.store(true, Ordering::Relaxed);
+                            first_error = Some(e);
+                        }
                     }
                     next += 1;
                 }

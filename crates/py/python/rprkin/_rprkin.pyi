@@ -200,6 +200,7 @@ def render(
     path: bool = True,
     triads: bool = False,
     plot: bool = True,
+    video: Optional[str] = None,
 ) -> list[str]: ...
 def plot_joints(
     arm: _Arm,
