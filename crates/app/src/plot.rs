@@ -16,14 +16,20 @@ use crate::error::{AppError, Result};
 /// # Errors
 /// [`AppError::InvalidOption`] naming the path.
 pub fn check_png_path(path: &Path) -> Result<()> {
+    require_png(path, "path", "the joint plot")
+}
+
+/// Refuses `path` (given as `option`) unless its name ends in `.png`, for a
+/// picture described as `what`.
+pub(crate) fn require_png(path: &Path, option: &'static str, what: &str) -> Result<()> {
     if path
         .extension()
         .is_none_or(|e| !e.eq_ignore_ascii_case("png"))
     {
         return Err(AppError::option(
-            "path",
+            option,
             path.display(),
-            "the joint plot is a PNG: its name must end in .png",
+            format!("{what} is a PNG: its name must end in .png"),
         ));
     }
     Ok(())

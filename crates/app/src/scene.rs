@@ -213,19 +213,14 @@ impl View {
 
     /// The three-quarter camera on this view for an image of `aspect` = width / height.
     pub fn camera(&self, aspect: f64) -> Camera {
-        let mut cam = Camera::framing(
+        let cam = Camera::framing(
             self.min,
             self.max,
             aspect,
             self.angles.azimuth,
             self.angles.elevation,
         );
-        if self.zoom != 1.0 {
-            let d = cam.eye - cam.target;
-            cam.eye = cam.target + d / self.zoom;
-            cam.near /= self.zoom;
-        }
-        cam
+        self.zoomed(cam)
     }
 
     /// The camera for an animation of `robot` through `qs`: it fits what the
@@ -264,13 +259,18 @@ impl View {
             }
         }
         // The top eighth stays free for the overlay, a sliver at the bottom for the grid label.
-        let mut cam = Camera::framing_points_in(
+        let cam = Camera::framing_points_in(
             &points,
             aspect,
             self.angles.azimuth,
             self.angles.elevation,
             MOTION_WINDOW,
         );
+        self.zoomed(cam)
+    }
+
+    /// `cam` moved toward its target by this view's zoom.
+    fn zoomed(&self, mut cam: Camera) -> Camera {
         if self.zoom != 1.0 {
             let d = cam.eye - cam.target;
             cam.eye = cam.target + d / self.zoom;
@@ -335,23 +335,14 @@ fn part_spheres(visuals: &Visuals) -> Vec<(usize, Point3<f64>, f64)> {
         .collect()
 }
 
-/// The centre (in the part's frame) and radius of a sphere around a part, metres.
+/// The centre (in the part's frame) and radius of a sphere around a part,
+/// metres: the sphere itself, or the one through the corners of its box.
 fn bounding_sphere(shape: &PartShape) -> (Point3<f64>, f64) {
-    let half = |size: [f64; 3]| 0.5 * size.iter().map(|s| s * s).sum::<f64>().sqrt();
     match shape {
-        PartShape::Box(size) => (Point3::origin(), half(*size)),
-        PartShape::Cylinder { radius, length } => (
-            Point3::origin(),
-            half([2.0 * radius, 2.0 * radius, *length]),
-        ),
         PartShape::Sphere(r) => (Point3::origin(), *r),
-        PartShape::Mesh { mesh, scale } => {
-            let (lo, hi) = mesh.mesh.bounds();
-            let c = Point3::from(std::array::from_fn::<f64, 3, _>(|k| {
-                0.5 * f64::from(lo[k] + hi[k]) * scale[k]
-            }));
-            let size = std::array::from_fn(|k| f64::from(hi[k] - lo[k]) * scale[k].abs());
-            (c, half(size))
+        _ => {
+            let (centre, half) = local_box(shape);
+            (centre, half.iter().map(|h| h * h).sum::<f64>().sqrt())
         }
     }
 }
@@ -730,20 +721,4 @@ impl<'a> Animation<'a> {
         }
         Ok(scene)
     }
-}
-
-/// The scene of every sample of a trajectory, with its overlay line.
-///
-/// # Errors
-/// The errors of [`Kinematics::validate`] for the first bad sample.
-pub fn trajectory_scenes(
-    robot: &Robot,
-    q: &[Vec<f64>],
-    view: &View,
-) -> Result<Vec<Scene>, KinError> {
-    let n = q.len();
-    q.iter()
-        .enumerate()
-        .map(|(k, qk)| arm_scene(robot, qk, view, Some(overlay(robot.model(), k, n, qk))))
-        .collect()
 }

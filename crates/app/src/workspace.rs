@@ -112,14 +112,8 @@ pub fn workspace(
         max: e.max.into(),
         max_radius: e.max_radius,
     });
-    if let Some((path, _)) = &image
-        && path.extension().is_none_or(|e| e != "png")
-    {
-        return Err(AppError::option(
-            "out",
-            path.display(),
-            "the workspace picture is a PNG: its name must end in .png",
-        ));
+    if let Some((path, _)) = &image {
+        crate::plot::require_png(path, "out", "the workspace picture")?;
     }
     let image = match image {
         Some((path, size)) => Some(render_cloud(robot, &points, &sampled, path, size)?),

@@ -369,7 +369,8 @@ impl Renderer {
             if failed.load(Ordering::Relaxed) {
                 return None;
             }
-            let scene = match scenes(i).and_then(|s| s.validate().map(|()| s)) {
+            // `render_raw` validates it.
+            let scene = match scenes(i) {
                 Ok(s) => s,
                 Err(e) => return Some(e),
             };
