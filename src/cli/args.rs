@@ -280,14 +280,7 @@ impl ArmArgs {
     pub fn load(&self) -> Result<Robot, CliError> {
         Ok(match &self.urdf {
             Some(path) => {
-                let robot = Robot::from_urdf_file(path, self.tip.as_deref())?;
-                let paths = self
-                    .package_paths
-                    .iter()
-                    .fold(robot.package_paths().clone(), |p, (name, dir)| {
-                        p.with_package(name.clone(), dir.clone())
-                    });
-                robot.with_package_paths(paths)
+                Robot::from_urdf_file(path, self.tip.as_deref())?.with_packages(&self.package_paths)
             }
             None => Robot::builtin(self.arm.unwrap_or(BuiltinArm::Rpr)),
         })

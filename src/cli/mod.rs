@@ -59,7 +59,7 @@ impl CliError {
     /// The same error with joint values in degrees (what the user typed, unless `--radians`).
     pub(crate) fn in_degrees(self) -> Self {
         match self {
-            CliError::App(AppError::Kin(k)) => CliError::App(AppError::Kin(k.in_degrees())),
+            CliError::App(e) => CliError::App(e.in_degrees()),
             other => other,
         }
     }

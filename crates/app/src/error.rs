@@ -64,6 +64,15 @@ pub enum AppError {
 pub type Result<T, E = AppError> = std::result::Result<T, E>;
 
 impl AppError {
+    /// The same error with joint values in radians shown in degrees (what
+    /// the window's and the command line's users type); see [`KinError::in_degrees`].
+    pub fn in_degrees(self) -> Self {
+        match self {
+            AppError::Kin(k) => AppError::Kin(k.in_degrees()),
+            other => other,
+        }
+    }
+
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         AppError::Io {
             path: path.into(),

@@ -170,6 +170,17 @@ impl Robot {
         self
     }
 
+    /// The same robot with meshes also looked for in these packages
+    /// (`--package-path NAME=DIR`), ahead of the ones it has.
+    pub fn with_packages(self, packages: &[(String, std::path::PathBuf)]) -> Self {
+        let paths = packages
+            .iter()
+            .fold(self.package_paths.clone(), |p, (name, dir)| {
+                p.with_package(name.clone(), dir.clone())
+            });
+        self.with_package_paths(paths)
+    }
+
     /// The same robot with these model load warnings (what
     /// [`SerialChain::warnings`] reported), listed in [`visuals`](Robot::visuals).
     pub fn with_load_warnings(mut self, warnings: Vec<String>) -> Self {

@@ -564,6 +564,22 @@ const AHEAD: [f32; 4] = [0.62, 0.66, 0.74, 1.0];
 const START: [f32; 4] = [0.15, 0.65, 0.3, 1.0];
 const TARGET: [f32; 4] = [0.85, 0.18, 0.18, 1.0];
 
+/// A marker sphere at `p` sized for `view`, in the colour of an animation's
+/// target marker (a window's IK target).
+pub fn target_marker(view: &View, p: Point3<f64>) -> Solid {
+    marker(view, p, TARGET)
+}
+
+/// A marker sphere at `p`, `view`'s extent / 45 across.
+fn marker(view: &View, p: Point3<f64>, color: [f32; 4]) -> Solid {
+    Solid {
+        shape: SolidShape::Sphere,
+        pose: Isometry3::translation(p.x, p.y, p.z),
+        size: [view.extent() / 45.0; 3],
+        color,
+    }
+}
+
 /// A thin bar (a box: 12 triangles, where a cylinder has 384 and a path has
 /// hundreds of segments) from `a` to `b`, `width` across.
 fn segment(a: Point3<f64>, b: Point3<f64>, width: f64, color: [f32; 4]) -> Option<Solid> {
@@ -685,12 +701,7 @@ impl<'a> Animation<'a> {
         }
         if self.decorations.markers && n > 0 {
             for (p, color, label) in [(points[0], START, "Ps"), (points[n - 1], TARGET, "Pf")] {
-                scene.solids.push(Solid {
-                    shape: SolidShape::Sphere,
-                    pose: Isometry3::translation(p.x, p.y, p.z),
-                    size: [marker; 3],
-                    color,
-                });
+                scene.solids.push(self::marker(view, p, color));
                 if self.inverse {
                     scene
                         .labels

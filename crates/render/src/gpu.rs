@@ -137,7 +137,10 @@ pub(crate) struct Gpu {
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
+    /// The resolved colour seen as `Rgba8Unorm` (sRGB-encoded bytes, as egui wants them).
+    shown_view: wgpu::TextureView,
+    /// Where frames are copied to be read back (none for a renderer that only shows its texture).
+    readback: Option<wgpu::Buffer>,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     box_pipeline: wgpu::RenderPipeline,
@@ -246,17 +249,21 @@ struct Targets {
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
+    shown_view: wgpu::TextureView,
+    readback: Option<wgpu::Buffer>,
 }
 
+/// How the resolved colour is also viewed: as plain `Rgba8Unorm`, for a window's compositor.
+const SHOWN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
 impl Targets {
-    fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Self {
+    fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32, readback: bool) -> Self {
         let extent = wgpu::Extent3d {
             width,
             height,
             depth_or_array_layers: 1,
         };
-        let texture = |label, format, samples, usage| {
+        let texture = |label, format, samples, usage, view_formats: &[wgpu::TextureFormat]| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size: extent,
@@ -265,34 +272,43 @@ impl Targets {
                 dimension: wgpu::TextureDimension::D2,
                 format,
                 usage,
-                view_formats: &[],
+                view_formats,
             })
         };
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
         let msaa_view = (samples > 1).then(|| {
-            texture("msaa colour", COLOR_FORMAT, samples, attachment)
+            texture("msaa colour", COLOR_FORMAT, samples, attachment, &[])
                 .create_view(&Default::default())
         });
         let resolve = texture(
             "colour",
             COLOR_FORMAT,
             1,
-            attachment | wgpu::TextureUsages::COPY_SRC,
+            attachment | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING,
+            &[SHOWN_FORMAT],
         );
         let resolve_view = resolve.create_view(&Default::default());
-        let depth_view =
-            texture("depth", DEPTH_FORMAT, samples, attachment).create_view(&Default::default());
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded_bytes_per_row(width)) * u64::from(height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
+        let shown_view = resolve.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("colour as Rgba8Unorm"),
+            format: Some(SHOWN_FORMAT),
+            ..Default::default()
+        });
+        let depth_view = texture("depth", DEPTH_FORMAT, samples, attachment, &[])
+            .create_view(&Default::default());
+        let readback = readback.then(|| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: u64::from(padded_bytes_per_row(width)) * u64::from(height),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            })
         });
         Targets {
             msaa_view,
             resolve,
             resolve_view,
             depth_view,
+            shown_view,
             readback,
         }
     }
@@ -314,16 +330,30 @@ fn open_adapter() -> Result<(wgpu::Adapter, AdapterSummary)> {
         cause: e.to_string(),
         remedy: remedy(),
     })?;
+    let summary = summarise(&adapter);
+    Ok((adapter, summary))
+}
+
+/// The adapter's name, backend, driver and type.
+fn summarise(adapter: &wgpu::Adapter) -> AdapterSummary {
     let info = adapter.get_info();
-    let summary = AdapterSummary {
+    AdapterSummary {
         name: info.name.clone(),
         backend: format!("{:?}", info.backend),
         driver: format!("{} {}", info.driver, info.driver_info)
             .trim()
             .to_owned(),
         device_type: format!("{:?}", info.device_type),
-    };
-    Ok((adapter, summary))
+    }
+}
+
+/// An error unless `width` × `height` fits the adapter's largest texture.
+fn check_size(adapter: &wgpu::Adapter, width: u32, height: u32) -> Result<()> {
+    let max = adapter.limits().max_texture_dimension_2d;
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(RenderError::InvalidSize { width, height, max });
+    }
+    Ok(())
 }
 
 /// `samples` where the adapter supports that MSAA count for both colour and depth, else 1.
@@ -432,21 +462,58 @@ impl Gpu {
     /// (4 where the adapter supports it, else 1).
     pub fn new(width: u32, height: u32, samples: u32) -> Result<Self> {
         let (adapter, summary) = open_adapter()?;
-        let limits = adapter.limits();
-        let max = limits.max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(RenderError::InvalidSize { width, height, max });
-        }
+        check_size(&adapter, width, height)?;
         let samples = supported_samples(&adapter, samples);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("rprkin"),
             required_features: wgpu::Features::empty(),
-            required_limits: limits,
+            required_limits: adapter.limits(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| RenderError::Device(format!("{} ({}): {e}", summary.name, summary.backend)))?;
+        Ok(Gpu::build(
+            device,
+            queue,
+            summary,
+            (width, height),
+            samples,
+            true,
+        ))
+    }
+
+    /// Pipelines and targets on a device someone else opened (a window's),
+    /// for images that stay on the device ([`Gpu::render_to_texture`]).
+    pub fn on_device(
+        adapter: &wgpu::Adapter,
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        (width, height): (u32, u32),
+        samples: u32,
+    ) -> Result<Self> {
+        check_size(adapter, width, height)?;
+        let samples = supported_samples(adapter, samples);
+        let summary = summarise(adapter);
+        Ok(Gpu::build(
+            device,
+            queue,
+            summary,
+            (width, height),
+            samples,
+            false,
+        ))
+    }
+
+    /// The shader, pipelines, built-in shapes and targets on an open device.
+    fn build(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        summary: AdapterSummary,
+        (width, height): (u32, u32),
+        samples: u32,
+        readback: bool,
+    ) -> Self {
         let (globals, bind_group, layout) = globals_binding(&device);
         let base = PipelineBase {
             device: &device,
@@ -471,11 +538,12 @@ impl Gpu {
             resolve,
             resolve_view,
             depth_view,
+            shown_view,
             readback,
-        } = Targets::new(&device, width, height, samples);
+        } = Targets::new(&device, width, height, samples, readback);
         let instances = vertex_buffer::<Instance>(&device, "instances", 64);
         let lines = vertex_buffer::<LineVertex>(&device, "lines", 256);
-        Ok(Gpu {
+        Gpu {
             device,
             queue,
             summary,
@@ -486,6 +554,7 @@ impl Gpu {
             resolve,
             resolve_view,
             depth_view,
+            shown_view,
             readback,
             globals,
             bind_group,
@@ -495,7 +564,36 @@ impl Gpu {
             meshes: Vec::new(),
             instances,
             lines,
-        })
+        }
+    }
+
+    /// New targets for `width` × `height` (a resized window's view).
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
+        let max = self.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::InvalidSize { width, height, max });
+        }
+        let t = Targets::new(
+            &self.device,
+            width,
+            height,
+            self.samples,
+            self.readback.is_some(),
+        );
+        self.msaa_view = t.msaa_view;
+        self.resolve = t.resolve;
+        self.resolve_view = t.resolve_view;
+        self.depth_view = t.depth_view;
+        self.shown_view = t.shown_view;
+        self.readback = t.readback;
+        self.width = width;
+        self.height = height;
+        Ok(())
+    }
+
+    /// The resolved colour as an `Rgba8Unorm` view (for egui's `register_native_texture`).
+    pub fn shown_view(&self) -> &wgpu::TextureView {
+        &self.shown_view
     }
 
     pub fn summary(&self) -> &AdapterSummary {
@@ -538,6 +636,26 @@ impl Gpu {
         self.copy_to_readback(&mut encoder);
         self.queue.submit([encoder.finish()]);
         self.read_back(out)
+    }
+
+    /// Renders one frame into the targets and submits it, with no readback
+    /// (the texture is shown by whoever owns the device).
+    pub fn render_to_texture(
+        &mut self,
+        globals: &Globals,
+        batches: &Batches<'_>,
+        lines: &[LineVertex],
+        background: [f64; 4],
+    ) {
+        self.upload(globals, &batches.instances, lines);
+        let draws = self.geometries(batches);
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("view"),
+            });
+        self.draw(&mut encoder, &draws, lines.len(), background);
+        self.queue.submit([encoder.finish()]);
     }
 
     /// For each batch, the index of its vertex buffer (built-ins first, then
@@ -652,6 +770,9 @@ impl Gpu {
 
     /// Copies the resolved colour into the readback buffer, rows padded to the copy alignment.
     fn copy_to_readback(&self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(readback) = &self.readback else {
+            return;
+        };
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.resolve,
@@ -660,7 +781,7 @@ impl Gpu {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: readback,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(padded_bytes_per_row(self.width)),
@@ -677,8 +798,11 @@ impl Gpu {
 
     /// Waits for the frame, maps the readback buffer and unpads its rows into `out`.
     fn read_back(&self, out: &mut Vec<u8>) -> Result<()> {
+        let readback = self.readback.as_ref().ok_or_else(|| {
+            RenderError::Device("this renderer shows its frames and cannot read them back".into())
+        })?;
         let (tx, rx) = mpsc::channel();
-        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+        readback.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = tx.send(r);
         });
         self.device
@@ -688,13 +812,12 @@ impl Gpu {
             .map_err(|_| RenderError::Device("the readback callback never ran".into()))?
             .map_err(|e| RenderError::Device(format!("mapping the readback buffer: {e}")))?;
         {
-            let view = self
-                .readback
+            let view = readback
                 .get_mapped_range(..)
                 .map_err(|e| RenderError::Device(format!("reading the readback buffer: {e}")))?;
             unpad_rows(&view, self.width, self.height, out);
         }
-        self.readback.unmap();
+        readback.unmap();
         Ok(())
     }
 }

@@ -45,6 +45,9 @@ pub use video::{VideoFormat, VideoOptions, check_ffmpeg};
 
 use nalgebra::Vector3;
 
+/// The wgpu this crate draws with (for [`TextureRenderer`]'s device and views).
+pub use wgpu;
+
 /// The font the frames' text is drawn with (DejaVu Sans Mono, bundled; its
 /// licence is `crates/render/assets/DejaVu-LICENSE.txt`), for other pictures
 /// that should match.
@@ -195,9 +198,42 @@ impl Renderer {
 
     /// Renders the 3-D part of a frame (no text).
     fn render_raw(&mut self, scene: &Scene, camera: &Camera) -> Result<Image> {
+        let (w, h) = (self.opts.width, self.opts.height);
+        let frame = Frame::new(&self.opts, &self.light, scene, camera, (w, h))?;
+        self.gpu.render(
+            &frame.globals,
+            &frame.batches,
+            &frame.lines,
+            frame.background,
+            &mut self.scratch,
+        )?;
+        Ok(Image {
+            width: w,
+            height: h,
+            rgba: std::mem::take(&mut self.scratch),
+        })
+    }
+}
+
+/// What one frame uploads: uniforms, instance batches, line vertices and the clear colour.
+struct Frame<'a> {
+    globals: gpu::Globals,
+    batches: mesh::Batches<'a>,
+    lines: Vec<mesh::LineVertex>,
+    background: [f64; 4],
+}
+
+impl<'a> Frame<'a> {
+    /// Checks the scene and camera and prepares the frame for an image of `(w, h)` pixels.
+    fn new(
+        opts: &RenderOptions,
+        light: &Vector3<f64>,
+        scene: &'a Scene,
+        camera: &Camera,
+        (w, h): (u32, u32),
+    ) -> Result<Self> {
         scene.validate()?;
         camera.validate()?;
-        let (w, h) = (self.opts.width, self.opts.height);
         let vp = camera.view_proj(f64::from(w) / f64::from(h));
         let mut view_proj = [[0.0f32; 4]; 4];
         for (c, col) in view_proj.iter_mut().enumerate() {
@@ -207,34 +243,120 @@ impl Renderer {
         }
         let globals = gpu::Globals {
             view_proj,
-            light_dir: [
-                self.light.x as f32,
-                self.light.y as f32,
-                self.light.z as f32,
-                0.0,
-            ],
-            ambient: [self.opts.ambient, 0.0, 0.0, 0.0],
+            light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
+            ambient: [opts.ambient, 0.0, 0.0, 0.0],
         };
-        let batches = mesh::batches(scene);
         let lines = scene
             .grid
             .as_ref()
             .map(mesh::grid_lines)
             .unwrap_or_default();
-        let bg = self.opts.background;
+        let bg = opts.background;
         let background = [
             f64::from(mesh::srgb_to_linear(bg[0])),
             f64::from(mesh::srgb_to_linear(bg[1])),
             f64::from(mesh::srgb_to_linear(bg[2])),
             f64::from(bg[3]),
         ];
-        self.gpu
-            .render(&globals, &batches, &lines, background, &mut self.scratch)?;
-        Ok(Image {
-            width: w,
-            height: h,
-            rgba: std::mem::take(&mut self.scratch),
+        Ok(Frame {
+            globals,
+            batches: mesh::batches(scene),
+            lines,
+            background,
         })
+    }
+}
+
+/// Renders scenes into a texture on a device someone else opened — a
+/// window's — for them to show: nothing is read back to the CPU.
+///
+/// The texture is [`TextureRenderer::view`], an `Rgba8Unorm` view of
+/// sRGB-encoded pixels (what `egui_wgpu::Renderer::register_native_texture`
+/// takes). Text is not drawn: [`Scene::text_anchors`] gives the labels and
+/// their points for the caller to write with its own fonts.
+pub struct TextureRenderer {
+    gpu: gpu::Gpu,
+    opts: RenderOptions,
+    light: Vector3<f64>,
+}
+
+impl TextureRenderer {
+    /// Pipelines and a `width` × `height` target (from `opts`) on `device`.
+    ///
+    /// # Errors
+    /// [`RenderError::InvalidSize`] for a zero or too large size;
+    /// [`RenderError::InvalidScene`] for bad options.
+    pub fn new(
+        adapter: &wgpu::Adapter,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        opts: RenderOptions,
+    ) -> Result<Self> {
+        let light = opts.validate()?;
+        let gpu = gpu::Gpu::on_device(
+            adapter,
+            device.clone(),
+            queue.clone(),
+            (opts.width, opts.height),
+            opts.msaa,
+        )?;
+        Ok(TextureRenderer { gpu, opts, light })
+    }
+
+    /// Renders `scene` (no text) into the texture and submits the work to the queue.
+    ///
+    /// # Errors
+    /// [`RenderError::InvalidScene`] for NaN poses, non-positive sizes, bad
+    /// colours or a bad camera.
+    pub fn render(&mut self, scene: &Scene, camera: &Camera) -> Result<()> {
+        let size = (self.opts.width, self.opts.height);
+        let frame = Frame::new(&self.opts, &self.light, scene, camera, size)?;
+        self.gpu.render_to_texture(
+            &frame.globals,
+            &frame.batches,
+            &frame.lines,
+            frame.background,
+        );
+        Ok(())
+    }
+
+    /// New targets for `width` × `height`; the old view is then stale and
+    /// whoever shows it must take [`TextureRenderer::view`] again.
+    ///
+    /// # Errors
+    /// [`RenderError::InvalidSize`] for a zero or too large size.
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
+        if width > MAX_SIDE || height > MAX_SIDE {
+            return Err(RenderError::InvalidSize {
+                width,
+                height,
+                max: MAX_SIDE,
+            });
+        }
+        self.gpu.resize(width, height)?;
+        self.opts.width = width;
+        self.opts.height = height;
+        Ok(())
+    }
+
+    /// The texture's size, pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.opts.width, self.opts.height)
+    }
+
+    /// The rendered image: an `Rgba8Unorm` view of sRGB-encoded pixels.
+    pub fn view(&self) -> &wgpu::TextureView {
+        self.gpu.shown_view()
+    }
+
+    /// The adapter and driver in use.
+    pub fn adapter(&self) -> &AdapterSummary {
+        self.gpu.summary()
+    }
+
+    /// MSAA samples in use.
+    pub fn samples(&self) -> u32 {
+        self.gpu.samples()
     }
 }
 

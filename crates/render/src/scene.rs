@@ -231,6 +231,19 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Every text drawn at a world point: the axis labels (x, y, z) then
+    /// [`Scene::labels`] — what a front end drawing its own text writes over
+    /// a [`TextureRenderer`](crate::TextureRenderer) image.
+    pub fn text_anchors(&self) -> Vec<(Point3<f64>, String)> {
+        let mut out: Vec<(Point3<f64>, String)> = self
+            .axes
+            .iter()
+            .flat_map(|a| crate::mesh::axis_label_points(a).map(|(c, p)| (p, c.to_string())))
+            .collect();
+        out.extend(self.labels.iter().cloned());
+        out
+    }
+
     /// Checks every number a user can pass: finite poses, sizes > 0, colours in [0, 1], grid and axes sizes.
     ///
     /// # Errors
