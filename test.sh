@@ -33,6 +33,22 @@ if command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null; then
   export RPRKIN_REQUIRE_FFMPEG=1
 fi
 
+# The window's tests open a real window on a virtual X display: install
+# Xvfb and what winit needs when missing (as root), then require them
+# (RPRKIN_REQUIRE_XVFB) rather than skip that test.
+if ! command -v xvfb-run >/dev/null || ! ldconfig -p 2>/dev/null | grep -q 'libxkbcommon-x11\.so'; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    step "installing Xvfb and the X11 libraries winit loads (apt-get)"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+      xvfb xauth libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6 >/dev/null
+  else
+    echo "warning: xvfb-run or libxkbcommon-x11 is missing; the real-window test is skipped" >&2
+  fi
+fi
+if command -v xvfb-run >/dev/null; then
+  export RPRKIN_REQUIRE_XVFB=1
+fi
+
 step "cargo fmt --check"
 cargo fmt --all -- --check
 

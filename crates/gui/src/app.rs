@@ -17,7 +17,6 @@ use crate::session::{Mode, SPEEDS, Session};
 use crate::viewport::Viewport;
 
 const ERROR: egui::Color32 = egui::Color32::from_rgb(180, 30, 30);
-const NEAREST: egui::Color32 = egui::Color32::from_rgb(30, 110, 40);
 
 /// Longest wall-clock step playback takes in one frame, seconds (a stalled
 /// frame does not jump the animation).
@@ -206,7 +205,7 @@ impl GuiApp {
         ui.heading("Joints");
         let s = &mut self.session;
         let joints = s.robot().model().joints().to_vec();
-        egui::Grid::new("joints").num_columns(3).show(ui, |ui| {
+        egui::Grid::new("joints").num_columns(4).show(ui, |ui| {
             for (i, j) in joints.iter().enumerate() {
                 let unit = j.display_unit();
                 let (lo, hi) = j.sampling_range();
@@ -229,6 +228,7 @@ impl GuiApp {
                 if field.lost_focus() {
                     let _ = s.apply_field(i);
                 }
+                ui.label(unit.suffix().trim());
                 ui.end_row();
                 if let Some(e) = &s.field_errors[i] {
                     ui.label("");
@@ -244,16 +244,16 @@ impl GuiApp {
         let r = self.session.readouts();
         egui::Grid::new("readouts").num_columns(2).show(ui, |ui| {
             for (name, value) in [("Px", r.point.x), ("Py", r.point.y), ("Pz", r.point.z)] {
-                ui.label(format!("{name} = {value:.4} m"));
+                ui.label(format!("{name} = {} m", fixed(value, 4)));
                 ui.end_row();
             }
             let (roll, pitch, yaw) = r.rpy;
             for (name, value) in [("roll", roll), ("pitch", pitch), ("yaw", yaw)] {
-                ui.label(format!("{name} = {:.2}°", value.to_degrees()));
+                ui.label(format!("{name} = {}°", fixed(value.to_degrees(), 2)));
                 ui.end_row();
             }
             if let Some(phi) = r.tool_pitch {
-                ui.label(format!("φ = {:.2}°", phi.to_degrees()));
+                ui.label(format!("φ = {}°", fixed(phi.to_degrees(), 2)));
                 ui.end_row();
             }
         });
@@ -335,7 +335,7 @@ impl GuiApp {
                 text.push_str("  nearest");
             }
             let label = if k == set.nearest {
-                egui::RichText::new(text).color(NEAREST).strong()
+                egui::RichText::new(text).strong()
             } else {
                 egui::RichText::new(text)
             };
@@ -374,7 +374,11 @@ impl GuiApp {
                         ui.label("final");
                         ui.end_row();
                         for (i, j) in joints.iter().enumerate() {
-                            ui.label(format!("{}{}", j.display_name(), j.display_unit().suffix()));
+                            ui.label(format!(
+                                "{} ({})",
+                                j.display_name(),
+                                j.display_unit().suffix().trim()
+                            ));
                             for (which, fields) in [
                                 ("start", &mut s.anim.start_joints),
                                 ("final", &mut s.anim.final_joints),
@@ -542,6 +546,18 @@ impl GuiApp {
             ui.checkbox(&mut o.gif, "GIF");
             ui.checkbox(&mut o.mcap, "MCAP");
             ui.checkbox(&mut o.plot, "plot");
+            let l = ui.label("video");
+            egui::ComboBox::from_id_salt("video")
+                .selected_text(o.video.map_or("none", |v| v.name()))
+                .width(64.0)
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut o.video, None, "none");
+                    for v in rprkin_app::VideoFormat::ALL {
+                        ui.selectable_value(&mut o.video, Some(v), v.name());
+                    }
+                })
+                .response
+                .labelled_by(l.id);
             match &self.export {
                 Some(job) => {
                     let (done, total) = job.progress();
@@ -603,6 +619,19 @@ impl GuiApp {
                 }
             });
         }
+    }
+}
+
+/// `v` with `digits` decimals, never "-0.00".
+fn fixed(v: f64, digits: usize) -> String {
+    let s = format!("{v:.digits$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_owned()
+    } else {
+        s
     }
 }
 

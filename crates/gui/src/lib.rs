@@ -138,9 +138,10 @@ pub fn run(args: &Args) -> Result<Option<String>, String> {
 /// A window-system or adapter failure with what to do about it.
 fn window_error(cause: &str) -> String {
     format!(
-        "cannot open the window: {cause}. rprkin-gui needs an X11 display (DISPLAY; on Wayland, \
+        "cannot open the window: {}. rprkin-gui needs an X11 display (DISPLAY; on Wayland, \
          XWayland) and a wgpu adapter: a GPU driver, or Mesa's software drivers \
          (apt-get install mesa-vulkan-drivers libegl-mesa0). Without a display, run it under \
-         xvfb-run, or use `rprkin animate` to write files."
+         xvfb-run, or use `rprkin animate` to write files.",
+        cause.trim_end_matches('.')
     )
 }

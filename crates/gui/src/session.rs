@@ -600,6 +600,7 @@ impl Session {
             return;
         }
         let k = k.min(n - 1);
+        self.playback.playing = false;
         self.playback.frame = k;
         self.playback.clock = self.plan.as_ref().map_or(0.0, |p| p.trajectory.t[k]);
         self.showing_animation = true;
@@ -694,7 +695,7 @@ impl Session {
 }
 
 /// The animation fields of a new session: the robot's default motion, else
-/// from `home` to the middle of the limits.
+/// from `home` halfway to every joint's upper limit.
 fn default_animation(robot: &Robot, home: &[f64]) -> AnimationFields {
     let arm = robot.model();
     let joints = |q: &[f64]| -> Vec<String> {
@@ -705,7 +706,14 @@ fn default_animation(robot: &Robot, home: &[f64]) -> AnimationFields {
             .collect()
     };
     let pt = |p: Point3<f64>| [0, 1, 2].map(|k| number_text(p[k], 4));
-    let mid = arm.mid_configuration();
+    // Halfway from home to each joint's upper limit: a motion every joint takes part in.
+    let far: Vec<f64> = arm
+        .joints()
+        .iter()
+        .zip(home)
+        .map(|(j, h)| j.limits.clamp(h + 0.5 * (j.sampling_range().1 - h)))
+        .collect();
+    let mid = far;
     let (mut start_point, mut final_point) = (
         pt(arm.fk_point_unchecked(home)),
         pt(arm.fk_point_unchecked(&mid)),
