@@ -98,7 +98,14 @@ impl GuiApp {
     pub fn output_request(&self) -> OutputRequest {
         let mut out = OutputRequest::new(self.export_dir.trim());
         out.outputs = self.export_outputs;
-        out.angles = self.viewport.angles;
+        // From where the view looks now (a preset, or wherever it was orbited to).
+        out.angles = self
+            .viewport
+            .orbit
+            .map_or(self.viewport.angles, |o| ViewAngles {
+                azimuth: o.azimuth,
+                elevation: o.elevation,
+            });
         out.decorations = self.session.decorations;
         out.cancel = Cancel::new();
         out

@@ -145,7 +145,6 @@ impl Viewport {
         steer(orbit, ui, &response, rect);
         let camera = orbit.camera();
         let painter = ui.painter_at(rect);
-        painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(245, 246, 249));
         let scene = match scene {
             Ok(s) => s,
             Err(e) => {
@@ -173,7 +172,11 @@ impl Viewport {
         response
     }
 
+    /// The background and the message, where the view cannot be drawn (the
+    /// drawn view covers its rect: no fill under it, which on a CPU adapter
+    /// costs as much as the view itself).
     fn paint_error(&self, painter: &egui::Painter, rect: egui::Rect) {
+        painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(245, 246, 249));
         if let Some(e) = &self.error {
             painter.text(
                 rect.center(),

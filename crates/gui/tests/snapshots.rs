@@ -6,10 +6,22 @@
 #![allow(clippy::panic)] // test helpers fail loudly
 
 use eframe::egui::accesskit::Role;
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
+use egui_kittest::{Harness, SnapshotOptions};
 use rprkin_app::{BuiltinArm, Robot};
 use rprkin_gui::GuiApp;
+
+/// Pixels (of 921,600) allowed to differ beyond kittest's per-pixel
+/// threshold: GL and Vulkan on llvmpipe differ in up to 15; a change in how
+/// the view is drawn (its anti-aliased edges, a colour) moves thousands.
+const MAX_FAILED_PIXELS: usize = 200;
+
+fn snapshot(h: &mut Harness<'_, GuiApp>, name: &str) {
+    h.snapshot_options(
+        name,
+        &SnapshotOptions::new().max_failed_pixels(MAX_FAILED_PIXELS),
+    );
+}
 
 fn harness(arm: BuiltinArm) -> Harness<'static, GuiApp> {
     Harness::builder()
@@ -44,7 +56,7 @@ fn rpr_window_at_home() {
     let img = h.render().unwrap_or_else(|e| panic!("render: {e}"));
     let n = coloured_view_pixels(img.width(), img.as_raw());
     assert!(n > 2000, "the view shows no arm ({n} coloured pixels)");
-    h.snapshot("rpr_window");
+    snapshot(&mut h, "rpr_window");
 }
 
 #[test]
@@ -67,7 +79,7 @@ fn arm4_window_with_its_branches_solved() {
             .map(|s| s.set.solutions.len()),
         Some(2)
     );
-    h.snapshot("arm4_solved");
+    snapshot(&mut h, "arm4_solved");
 }
 
 #[test]
@@ -77,5 +89,5 @@ fn rpr_window_mid_animation() {
     h.run_steps(1);
     h.state_mut().session.seek(30);
     settle(&mut h);
-    h.snapshot("rpr_animation");
+    snapshot(&mut h, "rpr_animation");
 }

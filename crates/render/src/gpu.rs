@@ -13,8 +13,13 @@ use crate::mesh::{
 };
 use crate::scene::TriMesh;
 
-/// The colour format: sRGB, so the bytes read back are PNG-ready.
+/// The colour format of frames read back: sRGB, so the bytes are PNG-ready.
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The colour format of a texture shown by a window (egui samples
+/// `Rgba8Unorm` holding sRGB-encoded bytes): the shaders encode themselves
+/// (`Globals::ambient[1]` = 1), since re-viewing an sRGB texture as unorm
+/// needs view formats, which GL lacks.
+const SHOWN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 const SHADER: &str = r#"
@@ -22,10 +27,20 @@ struct Globals {
     view_proj: mat4x4<f32>,
     // xyz: direction the light travels (world, unit); w unused.
     light_dir: vec4<f32>,
-    // x: ambient fraction.
+    // x: ambient fraction; y: 1 when the target is unorm and the shaders write sRGB-encoded colour.
     ambient: vec4<f32>,
 };
 @group(0) @binding(0) var<uniform> g: Globals;
+
+// 0-1 linear to 0-1 sRGB where the target does not encode (see `ambient.y`).
+fn out_color(c: vec4<f32>) -> vec4<f32> {
+    if (g.ambient.y < 0.5) {
+        return c;
+    }
+    let lo = c.rgb * 12.92;
+    let hi = 1.055 * pow(c.rgb, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return vec4<f32>(select(hi, lo, c.rgb <= vec3<f32>(0.0031308)), c.a);
+}
 
 struct BoxOut {
     @builtin(position) clip: vec4<f32>,
@@ -64,7 +79,7 @@ fn fs_box(in: BoxOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let diffuse = max(dot(n, -g.light_dir.xyz), 0.0);
     let shade = g.ambient.x + (1.0 - g.ambient.x) * diffuse;
     let k = mix(1.0, shade, in.lit);
-    return vec4<f32>(in.color.rgb * k, 1.0);
+    return out_color(vec4<f32>(in.color.rgb * k, 1.0));
 }
 
 struct LineOut {
@@ -82,7 +97,7 @@ fn vs_line(@location(0) pos: vec3<f32>, @location(1) color: vec4<f32>) -> LineOu
 
 @fragment
 fn fs_line(in: LineOut) -> @location(0) vec4<f32> {
-    return in.color;
+    return out_color(in.color);
 }
 "#;
 
@@ -137,8 +152,8 @@ pub(crate) struct Gpu {
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    /// The resolved colour seen as `Rgba8Unorm` (sRGB-encoded bytes, as egui wants them).
-    shown_view: wgpu::TextureView,
+    /// [`COLOR_FORMAT`] for frames read back, [`SHOWN_FORMAT`] for a shown texture.
+    color_format: wgpu::TextureFormat,
     /// Where frames are copied to be read back (none for a renderer that only shows its texture).
     readback: Option<wgpu::Buffer>,
     globals: wgpu::Buffer,
@@ -199,12 +214,13 @@ struct PipelineBase<'a> {
     shader: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
     samples: u32,
+    color_format: wgpu::TextureFormat,
 }
 
 impl PipelineBase<'_> {
     fn build(&self, spec: &PipelineSpec<'_>) -> wgpu::RenderPipeline {
         let target = [Some(wgpu::ColorTargetState {
-            format: COLOR_FORMAT,
+            format: self.color_format,
             blend: None,
             write_mask: wgpu::ColorWrites::ALL,
         })];
@@ -249,21 +265,19 @@ struct Targets {
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    shown_view: wgpu::TextureView,
     readback: Option<wgpu::Buffer>,
 }
 
-/// How the resolved colour is also viewed: as plain `Rgba8Unorm`, for a window's compositor.
-const SHOWN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
-
 impl Targets {
+    /// Targets for frames read back (`readback`, [`COLOR_FORMAT`]) or shown
+    /// in place ([`SHOWN_FORMAT`], sampled by the window).
     fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32, readback: bool) -> Self {
         let extent = wgpu::Extent3d {
             width,
             height,
             depth_or_array_layers: 1,
         };
-        let texture = |label, format, samples, usage, view_formats: &[wgpu::TextureFormat]| {
+        let texture = |label, format, samples, usage| {
             device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size: extent,
@@ -272,29 +286,22 @@ impl Targets {
                 dimension: wgpu::TextureDimension::D2,
                 format,
                 usage,
-                view_formats,
+                view_formats: &[],
             })
+        };
+        let (format, use_colour) = if readback {
+            (COLOR_FORMAT, wgpu::TextureUsages::COPY_SRC)
+        } else {
+            (SHOWN_FORMAT, wgpu::TextureUsages::TEXTURE_BINDING)
         };
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
         let msaa_view = (samples > 1).then(|| {
-            texture("msaa colour", COLOR_FORMAT, samples, attachment, &[])
-                .create_view(&Default::default())
+            texture("msaa colour", format, samples, attachment).create_view(&Default::default())
         });
-        let resolve = texture(
-            "colour",
-            COLOR_FORMAT,
-            1,
-            attachment | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING,
-            &[SHOWN_FORMAT],
-        );
+        let resolve = texture("colour", format, 1, attachment | use_colour);
         let resolve_view = resolve.create_view(&Default::default());
-        let shown_view = resolve.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("colour as Rgba8Unorm"),
-            format: Some(SHOWN_FORMAT),
-            ..Default::default()
-        });
-        let depth_view = texture("depth", DEPTH_FORMAT, samples, attachment, &[])
-            .create_view(&Default::default());
+        let depth_view =
+            texture("depth", DEPTH_FORMAT, samples, attachment).create_view(&Default::default());
         let readback = readback.then(|| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("readback"),
@@ -308,7 +315,6 @@ impl Targets {
             resolve,
             resolve_view,
             depth_view,
-            shown_view,
             readback,
         }
     }
@@ -357,14 +363,18 @@ fn check_size(adapter: &wgpu::Adapter, width: u32, height: u32) -> Result<()> {
 }
 
 /// `samples` where the adapter supports that MSAA count for both colour and depth, else 1.
-fn supported_samples(adapter: &wgpu::Adapter, samples: u32) -> u32 {
+fn supported_samples(
+    adapter: &wgpu::Adapter,
+    samples: u32,
+    color_format: wgpu::TextureFormat,
+) -> u32 {
     let supports = |format| {
         adapter
             .get_texture_format_features(format)
             .flags
             .sample_count_supported(samples)
     };
-    if samples > 1 && supports(COLOR_FORMAT) && supports(DEPTH_FORMAT) {
+    if samples > 1 && supports(color_format) && supports(DEPTH_FORMAT) {
         samples
     } else {
         1
@@ -463,7 +473,7 @@ impl Gpu {
     pub fn new(width: u32, height: u32, samples: u32) -> Result<Self> {
         let (adapter, summary) = open_adapter()?;
         check_size(&adapter, width, height)?;
-        let samples = supported_samples(&adapter, samples);
+        let samples = supported_samples(&adapter, samples, COLOR_FORMAT);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("rprkin"),
             required_features: wgpu::Features::empty(),
@@ -493,7 +503,7 @@ impl Gpu {
         samples: u32,
     ) -> Result<Self> {
         check_size(adapter, width, height)?;
-        let samples = supported_samples(adapter, samples);
+        let samples = supported_samples(adapter, samples, SHOWN_FORMAT);
         let summary = summarise(adapter);
         Ok(Gpu::build(
             device,
@@ -523,6 +533,7 @@ impl Gpu {
             }),
             layout,
             samples,
+            color_format: if readback { COLOR_FORMAT } else { SHOWN_FORMAT },
         };
         let (box_pipeline, line_pipeline) = pipelines(&base);
         let builtin = [
@@ -538,9 +549,9 @@ impl Gpu {
             resolve,
             resolve_view,
             depth_view,
-            shown_view,
             readback,
         } = Targets::new(&device, width, height, samples, readback);
+        let color_format = base.color_format;
         let instances = vertex_buffer::<Instance>(&device, "instances", 64);
         let lines = vertex_buffer::<LineVertex>(&device, "lines", 256);
         Gpu {
@@ -554,7 +565,7 @@ impl Gpu {
             resolve,
             resolve_view,
             depth_view,
-            shown_view,
+            color_format,
             readback,
             globals,
             bind_group,
@@ -584,16 +595,21 @@ impl Gpu {
         self.resolve = t.resolve;
         self.resolve_view = t.resolve_view;
         self.depth_view = t.depth_view;
-        self.shown_view = t.shown_view;
         self.readback = t.readback;
         self.width = width;
         self.height = height;
         Ok(())
     }
 
-    /// The resolved colour as an `Rgba8Unorm` view (for egui's `register_native_texture`).
+    /// The resolved colour (for egui's `register_native_texture`): `Rgba8Unorm`
+    /// holding sRGB-encoded colour on a renderer made [`Gpu::on_device`].
     pub fn shown_view(&self) -> &wgpu::TextureView {
-        &self.shown_view
+        &self.resolve_view
+    }
+
+    /// Whether the shaders must write sRGB-encoded colour (a unorm target).
+    pub fn encodes_in_shader(&self) -> bool {
+        self.color_format == SHOWN_FORMAT
     }
 
     pub fn summary(&self) -> &AdapterSummary {

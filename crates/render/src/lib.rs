@@ -199,7 +199,7 @@ impl Renderer {
     /// Renders the 3-D part of a frame (no text).
     fn render_raw(&mut self, scene: &Scene, camera: &Camera) -> Result<Image> {
         let (w, h) = (self.opts.width, self.opts.height);
-        let frame = Frame::new(&self.opts, &self.light, scene, camera, (w, h))?;
+        let frame = Frame::new(&self.opts, &self.light, scene, camera, (w, h), false)?;
         self.gpu.render(
             &frame.globals,
             &frame.batches,
@@ -224,13 +224,15 @@ struct Frame<'a> {
 }
 
 impl<'a> Frame<'a> {
-    /// Checks the scene and camera and prepares the frame for an image of `(w, h)` pixels.
+    /// Checks the scene and camera and prepares the frame for an image of
+    /// `(w, h)` pixels; `encode`: the shaders write sRGB-encoded colour (a unorm target).
     fn new(
         opts: &RenderOptions,
         light: &Vector3<f64>,
         scene: &'a Scene,
         camera: &Camera,
         (w, h): (u32, u32),
+        encode: bool,
     ) -> Result<Self> {
         scene.validate()?;
         camera.validate()?;
@@ -244,7 +246,7 @@ impl<'a> Frame<'a> {
         let globals = gpu::Globals {
             view_proj,
             light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
-            ambient: [opts.ambient, 0.0, 0.0, 0.0],
+            ambient: [opts.ambient, if encode { 1.0 } else { 0.0 }, 0.0, 0.0],
         };
         let lines = scene
             .grid
@@ -252,10 +254,12 @@ impl<'a> Frame<'a> {
             .map(mesh::grid_lines)
             .unwrap_or_default();
         let bg = opts.background;
+        // The clear colour is written as given: linear for an sRGB target, encoded for a unorm one.
+        let channel = |c: f32| f64::from(if encode { c } else { mesh::srgb_to_linear(c) });
         let background = [
-            f64::from(mesh::srgb_to_linear(bg[0])),
-            f64::from(mesh::srgb_to_linear(bg[1])),
-            f64::from(mesh::srgb_to_linear(bg[2])),
+            channel(bg[0]),
+            channel(bg[1]),
+            channel(bg[2]),
             f64::from(bg[3]),
         ];
         Ok(Frame {
@@ -270,9 +274,10 @@ impl<'a> Frame<'a> {
 /// Renders scenes into a texture on a device someone else opened — a
 /// window's — for them to show: nothing is read back to the CPU.
 ///
-/// The texture is [`TextureRenderer::view`], an `Rgba8Unorm` view of
+/// The texture is [`TextureRenderer::view`], `Rgba8Unorm` holding
 /// sRGB-encoded pixels (what `egui_wgpu::Renderer::register_native_texture`
-/// takes). Text is not drawn: [`Scene::text_anchors`] gives the labels and
+/// takes; the shaders encode, so it works on GL too). Anti-aliased edges are
+/// resolved in encoded space, so they differ slightly from a PNG frame's. Text is not drawn: [`Scene::text_anchors`] gives the labels and
 /// their points for the caller to write with its own fonts.
 pub struct TextureRenderer {
     gpu: gpu::Gpu,
@@ -310,7 +315,8 @@ impl TextureRenderer {
     /// colours or a bad camera.
     pub fn render(&mut self, scene: &Scene, camera: &Camera) -> Result<()> {
         let size = (self.opts.width, self.opts.height);
-        let frame = Frame::new(&self.opts, &self.light, scene, camera, size)?;
+        let encode = self.gpu.encodes_in_shader();
+        let frame = Frame::new(&self.opts, &self.light, scene, camera, size, encode)?;
         self.gpu.render_to_texture(
             &frame.globals,
             &frame.batches,
@@ -344,7 +350,7 @@ impl TextureRenderer {
         (self.opts.width, self.opts.height)
     }
 
-    /// The rendered image: an `Rgba8Unorm` view of sRGB-encoded pixels.
+    /// The rendered image: `Rgba8Unorm`, sRGB-encoded pixels.
     pub fn view(&self) -> &wgpu::TextureView {
         self.gpu.shown_view()
     }
