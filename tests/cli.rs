@@ -602,3 +602,68 @@ fn videos_have_every_frame_at_the_exact_rate_and_need_ffmpeg() {
         assert_eq!(text.trim(), format!("640,480,{fps}/1,{frames}"), "{format}");
     }
 }
+
+#[test]
+fn gcode_programs_animate_and_bad_ones_name_their_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path();
+    let examples = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/gcode");
+    let circle = examples.join("circle.nc").display().to_string();
+    let v = ok_json(
+        &[
+            "animate",
+            "--arm",
+            "arm4",
+            "--gcode",
+            &circle,
+            "--no-render",
+            "--pitch",
+            "-10",
+            "--json",
+        ],
+        p,
+    );
+    assert_eq!(v["gcode"]["moves"], 2);
+    let length = v["gcode"]["length_m"].as_f64().unwrap();
+    // The G0 to the circle's left side (20 mm) and the circle of radius 20 mm.
+    assert!(
+        (length - (0.02 + std::f64::consts::TAU * 0.02)).abs() < 1e-12,
+        "{length}"
+    );
+    assert!(p.join("out/arm4.mcap").is_file());
+    // The first unreachable block, by file, line and column, with why; nothing written.
+    std::fs::write(p.join("far.nc"), "G21\nG1 X10 F600\n  G1 X2000 Y0\n").unwrap();
+    let out = rprkin(
+        &[
+            "animate", "--arm", "rpr", "--gcode", "far.nc", "--out", "far",
+        ],
+        p,
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with("rprkin: far.nc:3:3: the tool point"),
+        "{err}"
+    );
+    assert!(err.contains("(block `G1 X2000 Y0`)"), "{err}");
+    assert!(!p.join("far").exists());
+    let out = rprkin(
+        &["animate", "--arm", "rpr", "--gcode", "far.nc", "--json"],
+        p,
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["error"]["kind"], "gcode");
+    assert_eq!(v["error"]["line"], 3);
+    assert_eq!(v["error"]["column"], 3);
+    // Options that do not apply to a program are refused, not ignored.
+    let out = rprkin(&["animate", "--gcode", &circle, "--frames", "10"], p);
+    assert_eq!(out.status.code(), Some(2));
+    let out = rprkin(
+        &[
+            "animate", "--arm", "rpr", "--gcode", &circle, "--pitch", "5",
+        ],
+        p,
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("has no tool pitch"));
+}

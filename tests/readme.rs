@@ -27,14 +27,20 @@ fn readme_commands_run() {
             .skip(1)
             .map(|a| {
                 // Paths in the README are relative to the repository root.
-                if a.starts_with("crates/") || a.starts_with("assets/") {
+                if a.starts_with("crates/")
+                    || a.starts_with("assets/")
+                    || a.starts_with("examples/")
+                {
                     root.join(a).display().to_string()
                 } else {
                     a.to_owned()
                 }
             })
             .collect();
-        if args[0] == "animate" {
+        if args.iter().any(|a| a == "--gcode") {
+            // A program's timing is its own: solve and record it, render nothing.
+            args.push("--no-render".into());
+        } else if args[0] == "animate" {
             // Keep the test quick: a few frames (where the command does not fix the duration), no GIF.
             if !args.iter().any(|a| a == "--duration") {
                 args.extend(["--frames", "4"].map(String::from));

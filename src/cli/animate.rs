@@ -63,6 +63,9 @@ impl Drop for SignalGuard {
 
 pub(super) fn run(a: &AnimateArgs, json: bool) -> Result<(), CliError> {
     let robot = a.arm.load()?;
+    if let Some(file) = &a.gcode {
+        return run_gcode(a, &robot, file, json);
+    }
     let (motion, out) = a.requests(&robot)?;
     let _signals = SignalGuard::new(&out.cancel);
     let bar = progress_bar(json);
@@ -77,6 +80,78 @@ pub(super) fn run(a: &AnimateArgs, json: bool) -> Result<(), CliError> {
         emit_json(&report)
     } else {
         emit(&summary(robot.model(), &report))
+    }
+}
+
+/// Largest G-code file read, bytes.
+const MAX_GCODE_BYTES: u64 = 64 << 20;
+
+/// `rprkin animate --gcode FILE`: the program interpreted and solved before
+/// anything is written, then the same outputs as any animation.
+fn run_gcode(
+    a: &AnimateArgs,
+    robot: &rprkin_app::Robot,
+    file: &std::path::Path,
+    json: bool,
+) -> Result<(), CliError> {
+    let started = std::time::Instant::now();
+    let name = file.display().to_string();
+    let size = std::fs::metadata(file)
+        .map_err(|e| CliError::Usage(format!("cannot read {name}: {e}")))?
+        .len();
+    if size > MAX_GCODE_BYTES {
+        return Err(CliError::Usage(format!(
+            "{name} is {size} bytes; G-code files are read up to {MAX_GCODE_BYTES} bytes"
+        )));
+    }
+    let bytes =
+        std::fs::read(file).map_err(|e| CliError::Usage(format!("cannot read {name}: {e}")))?;
+    let src = String::from_utf8(bytes)
+        .map_err(|e| CliError::Usage(format!("{name} is not UTF-8 text: {e}")))?;
+    let opts = a.gcode_options(robot)?;
+    let run = rprkin_app::gcode::follow(robot, &src, &name, &opts)?;
+    let out = a.output_request()?;
+    let _signals = SignalGuard::new(&out.cancel);
+    let bar = progress_bar(json);
+    let report = rprkin_app::animate_plan(robot, &run.plan, &out, started, |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    let mut report = report?;
+    report.warnings.extend(run.program.warnings.iter().cloned());
+    warn(&report.warnings);
+    let p = &run.program;
+    if json {
+        let mut v = serde_json::to_value(&report).map_err(|e| CliError::Usage(e.to_string()))?;
+        v["gcode"] = serde_json::json!({
+            "file": name,
+            "blocks": p.block_count,
+            "moves": p.moves.len(),
+            "length_m": p.length(),
+            "duration_s": p.duration(),
+            "samples_solved": run.samples,
+            "origin_m": opts.origin,
+            "plane": opts.plane.name(),
+            "tolerance_m": opts.tolerance,
+        });
+        emit_json(&v)
+    } else {
+        let mut s = format!(
+            "G-code {name}: {} blocks, {} moves, {:.4} m over {:.3} s; {} path samples solved within {} m, origin ({}, {}, {}) m, plane {}\n",
+            p.block_count,
+            p.moves.len(),
+            p.length(),
+            p.duration(),
+            run.samples,
+            opts.tolerance,
+            opts.origin[0],
+            opts.origin[1],
+            opts.origin[2],
+            opts.plane
+        );
+        s.push_str(&summary(robot.model(), &report));
+        emit(&s)
     }
 }
 

@@ -7,6 +7,7 @@ use std::str::FromStr;
 use clap::builder::{PossibleValuesParser, TypedValueParser as _};
 use clap::{Args, Parser, Subcommand};
 use rprkin_app::VideoFormat;
+use rprkin_app::gcode::{GcodeOptions, Plane};
 use rprkin_app::scene::{Decorations, ViewAngles};
 use rprkin_app::{
     BuiltinArm, Motion, MotionRequest, OutputRequest, Outputs, PackagePaths, PathKind, Robot,
@@ -189,6 +190,31 @@ pub(super) struct AnimateArgs {
     /// Start of the recording's clock, seconds since the Unix epoch (default: now).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub start_time: Option<f64>,
+    /// Follow a G-code program with the tool point (G0/G1/G2/G3, G17-G19, G20/G21, G90/G91, G92, G4, F, M2/M30).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["from_joints", "to_joints", "from_point", "to_point", "from_pitch", "to_pitch", "path", "profile", "max_velocity", "max_acceleration", "frames", "duration"])]
+    pub gcode: Option<PathBuf>,
+    /// G-code: where the program's zero is, X,Y,Z metres in the arm's base frame
+    /// (default: the built-in arms' demo start point, else the tool point at the middle of the limits).
+    #[arg(
+        long,
+        value_name = "X,Y,Z",
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        requires = "gcode"
+    )]
+    pub origin: Option<Vec<f64>>,
+    /// G-code: how the program's X, Y, Z map onto the arm (xy: as x, y, z; xz: a wall facing -y; yz: a wall facing +x).
+    #[arg(long, value_parser = choice::<Plane>(&Plane::NAMES), default_value = "xy", requires = "gcode")]
+    pub plane: Plane,
+    /// G-code, four-joint arm: the tool pitch held along the path (degrees; default 0).
+    #[arg(long, allow_hyphen_values = true, requires = "gcode")]
+    pub pitch: Option<f64>,
+    /// G-code: largest distance of the sampled path from the programmed one, metres.
+    #[arg(long, default_value_t = rprkin_app::gcode::DEFAULT_TOLERANCE, requires = "gcode")]
+    pub tolerance: f64,
+    /// G-code: speed of G0 moves, metres per second.
+    #[arg(long, default_value_t = rprkin_app::gcode::DEFAULT_RAPID_SPEED, requires = "gcode")]
+    pub rapid_speed: f64,
 }
 
 #[derive(Args, Debug)]
@@ -254,20 +280,7 @@ pub(super) struct WorkspaceArgs {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("size \"{s}\" is not WIDTHxHEIGHT"))?;
-    let p = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("size \"{s}\": \"{v}\" is not a whole number of pixels"))
-    };
-    let (w, h) = (p(w)?, p(h)?);
-    let max = rprkin_app::MAX_IMAGE_SIDE;
-    if w == 0 || h == 0 || w > max || h > max {
-        return Err(format!("size {w}x{h} px: each side must be 1 to {max} px"));
-    }
-    Ok((w, h))
+    rprkin_app::parse_size(s, (1, rprkin_app::MAX_IMAGE_SIDE), "px")
 }
 
 /// `--package-path NAME=DIR`.
@@ -402,6 +415,28 @@ impl AnimateArgs {
         }
     }
 
+    /// The G-code options, SI units (`--pitch` in degrees unless `--radians`).
+    pub fn gcode_options(&self, robot: &Robot) -> Result<GcodeOptions, CliError> {
+        let mut o = GcodeOptions::for_robot(robot);
+        if let Some(v) = &self.origin {
+            o.origin = point(v, "--origin")?;
+        }
+        if let Some(p) = self.pitch {
+            if !robot.model().has_tool_pitch() {
+                return Err(CliError::Usage(format!(
+                    "arm \"{}\" has no tool pitch: --pitch is for the four-joint arm",
+                    robot.name()
+                )));
+            }
+            o.pitch = Some(self.arm.angle_si(p));
+        }
+        o.plane = self.plane;
+        o.tolerance = self.tolerance;
+        o.rapid_speed = self.rapid_speed;
+        o.fps = self.fps;
+        Ok(o)
+    }
+
     /// The typed requests: what to plan and what to write.
     pub fn requests(&self, robot: &Robot) -> Result<(MotionRequest, OutputRequest), CliError> {
         let arm = robot.model();
@@ -436,6 +471,11 @@ impl AnimateArgs {
             },
             seed: None,
         };
+        Ok((motion, self.output_request()?))
+    }
+
+    /// What to write and where.
+    pub fn output_request(&self) -> Result<OutputRequest, CliError> {
         let out = OutputRequest {
             dir: self.out.clone(),
             size: self.size,
@@ -476,6 +516,6 @@ impl AnimateArgs {
                 rprkin_app::scene::ZOOM_RANGE.1
             )));
         }
-        Ok((motion, out))
+        Ok(out)
     }
 }

@@ -89,6 +89,22 @@ impl CliError {
                 AppError::Interrupted { signal } => ("interrupted", json!({ "signal": signal })),
                 AppError::Io { path, .. } => ("io", json!({ "path": path })),
                 AppError::Render(_) => ("render", json!({})),
+                AppError::Gcode {
+                    file,
+                    line,
+                    column,
+                    block,
+                    source,
+                    ..
+                } => {
+                    let mut data =
+                        json!({ "file": file, "line": line, "column": column, "block": block });
+                    if let Some(k) = source {
+                        let (kind, extra) = kin_json(k);
+                        data["cause"] = json!({ "kind": kind, "data": extra });
+                    }
+                    ("gcode", data)
+                }
                 _ => ("error", json!({})),
             },
         };

@@ -55,6 +55,22 @@ pub enum AppError {
         /// The signal number (2 for SIGINT, 15 for SIGTERM).
         signal: i32,
     },
+    /// A G-code program that cannot be run: where, the block, and why.
+    #[error("{file}:{line}:{column}: {}{} (block `{block}`)", message, source.as_ref().map(|s| format!(": {s}")).unwrap_or_default())]
+    Gcode {
+        /// The file (or `<string>`).
+        file: String,
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// The block's text.
+        block: String,
+        /// What is wrong.
+        message: String,
+        /// The kinematic error behind it (an unreachable point, a joint limit, a jump).
+        source: Option<Box<rprkin_kin::KinError>>,
+    },
     /// The MCAP writer failed.
     #[error("MCAP: {0}")]
     Mcap(String),
@@ -65,10 +81,25 @@ pub type Result<T, E = AppError> = std::result::Result<T, E>;
 
 impl AppError {
     /// The same error with joint values in radians shown in degrees (what
-    /// the window's and the command line's users type); see [`KinError::in_degrees`].
+    /// the window's and the command line's users type); see [`KinError::in_degrees`](rprkin_kin::KinError::in_degrees).
     pub fn in_degrees(self) -> Self {
         match self {
             AppError::Kin(k) => AppError::Kin(k.in_degrees()),
+            AppError::Gcode {
+                file,
+                line,
+                column,
+                block,
+                message,
+                source,
+            } => AppError::Gcode {
+                file,
+                line,
+                column,
+                block,
+                message,
+                source: source.map(|s| Box::new(s.in_degrees())),
+            },
             other => other,
         }
     }
@@ -109,6 +140,7 @@ impl AppError {
             AppError::Kin(_)
             | AppError::InvalidOption { .. }
             | AppError::Request(_)
+            | AppError::Gcode { .. }
             | AppError::Foreign { .. } => true,
             AppError::Render(r) => matches!(
                 r,

@@ -30,6 +30,7 @@
 #![warn(missing_docs)]
 
 mod error;
+pub mod gcode;
 pub mod outputs;
 pub mod plan;
 pub mod plot;
@@ -41,8 +42,9 @@ pub mod workspace;
 pub mod writer;
 
 pub use error::{AppError, Result};
+pub use gcode::{GcodeOptions, GcodeRun};
 pub use outputs::{
-    AnimateReport, Cancel, OutputRequest, Outputs, animate, file_stem, write_outputs,
+    AnimateReport, Cancel, OutputRequest, Outputs, animate, animate_plan, file_stem, write_outputs,
 };
 pub use plan::{
     MAX_FPS, MAX_SAMPLES, MIN_FPS, Motion, MotionRequest, PathKind, Plan, TimingRequest, plan,
@@ -57,3 +59,32 @@ pub use rprkin_render::VideoFormat;
 
 /// Largest image side, pixels.
 pub use rprkin_render::MAX_SIDE as MAX_IMAGE_SIDE;
+
+/// A size typed as `WIDTHxHEIGHT` (or `WIDTHXHEIGHT`), each side from
+/// `min` to `max` (in `unit`, named in the messages): what the front ends'
+/// `--size` takes.
+///
+/// ```
+/// assert_eq!(rprkin_app::parse_size("640x480", (1, 4096), "px"), Ok((640, 480)));
+/// assert!(rprkin_app::parse_size("0x480", (1, 4096), "px").is_err());
+/// ```
+///
+/// # Errors
+/// A message naming the text and what is wrong with it.
+pub fn parse_size(s: &str, (min, max): (u32, u32), unit: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("size \"{s}\" is not WIDTHxHEIGHT"))?;
+    let side = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("size \"{s}\": \"{v}\" is not a whole number"))
+    };
+    let (w, h) = (side(w)?, side(h)?);
+    if w < min || h < min || w > max || h > max {
+        return Err(format!(
+            "size {w}x{h} {unit}: each side must be {min} to {max} {unit}"
+        ));
+    }
+    Ok((w, h))
+}

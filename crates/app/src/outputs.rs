@@ -336,7 +336,22 @@ pub fn animate(
 ) -> Result<AnimateReport> {
     let started = Instant::now();
     let plan = plan(robot, motion)?;
-    let written = write_outputs(robot, &plan, out, progress)?;
+    animate_plan(robot, &plan, out, started, progress)
+}
+
+/// Writes the outputs of a plan made elsewhere (a G-code program's) and
+/// reports the run, timed from `started`.
+///
+/// # Errors
+/// As [`write_outputs`].
+pub fn animate_plan(
+    robot: &Robot,
+    plan: &Plan,
+    out: &OutputRequest,
+    started: Instant,
+    progress: impl FnMut(usize, usize),
+) -> Result<AnimateReport> {
+    let written = write_outputs(robot, plan, out, progress)?;
     let traj = &plan.trajectory;
     Ok(AnimateReport {
         arm: robot.model().name().to_owned(),

@@ -66,19 +66,7 @@ pub struct Args {
 
 /// `WIDTHxHEIGHT`, each side 200 to 8192 points.
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("size \"{s}\" is not WIDTHxHEIGHT"))?;
-    let p = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("size \"{s}\": \"{v}\" is not a whole number"))
-    };
-    let (w, h) = (p(w)?, p(h)?);
-    if !(200..=8192).contains(&w) || !(200..=8192).contains(&h) {
-        return Err(format!("size {w}x{h}: each side must be 200 to 8192"));
-    }
-    Ok((w, h))
+    rprkin_app::parse_size(s, (200, 8192), "points")
 }
 
 impl Args {

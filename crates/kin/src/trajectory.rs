@@ -475,6 +475,64 @@ pub fn cartesian_trajectory(
     Ok(Trajectory { t, q })
 }
 
+/// The tool point through `points` (metres) at times `t` (seconds, from 0,
+/// non-decreasing), at a fixed tool `pitch` (radians; arms with a tool pitch),
+/// with IK at every point: the first the solution nearest `start`, each next
+/// one reached continuously from the previous along the straight chord
+/// between them (as [`cartesian_trajectory`] tracks its line). The path of a
+/// G-code program, sampled within its tolerance.
+///
+/// # Errors
+/// [`KinError::Trajectory`] naming the first point that cannot be reached
+/// (distance outside the workspace, the joint limit, a jump a joint cannot
+/// make), with its index and time; [`KinError::InvalidParameter`] when `t`
+/// and `points` differ in length, are empty, or `t` is not finite and
+/// non-decreasing from 0.
+pub fn path_trajectory(
+    arm: &(impl Kinematics + ?Sized),
+    t: Vec<f64>,
+    points: &[Point3<f64>],
+    pitch: Option<f64>,
+    start: &[f64],
+) -> Result<Trajectory> {
+    if t.len() != points.len() || t.is_empty() {
+        return Err(KinError::parameter(
+            "path samples",
+            t.len() as f64,
+            format!(
+                "need one time per point, at least one ({} points)",
+                points.len()
+            ),
+        ));
+    }
+    // Finite first, so that the order check compares numbers only.
+    if !t.iter().all(|v| v.is_finite()) || t[0] != 0.0 || t.windows(2).any(|w| w[1] < w[0]) {
+        return Err(KinError::parameter(
+            "path times",
+            t[0],
+            "must be finite and non-decreasing from 0 s",
+        ));
+    }
+    let mut q: Vec<Vec<f64>> = Vec::with_capacity(t.len());
+    let mut current = start.to_vec();
+    for (k, (p, &ti)) in points.iter().zip(&t).enumerate() {
+        let qk = if k == 0 {
+            arm.ik_nearest(&IkTarget::point(*p, pitch), &current)
+        } else {
+            let line = Line {
+                p0: &points[k - 1],
+                p1: p,
+                pitch: pitch.map(|a| (a, a)),
+            };
+            line.track(arm, (0.0, &current), 1.0, CONTINUITY_DEPTH)
+        }
+        .map_err(|e| at_sample(k, ti, e))?;
+        current.clone_from(&qk);
+        q.push(qk);
+    }
+    Ok(Trajectory { t, q })
+}
+
 /// The largest step a joint may make between two IK solutions along a
 /// Cartesian line before the step is split (radians or metres).
 const CONTINUITY_STEP: f64 = 0.1;

@@ -334,3 +334,33 @@ fn cartesian_paths_keep_joints_continuous_or_say_which_jumps() {
         assert!((w[1][0] - w[0][0]).abs() < 1.6, "{:?}", tr.q);
     }
 }
+
+#[test]
+fn path_trajectory_solves_every_point_and_checks_its_times() {
+    use rprkin_kin::{Kinematics, Rpr, path_trajectory};
+    let arm = Rpr::default();
+    let pts: Vec<Point3<f64>> = (0..=20)
+        .map(|k| {
+            let a = std::f64::consts::PI * f64::from(k) / 20.0;
+            Point3::new(1.5 * a.cos(), 1.5 * a.sin(), 1.4)
+        })
+        .collect();
+    let t: Vec<f64> = (0..=20).map(|k| 0.1 * f64::from(k)).collect();
+    let traj = path_trajectory(&arm, t.clone(), &pts, None, &arm.mid_configuration()).unwrap();
+    for (q, p) in traj.q.iter().zip(&pts) {
+        assert!((arm.fk(q).unwrap() - p).norm() < 1e-12);
+    }
+    // θA follows the half turn continuously.
+    assert!(traj.q.windows(2).all(|w| (w[1][0] - w[0][0]).abs() < 0.2));
+    let mut late = t.clone();
+    late[3] = 10.0;
+    assert!(path_trajectory(&arm, late, &pts, None, &arm.mid_configuration()).is_err());
+    assert!(path_trajectory(&arm, t[..3].to_vec(), &pts, None, &arm.mid_configuration()).is_err());
+    // An unreachable point is named by its index.
+    let mut far = pts.clone();
+    far[7] = Point3::new(9.0, 0.0, 1.4);
+    match path_trajectory(&arm, t, &far, None, &arm.mid_configuration()) {
+        Err(rprkin_kin::KinError::Trajectory { index, .. }) => assert_eq!(index, 7),
+        other => panic!("{other:?}"),
+    }
+}

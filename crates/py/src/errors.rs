@@ -88,6 +88,23 @@ impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
             Error::Kin(k) => Python::attach(|py| kin_err(py, k)),
+            Error::App(AppError::Gcode {
+                ref file,
+                line,
+                column,
+                ref block,
+                ..
+            }) => {
+                let err = KinematicsError::new_err(e_text(&e));
+                Python::attach(|py| {
+                    let v = err.value(py);
+                    let _ = v.setattr("file", file.as_str());
+                    let _ = v.setattr("line", line);
+                    let _ = v.setattr("column", column);
+                    let _ = v.setattr("block", block.as_str());
+                });
+                err
+            }
             Error::App(a) if a.is_input_error() => KinematicsError::new_err(a.to_string()),
             Error::App(a) if a.is_out_of_memory() => {
                 pyo3::exceptions::PyMemoryError::new_err(a.to_string())
@@ -99,6 +116,13 @@ impl From<Error> for PyErr {
                 "cannot allocate {bytes} bytes for the result"
             )),
         }
+    }
+}
+
+fn e_text(e: &Error) -> String {
+    match e {
+        Error::App(a) => a.to_string(),
+        _ => String::new(),
     }
 }
 

@@ -26,6 +26,7 @@ fn _rprkin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::PyTrajectory>()?;
     m.add_function(wrap_pyfunction!(trajectory::joint_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory::cartesian_trajectory, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory::gcode_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(outputs::render, m)?)?;
     m.add_function(wrap_pyfunction!(outputs::record_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(outputs::plot_joints, m)?)?;

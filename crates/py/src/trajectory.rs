@@ -122,13 +122,75 @@ type TrajectoryState = (
 fn planned(py: Python<'_>, arm: &PyArm, req: &MotionRequest) -> Result<PyTrajectory> {
     let robot = &arm.robot;
     let plan = py.detach(|| plan(robot, req))?;
+    Ok(with_points(arm, plan))
+}
+
+fn with_points(arm: &PyArm, plan: Plan) -> PyTrajectory {
+    let robot = &arm.robot;
     let points = plan
         .trajectory
         .points(robot.model())
         .iter()
         .map(|p| vec![p.x, p.y, p.z])
         .collect();
-    Ok(PyTrajectory { plan, points })
+    PyTrajectory { plan, points }
+}
+
+/// The tool point following a G-code program: `program` is a path to a file
+/// or the program's text (G0/G1/G2/G3, G17–G19, G20/G21, G90/G91, G92, G4, F,
+/// M2/M30; see the README). `origin` (m) places the program's zero, `plane`
+/// ("xy", "xz", "yz") maps its axes, `pitch` (rad) is held by arms with a
+/// tool pitch, arcs are split within `tolerance` (m), G0 runs at
+/// `rapid_speed` (m/s). Every point is solved before the trajectory is
+/// returned, at `fps` frames a second.
+#[pyfunction]
+#[pyo3(signature = (arm, program, *, origin=None, plane="xy", pitch=None, tolerance=0.0001, rapid_speed=0.1, fps=30.0))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn gcode_trajectory(
+    py: Python<'_>,
+    arm: &Bound<'_, PyArm>,
+    program: std::path::PathBuf,
+    origin: Option<Input<'_>>,
+    plane: &str,
+    pitch: Option<f64>,
+    tolerance: f64,
+    rapid_speed: f64,
+    fps: f64,
+) -> Result<PyTrajectory> {
+    // The signature's defaults are the library's (literals there, for the stub).
+    const _: () = assert!(
+        rprkin_app::gcode::DEFAULT_TOLERANCE == 0.0001
+            && rprkin_app::gcode::DEFAULT_RAPID_SPEED == 0.1
+    );
+    let a = arm.get();
+    let robot = &a.robot;
+    let mut opts = rprkin_app::GcodeOptions::for_robot(robot);
+    if let Some(o) = origin {
+        opts.origin = point3(&o, "origin")?.into();
+    }
+    opts.plane = plane.parse()?;
+    if let Some(p) = pitch {
+        if !robot.model().has_tool_pitch() {
+            return Err(Error::Input(format!(
+                "arm \"{}\" has no tool pitch: pitch is for the four-joint arm",
+                robot.name()
+            )));
+        }
+        opts.pitch = Some(p);
+    }
+    opts.tolerance = tolerance;
+    opts.rapid_speed = rapid_speed;
+    opts.fps = fps;
+    let text = program.to_string_lossy().into_owned();
+    let (src, name) = if !text.contains('\n') && program.is_file() {
+        let src = std::fs::read_to_string(&program)
+            .map_err(|e| Error::Input(format!("cannot read {text}: {e}")))?;
+        (src, text)
+    } else {
+        (text, "<string>".to_owned())
+    };
+    let run = py.detach(|| rprkin_app::gcode::follow(robot, &src, &name, &opts))?;
+    Ok(with_points(a, run.plan))
 }
 
 fn timing(frames: Option<Count>, duration: Option<f64>, fps: f64) -> TimingRequest {

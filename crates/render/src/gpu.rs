@@ -640,22 +640,13 @@ impl Gpu {
         background: [f64; 4],
         out: &mut Vec<u8>,
     ) -> Result<()> {
-        let instances = &batches.instances;
-        self.upload(globals, instances, lines);
-        let draws = self.geometries(batches);
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("frame"),
-            });
-        self.draw(&mut encoder, &draws, lines.len(), background);
-        self.copy_to_readback(&mut encoder);
-        self.queue.submit([encoder.finish()]);
+        self.render_to_texture(globals, batches, lines, background);
         self.read_back(out)
     }
 
-    /// Renders one frame into the targets and submits it, with no readback
-    /// (the texture is shown by whoever owns the device).
+    /// Renders one frame into the targets and submits it, copied into the
+    /// readback buffer where there is one (else the texture is shown by
+    /// whoever owns the device).
     pub fn render_to_texture(
         &mut self,
         globals: &Globals,
@@ -668,9 +659,10 @@ impl Gpu {
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("view"),
+                label: Some("frame"),
             });
         self.draw(&mut encoder, &draws, lines.len(), background);
+        self.copy_to_readback(&mut encoder);
         self.queue.submit([encoder.finish()]);
     }
 

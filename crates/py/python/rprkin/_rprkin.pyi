@@ -25,6 +25,7 @@ __all__ = [
     "_Arm",
     "__version__",
     "cartesian_trajectory",
+    "gcode_trajectory",
     "joint_trajectory",
     "plot_joints",
     "record_mcap",
@@ -186,6 +187,17 @@ def cartesian_trajectory(
     duration: Optional[float] = None,
     fps: float = 30.0,
     profile: str = "quintic",
+) -> Trajectory: ...
+def gcode_trajectory(
+    arm: _Arm,
+    program: Union[str, PathLike[str]],
+    *,
+    origin: Optional[_ArrayLike] = None,
+    plane: str = "xy",
+    pitch: Optional[float] = None,
+    tolerance: float = 0.0001,
+    rapid_speed: float = 0.1,
+    fps: float = 30.0,
 ) -> Trajectory: ...
 def render(
     arm: _Arm,

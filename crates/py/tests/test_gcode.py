@@ -1,0 +1,56 @@
+"""G-code programs through Python: the same interpreter and checks as `rprkin animate --gcode`."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rprkin
+
+EXAMPLES = Path(__file__).resolve().parents[3] / "examples" / "gcode"
+
+
+def test_a_file_and_text_give_the_same_trajectory():
+    arm = rprkin.Arm4()
+    path = EXAMPLES / "square.nc"
+    a = rprkin.gcode_trajectory(arm, path, pitch=math.radians(-10))
+    b = rprkin.gcode_trajectory(arm, path.read_text(), pitch=math.radians(-10))
+    assert np.array_equal(a.q, b.q)
+    assert a.t[-1] == pytest.approx(0.16 / (1200 / 60 / 1000))
+    # Every frame on the square's outline, at the default origin, pitch held.
+    origin = np.array([0.35, 0.0, 0.25])
+    for q, p in zip(a.q, a.points):
+        assert np.allclose(arm.fk(q), p, atol=1e-12)
+        x, y, z = np.asarray(p) - origin
+        edge = min(abs(x), abs(x - 0.04), abs(y), abs(y - 0.04))
+        assert edge <= 1e-4 + 1e-12 and abs(z) < 1e-9
+        assert q[1] + q[2] + q[3] == pytest.approx(math.radians(-10), abs=1e-9)
+
+
+def test_a_circle_on_a_wall_stays_within_the_tolerance():
+    arm = rprkin.Rpr()
+    tol = 2e-4
+    traj = rprkin.gcode_trajectory(
+        arm, "G0 X0 Y20\nG2 X0 Y20 I20 J0 F3000\n", origin=(1.6, 0.0, 1.3), plane="xz", tolerance=tol
+    )
+    pts = np.asarray(traj.points) - np.array([1.6, 0.0, 1.3])
+    # Program (X, Y) is world (x, z); the circle is about X20 Y20 (mm).
+    on_circle = np.abs(np.hypot(pts[:, 0] - 0.02, pts[:, 2] - 0.02) - 0.02)
+    approach = np.where((pts[:, 2] <= 0.02 + 1e-12) & (np.abs(pts[:, 0]) < 1e-12), 0.0, np.inf)
+    assert np.all(np.minimum(on_circle, approach) <= tol + 1e-12)
+    assert np.allclose(pts[:, 1], 0.0, atol=1e-12)
+
+
+def test_errors_name_the_line_and_subclass_value_error():
+    with pytest.raises(ValueError) as e:
+        rprkin.gcode_trajectory(rprkin.Rpr(), "G1 X10 F600\n  G28\n")
+    assert e.value.line == 2 and e.value.column == 3
+    assert e.value.file == "<string>"
+    assert "G28 is not supported" in str(e.value)
+    with pytest.raises(ValueError, match="the tool point"):
+        rprkin.gcode_trajectory(rprkin.Rpr(), "G1 X3000 F6000\n")
+    with pytest.raises(ValueError, match="no tool pitch"):
+        rprkin.gcode_trajectory(rprkin.Rpr(), "G1 X1 F60\n", pitch=0.1)
+    with pytest.raises(ValueError, match="plane"):
+        rprkin.gcode_trajectory(rprkin.Rpr(), "G1 X1 F60\n", plane="zz")
