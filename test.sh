@@ -68,8 +68,7 @@ step "cargo test (workspace: unit, integration, property and doc tests)"
 cargo test --workspace --locked
 
 step "the renderer and the window's view on wgpu's GL backend too (Vulkan is preferred when both exist)"
-WGPU_BACKEND=gl cargo test --locked -p rprkin-app --test render_golden
-WGPU_BACKEND=gl cargo test --locked -p rprkin-gui --test snapshots --test real_window
+WGPU_BACKEND=gl cargo test --workspace --locked --test render_golden --test snapshots --test real_window
 
 step "Python: tests in .venv (MCAP recordings read back with Foxglove's schemas)"
 [ -x .venv/bin/python ] || python3 -m venv .venv
