@@ -344,3 +344,40 @@ fn a_urdf_chain_solves_numerically_from_the_current_pose() {
     h.run_steps(2);
     assert!((tool(&h) - want).amax() < 1e-4);
 }
+
+#[test]
+fn open_urdf_loads_a_file_and_shows_a_bad_one_s_error() {
+    let mut h = harness(BuiltinArm::Rpr);
+    h.get_by_label("Open URDF…").click();
+    h.run_steps(2);
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(dir.path().join("bad.urdf"), "<robot name=\"r\"><link").expect("write");
+    let good = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/mesh_arm/urdf/mesh_arm.urdf"
+    );
+    // A bad file: the load error in the dialog, the arm unchanged.
+    h.state_mut()
+        .open_urdf
+        .as_mut()
+        .expect("the dialog is open")
+        .path = dir.path().join("bad.urdf").display().to_string();
+    h.get_by_label("Open").click();
+    h.run_steps(2);
+    let e = h
+        .state()
+        .open_urdf
+        .as_ref()
+        .and_then(|d| d.error.clone())
+        .expect("an error");
+    assert!(e.contains("bad.urdf"), "{e}");
+    h.get_by_label(&e);
+    assert_eq!(h.state().session.robot().name(), "rpr");
+    // Typed into the File field: the chain opens and the dialog closes.
+    type_into(&mut h, "File", good);
+    h.get_by_label("Open").click();
+    h.run_steps(2);
+    assert!(h.state().open_urdf.is_none());
+    assert_eq!(h.state().session.robot().name(), "mesh_arm");
+    assert_eq!(h.state().session.joints().len(), 4);
+}
