@@ -653,8 +653,17 @@ fn residual(arm: &(impl Kinematics + ?Sized), target: &IkTarget, q: &[f64]) -> f
 }
 
 impl eframe::App for GuiApp {
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        // Light, like the 3-D view; set here so every integration (kittest
+        // too) draws the window as it is.
+        if ctx.theme() != egui::Theme::Light {
+            ctx.set_theme(egui::Theme::Light);
+        }
         let now = Instant::now();
         let dt = self
             .last_frame
@@ -679,9 +688,18 @@ impl eframe::App for GuiApp {
                 None => ctx.request_repaint_after(std::time::Duration::from_millis(100)),
             }
         }
-        egui::Panel::top("bar").show(ui, |ui| self.top_bar(ui));
-        egui::Panel::bottom("timeline").show(ui, |ui| self.timeline(ui));
+        // The panels paint no fill of their own: the window is cleared to the
+        // panel colour (clear_color), which is free, where a fill is a whole
+        // layer of pixels for a CPU adapter to blend.
+        let bare = egui::Frame::NONE.inner_margin(egui::Margin::same(6));
+        egui::Panel::top("bar")
+            .frame(bare)
+            .show(ui, |ui| self.top_bar(ui));
+        egui::Panel::bottom("timeline")
+            .frame(bare)
+            .show(ui, |ui| self.timeline(ui));
         egui::Panel::left("controls")
+            .frame(bare)
             .default_size(380.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.controls(ui));

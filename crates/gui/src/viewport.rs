@@ -207,10 +207,12 @@ impl Viewport {
             };
             let renderer = TextureRenderer::new(&rs.adapter, &rs.device, &rs.queue, opts)
                 .map_err(|e| e.to_string())?;
+            // The texture is drawn pixel for pixel: nearest sampling gives the
+            // same image as linear and costs a CPU adapter less.
             let id = rs.renderer.write().register_native_texture(
                 &rs.device,
                 renderer.view(),
-                wgpu::FilterMode::Linear,
+                wgpu::FilterMode::Nearest,
             );
             self.gpu = Some((renderer, id));
         }
@@ -222,7 +224,7 @@ impl Viewport {
             rs.renderer.write().update_egui_texture_from_wgpu_texture(
                 &rs.device,
                 renderer.view(),
-                wgpu::FilterMode::Linear,
+                wgpu::FilterMode::Nearest,
                 *id,
             );
         }
