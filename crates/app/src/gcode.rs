@@ -543,16 +543,12 @@ pub fn interpret(src: &str, file: &str, opts: &GcodeOptions) -> Result<Program> 
                 }
             }
             let b = loc.block(at);
-            let mv = make_move(&st, motion, target, &word, opts, |m| {
+            let block_index = program.blocks.len();
+            let mv = make_move(&st, motion, target, &word, opts, block_index, |m| {
                 gcode_error(file, b.clone(), m, None)
             })?;
             program.blocks.push(b);
-            let block_index = program.blocks.len() - 1;
-            program.moves.push(Move {
-                block: block_index,
-                points: mv.0.iter().map(|p| Point3::from(*p)).collect(),
-                ..mv.1
-            });
+            program.moves.push(mv);
             st.pos = target;
         }
         if end {
@@ -577,15 +573,16 @@ fn warn_once(warned: &mut Vec<String>, b: &BlockRef, what: String) {
     }
 }
 
-/// The points (machine frame) and the move (without its block and points) from `st.pos` to `target`.
+/// The move of block `block` from `st.pos` to `target` (machine frame).
 fn make_move(
     st: &State,
     motion: Motion4,
     target: Vector3<f64>,
     word: &dyn Fn(char) -> Option<Word>,
     opts: &GcodeOptions,
+    block: usize,
     err: impl Fn(String) -> AppError,
-) -> Result<(Vec<Vector3<f64>>, Move)> {
+) -> Result<Move> {
     let start = st.pos;
     let speed = match motion {
         Motion4::Rapid => opts.rapid_speed,
@@ -607,16 +604,13 @@ fn make_move(
             (points, length, MoveKind::Arc)
         }
     };
-    Ok((
-        points,
-        Move {
-            kind,
-            points: Vec::new(),
-            duration: length / speed,
-            length,
-            block: 0,
-        },
-    ))
+    Ok(Move {
+        kind,
+        points: points.into_iter().map(Point3::from).collect(),
+        duration: length / speed,
+        length,
+        block,
+    })
 }
 
 /// An arc from `st.pos` to `end` (machine frame): its points within the tolerance and its length.

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use eframe::egui;
 use rprkin_app::scene::ViewAngles;
-use rprkin_app::{BuiltinArm, Cancel, OutputRequest, Outputs, PathKind, Robot};
+use rprkin_app::{BuiltinArm, OutputRequest, Outputs, PathKind, Robot};
 use rprkin_kin::{IkTarget, Kinematics, ProfileKind};
 
 use crate::bench::{Bench, Outcome, Screenshot};
@@ -107,7 +107,6 @@ impl GuiApp {
                 elevation: o.elevation,
             });
         out.decorations = self.session.decorations;
-        out.cancel = Cancel::new();
         out
     }
 

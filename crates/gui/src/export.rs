@@ -94,15 +94,4 @@ impl Export {
             Err(_) => ExportEnd::Failed("the export thread stopped unexpectedly".into()),
         })
     }
-
-    /// Blocks until it ends.
-    pub fn wait(mut self) -> ExportEnd {
-        if let Some(h) = &self.handle {
-            while !h.is_finished() {
-                std::thread::sleep(std::time::Duration::from_millis(5));
-            }
-        }
-        self.poll()
-            .unwrap_or_else(|| ExportEnd::Failed("the export never started".into()))
-    }
 }
