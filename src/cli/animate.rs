@@ -26,13 +26,13 @@ fn progress_bar(json: bool) -> indicatif::ProgressBar {
 
 /// While alive, SIGINT and SIGTERM ask the run to stop (it then cleans up and
 /// exits 130 or 143) instead of killing the process mid-write.
-struct SignalGuard {
+pub(super) struct SignalGuard {
     #[cfg(unix)]
     ids: Vec<signal_hook::SigId>,
 }
 
 impl SignalGuard {
-    fn new(cancel: &rprkin_app::Cancel) -> Self {
+    pub(super) fn new(cancel: &rprkin_app::Cancel) -> Self {
         #[cfg(unix)]
         {
             use signal_hook::consts::{SIGINT, SIGTERM};

@@ -56,6 +56,8 @@ pub(super) enum Command {
     Urdf(UrdfArgs),
     /// Sample the reachable workspace, print its bounds and render the point cloud.
     Workspace(WorkspaceArgs),
+    /// Stream the arm live to Foxglove over WebSocket and take joint and tool targets from it.
+    Serve(ServeArgs),
 }
 
 impl Command {
@@ -66,6 +68,7 @@ impl Command {
             Command::Fk(a) | Command::Validate(a) => a.arm.radians,
             Command::Ik(a) => a.arm.radians,
             Command::Workspace(a) => a.arm.radians,
+            Command::Serve(a) => a.arm.radians,
             Command::Urdf(_) => false,
         }
     }
@@ -90,10 +93,9 @@ pub(super) struct ArmArgs {
     pub radians: bool,
 }
 
+/// The motion: its ends (forward or inverse mode), path, profile and timing.
 #[derive(Args, Debug)]
-pub(super) struct AnimateArgs {
-    #[command(flatten)]
-    pub arm: ArmArgs,
+pub(super) struct MotionArgs {
     /// Forward mode: start joint values, comma-separated (degrees for revolute joints, metres for prismatic).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true, requires = "to_joints", conflicts_with_all = ["from_point", "to_point"])]
     pub from_joints: Option<Vec<f64>>,
@@ -149,6 +151,14 @@ pub(super) struct AnimateArgs {
     /// Frames per second.
     #[arg(long, default_value_t = rprkin_app::plan::DEFAULT_FPS, allow_negative_numbers = true)]
     pub fps: f64,
+}
+
+#[derive(Args, Debug)]
+pub(super) struct AnimateArgs {
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    #[command(flatten)]
+    pub motion: MotionArgs,
     /// Image size, WIDTHxHEIGHT pixels.
     #[arg(long, default_value = "640x480", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -215,6 +225,23 @@ pub(super) struct AnimateArgs {
     /// G-code: speed of G0 moves, metres per second.
     #[arg(long, default_value_t = rprkin_app::gcode::DEFAULT_RAPID_SPEED, requires = "gcode")]
     pub rapid_speed: f64,
+}
+
+#[derive(Args, Debug)]
+pub(super) struct ServeArgs {
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    #[command(flatten)]
+    pub motion: MotionArgs,
+    /// Host to listen on (0.0.0.0 for every interface).
+    #[arg(long, default_value = rprkin_app::live::DEFAULT_HOST)]
+    pub host: String,
+    /// Port to listen on (0 picks a free one).
+    #[arg(long, default_value_t = rprkin_app::live::DEFAULT_PORT)]
+    pub port: u16,
+    /// Also record everything streamed into this MCAP file (written when the server stops).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -358,24 +385,10 @@ pub(super) fn point(values: &[f64], what: &str) -> Result<[f64; 3], CliError> {
     }
 }
 
-impl AnimateArgs {
-    /// `rprkin animate` with every argument at its default.
-    pub fn defaults() -> Result<AnimateArgs, CliError> {
-        match Cli::try_parse_from(["rprkin", "animate"]) {
-            Ok(Cli {
-                command: Some(Command::Animate(a)),
-                ..
-            }) => Ok(a),
-            Ok(_) => Err(CliError::Usage(
-                "the default animation did not parse as `animate`".into(),
-            )),
-            Err(e) => Err(CliError::Usage(e.to_string())),
-        }
-    }
-
+impl MotionArgs {
     /// The motion's ends in SI units: given joints or points, else the robot's
     /// default motion (with `--from-pitch`/`--to-pitch` for an arm with a tool pitch).
-    fn motion(&self, robot: &Robot) -> Result<Motion, CliError> {
+    fn motion(&self, joints: &ArmArgs, robot: &Robot) -> Result<Motion, CliError> {
         let arm = robot.model();
         let given = self.from_pitch.is_some() || self.to_pitch.is_some();
         if given && !arm.has_tool_pitch() {
@@ -391,14 +404,14 @@ impl AnimateArgs {
         }
         let pitch = arm.has_tool_pitch().then(|| {
             (
-                self.arm.angle_si(self.from_pitch.unwrap_or(0.0)),
-                self.arm.angle_si(self.to_pitch.unwrap_or(0.0)),
+                joints.angle_si(self.from_pitch.unwrap_or(0.0)),
+                joints.angle_si(self.to_pitch.unwrap_or(0.0)),
             )
         });
         match (&self.from_joints, &self.to_joints, &self.from_point, &self.to_point) {
             (Some(f), Some(t), _, _) => Ok(Motion::Forward {
-                from: self.arm.joints_si(arm, f, "--from-joints")?,
-                to: self.arm.joints_si(arm, t, "--to-joints")?,
+                from: joints.joints_si(arm, f, "--from-joints")?,
+                to: joints.joints_si(arm, t, "--to-joints")?,
             }),
             (_, _, Some(f), Some(t)) => Ok(Motion::inverse(
                 point(f, "--from-point")?,
@@ -412,6 +425,72 @@ impl AnimateArgs {
                     "give the motion of a URDF arm: --from-joints/--to-joints or --from-point/--to-point".into(),
                 )),
             },
+        }
+    }
+
+    /// Whether the motion's ends were given (`--from-joints` or `--from-point`).
+    pub fn given(&self) -> bool {
+        self.from_joints.is_some() || self.from_point.is_some()
+    }
+
+    /// The time profile, with its limits in SI units.
+    pub fn profile(&self, joints: &ArmArgs, robot: &Robot) -> Result<Profile, CliError> {
+        let arm = robot.model();
+        let limits = |v: &Option<Vec<f64>>, what| {
+            v.as_ref()
+                .map(|v| joints.joints_si(arm, v, what))
+                .transpose()
+        };
+        Ok(Profile::new(
+            self.profile,
+            limits(&self.max_velocity, "--max-velocity")?,
+            limits(&self.max_acceleration, "--max-acceleration")?,
+        )?)
+    }
+
+    /// Samples, duration and frame rate.
+    pub fn timing(&self) -> Result<TimingRequest, CliError> {
+        Ok(TimingRequest {
+            frames: self
+                .frames
+                .map(|n| {
+                    usize::try_from(n).map_err(|_| {
+                        CliError::Usage(format!(
+                            "--frames {n} must be a whole number from 2 to {}",
+                            rprkin_app::MAX_SAMPLES
+                        ))
+                    })
+                })
+                .transpose()?,
+            duration: self.duration,
+            fps: self.fps,
+        })
+    }
+
+    /// The motion request, SI units (`joints` says how the values were typed).
+    pub fn request(&self, joints: &ArmArgs, robot: &Robot) -> Result<MotionRequest, CliError> {
+        Ok(MotionRequest {
+            motion: self.motion(joints, robot)?,
+            path: self.path,
+            profile: self.profile(joints, robot)?,
+            timing: self.timing()?,
+            seed: None,
+        })
+    }
+}
+
+impl AnimateArgs {
+    /// `rprkin animate` with every argument at its default.
+    pub fn defaults() -> Result<AnimateArgs, CliError> {
+        match Cli::try_parse_from(["rprkin", "animate"]) {
+            Ok(Cli {
+                command: Some(Command::Animate(a)),
+                ..
+            }) => Ok(a),
+            Ok(_) => Err(CliError::Usage(
+                "the default animation did not parse as `animate`".into(),
+            )),
+            Err(e) => Err(CliError::Usage(e.to_string())),
         }
     }
 
@@ -433,45 +512,16 @@ impl AnimateArgs {
         o.plane = self.plane;
         o.tolerance = self.tolerance;
         o.rapid_speed = self.rapid_speed;
-        o.fps = self.fps;
+        o.fps = self.motion.fps;
         Ok(o)
     }
 
     /// The typed requests: what to plan and what to write.
     pub fn requests(&self, robot: &Robot) -> Result<(MotionRequest, OutputRequest), CliError> {
-        let arm = robot.model();
-        let limits = |v: &Option<Vec<f64>>, what| {
-            v.as_ref()
-                .map(|v| self.arm.joints_si(arm, v, what))
-                .transpose()
-        };
-        let profile = Profile::new(
-            self.profile,
-            limits(&self.max_velocity, "--max-velocity")?,
-            limits(&self.max_acceleration, "--max-acceleration")?,
-        )?;
-        let motion = MotionRequest {
-            motion: self.motion(robot)?,
-            path: self.path,
-            profile,
-            timing: TimingRequest {
-                frames: self
-                    .frames
-                    .map(|n| {
-                        usize::try_from(n).map_err(|_| {
-                            CliError::Usage(format!(
-                                "--frames {n} must be a whole number from 2 to {}",
-                                rprkin_app::MAX_SAMPLES
-                            ))
-                        })
-                    })
-                    .transpose()?,
-                duration: self.duration,
-                fps: self.fps,
-            },
-            seed: None,
-        };
-        Ok((motion, self.output_request()?))
+        Ok((
+            self.motion.request(&self.arm, robot)?,
+            self.output_request()?,
+        ))
     }
 
     /// What to write and where.

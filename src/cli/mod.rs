@@ -1,4 +1,4 @@
-//! The command line: `rprkin [animate|fk|ik|validate|urdf|workspace] …`.
+//! The command line: `rprkin [animate|fk|ik|validate|urdf|workspace|serve] …`.
 //!
 //! `args` holds the clap definitions and converts raw values (degrees,
 //! comma lists) into the application library's typed requests, once;
@@ -7,6 +7,7 @@
 mod animate;
 mod args;
 mod commands;
+mod serve;
 
 use std::ffi::OsString;
 use std::io::Write as _;
@@ -240,6 +241,7 @@ pub fn run(args: impl IntoIterator<Item = impl Into<OsString> + Clone>) -> Resul
         Some(Command::Validate(a)) => commands::validate(&a, json),
         Some(Command::Urdf(a)) => commands::urdf(&a, json),
         Some(Command::Workspace(a)) => commands::workspace(&a, json),
+        Some(Command::Serve(a)) => serve::run(&a),
     };
     result.map_err(|e| if radians { e } else { e.in_degrees() })
 }

@@ -31,6 +31,8 @@
 
 mod error;
 pub mod gcode;
+#[cfg(feature = "live")]
+pub mod live;
 pub mod outputs;
 pub mod plan;
 pub mod plot;

@@ -16,15 +16,17 @@
 //! ([`metadata`]) are a metadata record `rprkin`.
 
 use std::collections::BTreeMap;
+use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
-use foxglove::Encode;
 use foxglove::messages::{
     Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, JointState,
     JointStates, Point3, Pose, PoseInFrame, PosesInFrame, Quaternion, SceneEntity, SceneUpdate,
     SpherePrimitive, Timestamp, TriangleListPrimitive, Vector3,
 };
+use foxglove::{Channel, Context, McapWriterHandle};
 use rprkin_kin::Kinematics;
 use rprkin_kin::nalgebra::Isometry3;
 
@@ -70,32 +72,19 @@ fn pose(iso: &Isometry3<f64>) -> Pose {
     }
 }
 
-fn mcap_err(e: mcap::McapError) -> AppError {
-    AppError::Mcap(e.to_string())
-}
-
-/// The parameters of a run, as the recording's `rprkin` metadata record:
-/// arm, joints, profile, path, mode, samples, duration, frame rate, the arm's
-/// dimensions (`NAME_UNIT`) and every joint's limits (`limit.JOINT` = `lower upper unit`).
-pub fn metadata(robot: &Robot, plan: &Plan) -> BTreeMap<String, String> {
+/// The arm's part of a recording's `rprkin` metadata record: arm, joints,
+/// the arm's dimensions (`NAME_UNIT`) and every joint's limits
+/// (`limit.JOINT` = `lower upper unit`).
+pub fn robot_metadata(robot: &Robot) -> BTreeMap<String, String> {
     let arm = robot.model();
     let mut params = BTreeMap::new();
-    let mut put = |k: String, v: String| {
-        params.insert(k, v);
-    };
-    put("arm".into(), arm.name().to_owned());
-    put("joints".into(), arm.joint_names().join(","));
-    put("profile".into(), plan.profile.name().into());
-    put("path".into(), plan.path.name().into());
-    put("mode".into(), plan.motion.mode().into());
-    put("samples".into(), plan.trajectory.len().to_string());
-    put("duration_s".into(), plan.duration().to_string());
-    put("fps".into(), plan.fps.to_string());
+    params.insert("arm".into(), arm.name().to_owned());
+    params.insert("joints".into(), arm.joint_names().join(","));
     for p in arm.parameters() {
-        put(format!("{}_{}", p.name, p.unit), p.value.to_string());
+        params.insert(format!("{}_{}", p.name, p.unit), p.value.to_string());
     }
     for j in arm.joints() {
-        put(
+        params.insert(
             format!("limit.{}", j.name),
             format!("{} {} {}", j.limits.lower, j.limits.upper, j.kind.unit()),
         );
@@ -103,62 +92,191 @@ pub fn metadata(robot: &Robot, plan: &Plan) -> BTreeMap<String, String> {
     params
 }
 
-/// The channels of a recording, each with its schema.
-struct Channels {
-    tf: u16,
-    scene: u16,
-    tool: u16,
-    path: u16,
-    joints: u16,
+/// The parameters of a run, as the recording's `rprkin` metadata record:
+/// [`robot_metadata`] and the profile, path, mode, samples, duration and frame rate.
+pub fn metadata(robot: &Robot, plan: &Plan) -> BTreeMap<String, String> {
+    let mut params = robot_metadata(robot);
+    let mut put = |k: &str, v: String| {
+        params.insert(k.to_owned(), v);
+    };
+    put("profile", plan.profile.name().into());
+    put("path", plan.path.name().into());
+    put("mode", plan.motion.mode().into());
+    put("samples", plan.trajectory.len().to_string());
+    put("duration_s", plan.duration().to_string());
+    put("fps", plan.fps.to_string());
+    params
 }
 
-struct Recorder<W: Write + Seek> {
-    writer: mcap::Writer<W>,
-    sequence: u32,
-    start_ns: u64,
+/// The channels of a recording and of the live server, each with its
+/// schema, on one [`foxglove::Context`]: every sink on that context (an MCAP
+/// file, the WebSocket server) receives the same messages, built here once.
+pub struct ArmChannels {
+    tf: Channel<FrameTransforms>,
+    scene: Channel<SceneUpdate>,
+    tool: Channel<PoseInFrame>,
+    path: Channel<PosesInFrame>,
+    joints: Channel<JointStates>,
 }
 
-impl<W: Write + Seek> Recorder<W> {
-    fn channel<M: Encode>(&mut self, topic: &str) -> Result<u16> {
-        let schema =
-            M::get_schema().ok_or_else(|| AppError::Mcap(format!("no schema for {topic}")))?;
-        let id = self
-            .writer
-            .add_schema(&schema.name, &schema.encoding, &schema.data)
-            .map_err(mcap_err)?;
-        self.writer
-            .add_channel(id, topic, &M::get_message_encoding(), &BTreeMap::new())
-            .map_err(mcap_err)
+impl ArmChannels {
+    /// The five channels (`/tf`, `/scene`, `/tool_pose`, `/tool_path`,
+    /// `/joint_states`) on `ctx`.
+    pub fn new(ctx: &Arc<Context>) -> Self {
+        ArmChannels {
+            tf: ctx.channel_builder("/tf").build(),
+            scene: ctx.channel_builder("/scene").build(),
+            tool: ctx.channel_builder("/tool_pose").build(),
+            path: ctx.channel_builder("/tool_path").build(),
+            joints: ctx.channel_builder("/joint_states").build(),
+        }
     }
 
-    fn channels(&mut self) -> Result<Channels> {
-        Ok(Channels {
-            tf: self.channel::<FrameTransforms>("/tf")?,
-            scene: self.channel::<SceneUpdate>("/scene")?,
-            tool: self.channel::<PoseInFrame>("/tool_pose")?,
-            path: self.channel::<PosesInFrame>("/tool_path")?,
-            joints: self.channel::<JointStates>("/joint_states")?,
+    /// The robot's geometry on `/scene`, at `ns` (nanoseconds since the Unix epoch).
+    pub fn log_scene(&self, robot: &Robot, ns: u64) {
+        self.scene.log_with_time(&scene_update(robot, ns), ns);
+    }
+
+    /// The tool poses of the joint vectors `qs` on `/tool_path`, at `ns`.
+    pub fn log_path(&self, arm: &(impl Kinematics + ?Sized), qs: &[Vec<f64>], ns: u64) {
+        let msg = PosesInFrame {
+            timestamp: Some(timestamp(ns)),
+            frame_id: WORLD_FRAME.into(),
+            poses: qs.iter().map(|q| pose(&arm.fk_pose_unchecked(q))).collect(),
+        };
+        self.path.log_with_time(&msg, ns);
+    }
+
+    /// One sample, joint vector `q` at `ns`: the link frames on `/tf`, the
+    /// tool pose on `/tool_pose` and the joints on `/joint_states`.
+    pub fn log_sample(&self, arm: &(impl Kinematics + ?Sized), q: &[f64], ns: u64) {
+        self.tf.log_with_time(&frame_transforms(arm, q, ns), ns);
+        let tool = PoseInFrame {
+            timestamp: Some(timestamp(ns)),
+            frame_id: WORLD_FRAME.into(),
+            pose: Some(pose(&arm.fk_pose_unchecked(q))),
+        };
+        self.tool.log_with_time(&tool, ns);
+        self.joints.log_with_time(&joint_states(arm, q, ns), ns);
+    }
+}
+
+/// A writer that remembers its first error: the SDK's sinks report a failed
+/// write only to their log, so the recorder checks this before committing.
+pub(crate) struct Checked<W> {
+    inner: W,
+    error: Arc<Mutex<Option<std::io::Error>>>,
+}
+
+impl<W> Checked<W> {
+    pub(crate) fn new(inner: W) -> (Self, Arc<Mutex<Option<std::io::Error>>>) {
+        let error = Arc::new(Mutex::new(None));
+        (
+            Checked {
+                inner,
+                error: Arc::clone(&error),
+            },
+            error,
+        )
+    }
+
+    fn note<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r
+            && let Ok(mut slot) = self.error.lock()
+            && slot.is_none()
+        {
+            *slot = Some(std::io::Error::new(e.kind(), e.to_string()));
+        }
+        r
+    }
+}
+
+impl<W: Write> Write for Checked<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.note(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.inner.flush();
+        self.note(r)
+    }
+}
+
+impl<W: Seek> Seek for Checked<W> {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        let r = self.inner.seek(pos);
+        self.note(r)
+    }
+}
+
+/// An MCAP file on `ctx`: every message logged on the context's channels
+/// from now until [`Recording::finish`] goes into it.
+pub struct Recording {
+    path: PathBuf,
+    handle: McapWriterHandle<Checked<BufWriter<File>>>,
+    error: Arc<Mutex<Option<std::io::Error>>>,
+}
+
+impl Recording {
+    /// Starts recording into the new file `path` (an MCAP without
+    /// compression, as the `mcap` crate writes it).
+    ///
+    /// # Errors
+    /// [`AppError::Io`] when the file cannot be created, [`AppError::Mcap`]
+    /// when the writer cannot start.
+    pub fn start(ctx: &Arc<Context>, path: &Path) -> Result<Recording> {
+        let file = File::create(path).map_err(|e| AppError::io(path, e))?;
+        let (writer, error) = Checked::new(BufWriter::new(file));
+        let options = foxglove::McapWriteOptions::new()
+            .compression(None)
+            .profile("");
+        let handle = ctx
+            .mcap_writer_with_options(options)
+            .create(writer)
+            .map_err(fox_err)?;
+        Ok(Recording {
+            path: path.to_owned(),
+            handle,
+            error,
         })
     }
 
-    fn write<M: Encode>(&mut self, channel: u16, t: f64, msg: &M) -> Result<()> {
-        let mut buf = Vec::with_capacity(msg.encoded_len().unwrap_or(256));
-        msg.encode(&mut buf)
-            .map_err(|e| AppError::Mcap(e.to_string()))?;
-        let time = nanos(self.start_ns, t);
-        self.sequence += 1;
-        self.writer
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: channel,
-                    sequence: self.sequence,
-                    log_time: time,
-                    publish_time: time,
-                },
-                &buf,
-            )
-            .map_err(mcap_err)
+    /// Attaches `robot`'s URDF as `NAME.urdf` and writes the `rprkin`
+    /// metadata record `params`, then closes the file.
+    ///
+    /// # Errors
+    /// [`AppError::Io`] naming the file for any failed write (a full disk),
+    /// [`AppError::Mcap`] for the writer's own errors.
+    pub fn finish(self, robot: &Robot, params: BTreeMap<String, String>, at_ns: u64) -> Result<()> {
+        let urdf = robot.urdf().unwrap_or_default();
+        self.handle
+            .attach(&foxglove::McapAttachment {
+                log_time: at_ns,
+                create_time: at_ns,
+                name: format!("{}.urdf", robot.model().name()),
+                media_type: "application/xml".into(),
+                data: std::borrow::Cow::Borrowed(urdf.as_bytes()),
+            })
+            .map_err(fox_err)?;
+        self.handle
+            .write_metadata("rprkin", params)
+            .map_err(fox_err)?;
+        let closed = self.handle.close();
+        let first = self.error.lock().ok().and_then(|mut e| e.take());
+        if let Some(e) = first {
+            return Err(AppError::io(&self.path, e));
+        }
+        let mut writer = closed.map_err(fox_err)?;
+        writer
+            .flush()
+            .and_then(|()| writer.inner.get_ref().sync_all())
+            .map_err(|e| AppError::io(&self.path, e))
     }
+}
+
+fn fox_err(e: foxglove::FoxgloveError) -> AppError {
+    AppError::Mcap(e.to_string())
 }
 
 /// The colour of the bars drawn for links without a visual.
@@ -301,63 +419,22 @@ fn joint_states(arm: &(impl Kinematics + ?Sized), q: &[f64], t: u64) -> JointSta
 /// Writes the recording of `plan` on `robot` to `path` (a new file; commit it
 /// with the [`OutputWriter`](crate::OutputWriter)); its clock starts at
 /// `start_ns`, nanoseconds since the Unix epoch ([`now_ns`] for a live run).
+/// The messages go through [`ArmChannels`] on a context of its own, the
+/// code path the live server logs through.
 ///
 /// # Errors
 /// [`AppError::Io`] or [`AppError::Mcap`].
 pub fn write_mcap(path: &Path, robot: &Robot, plan: &Plan, start_ns: u64) -> Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| AppError::io(path, e))?;
-    let writer = mcap::WriteOptions::new()
-        .compression(None)
-        .profile("")
-        .create(BufWriter::new(file))
-        .map_err(mcap_err)?;
-    let mut rec = Recorder {
-        writer,
-        sequence: 0,
-        start_ns,
-    };
-    let ch = rec.channels()?;
+    let ctx = Context::new();
+    let recording = Recording::start(&ctx, path)?;
+    let channels = ArmChannels::new(&ctx);
     let arm = robot.model();
     let traj = &plan.trajectory;
-    let t0 = traj.t.first().copied().unwrap_or(0.0);
-    rec.write(ch.scene, t0, &scene_update(robot, nanos(start_ns, t0)))?;
-    let path_msg = PosesInFrame {
-        timestamp: Some(timestamp(nanos(start_ns, t0))),
-        frame_id: WORLD_FRAME.into(),
-        poses: traj
-            .q
-            .iter()
-            .map(|q| pose(&arm.fk_pose_unchecked(q)))
-            .collect(),
-    };
-    rec.write(ch.path, t0, &path_msg)?;
+    let t0 = nanos(start_ns, traj.t.first().copied().unwrap_or(0.0));
+    channels.log_scene(robot, t0);
+    channels.log_path(arm, &traj.q, t0);
     for (t, q) in traj.t.iter().zip(&traj.q) {
-        let ns = nanos(start_ns, *t);
-        rec.write(ch.tf, *t, &frame_transforms(arm, q, ns))?;
-        let tool = PoseInFrame {
-            timestamp: Some(timestamp(ns)),
-            frame_id: WORLD_FRAME.into(),
-            pose: Some(pose(&arm.fk_pose_unchecked(q))),
-        };
-        rec.write(ch.tool, *t, &tool)?;
-        rec.write(ch.joints, *t, &joint_states(arm, q, ns))?;
+        channels.log_sample(arm, q, nanos(start_ns, *t));
     }
-    let urdf = robot.urdf().unwrap_or_default();
-    rec.writer
-        .attach(&mcap::Attachment {
-            log_time: start_ns,
-            create_time: start_ns,
-            name: format!("{}.urdf", arm.name()),
-            media_type: "application/xml".into(),
-            data: std::borrow::Cow::Borrowed(urdf.as_bytes()),
-        })
-        .map_err(mcap_err)?;
-    rec.writer
-        .write_metadata(&mcap::records::Metadata {
-            name: "rprkin".into(),
-            metadata: metadata(robot, plan),
-        })
-        .map_err(mcap_err)?;
-    rec.writer.finish().map_err(mcap_err)?;
-    Ok(())
+    recording.finish(robot, metadata(robot, plan), start_ns)
 }

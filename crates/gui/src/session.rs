@@ -7,7 +7,7 @@ use rprkin_app::plan::DEFAULT_FPS;
 use rprkin_app::scene::{Animation, Decorations, View, arm_scene, target_marker};
 use rprkin_app::{Motion, MotionRequest, PathKind, Plan, Robot, TimingRequest, plan};
 use rprkin_kin::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
-use rprkin_kin::{IkSolutionSet, IkTarget, Joint, KinError, Kinematics, Profile, ProfileKind};
+use rprkin_kin::{IkSolutionSet, IkTarget, Joint, KinError, Profile, ProfileKind};
 use rprkin_render::Scene;
 
 /// Forward mode (joints in, tool point out) or inverse mode (target in, joints out).
@@ -189,10 +189,7 @@ fn parse_list(what: &str, text: &str) -> Result<Vec<f64>, String> {
         .collect::<Result<Vec<f64>, String>>()
 }
 
-/// The home pose: every joint at 0, or at the limit nearest 0 where 0 is outside them.
-pub fn home(arm: &(impl Kinematics + ?Sized)) -> Vec<f64> {
-    arm.joints().iter().map(|j| j.limits.clamp(0.0)).collect()
-}
+pub use rprkin_app::robot::home;
 
 impl Session {
     /// A session on `robot` at its home pose, with its default animation.

@@ -1,7 +1,7 @@
 //! Python bindings for rprkin: the `rprkin._rprkin` extension module.
 //!
 //! A thin layer over `rprkin-kin`, `rprkin-render` and `rprkin-app`, split
-//! by concern: `arms` (the arm classes), `trajectory`, `outputs`
+//! by concern: `arms` (the arm classes), `trajectory`, `live` (the Foxglove server), `outputs`
 //! (rendering and recording through the application library), `errors`
 //! (the exceptions and the bindings' error type, which `?` converts) and
 //! `convert` (array arguments). Inputs are copied into owned Rust values,
@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 mod arms;
 mod convert;
 mod errors;
+mod live;
 mod outputs;
 mod trajectory;
 
@@ -30,6 +31,8 @@ fn _rprkin(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(outputs::render, m)?)?;
     m.add_function(wrap_pyfunction!(outputs::record_mcap, m)?)?;
     m.add_function(wrap_pyfunction!(outputs::plot_joints, m)?)?;
+    m.add_class::<live::PyLiveServer>()?;
+    m.add_function(wrap_pyfunction!(live::serve, m)?)?;
     errors::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

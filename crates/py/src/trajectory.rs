@@ -193,7 +193,7 @@ pub(crate) fn gcode_trajectory(
     Ok(with_points(a, run.plan))
 }
 
-fn timing(frames: Option<Count>, duration: Option<f64>, fps: f64) -> TimingRequest {
+pub(crate) fn timing(frames: Option<Count>, duration: Option<f64>, fps: f64) -> TimingRequest {
     TimingRequest {
         frames: frames.as_ref().map(Count::get),
         duration,
@@ -201,7 +201,11 @@ fn timing(frames: Option<Count>, duration: Option<f64>, fps: f64) -> TimingReque
     }
 }
 
-fn profile(name: &str, vmax: Option<Vec<f64>>, amax: Option<Vec<f64>>) -> Result<Profile> {
+pub(crate) fn profile(
+    name: &str,
+    vmax: Option<Vec<f64>>,
+    amax: Option<Vec<f64>>,
+) -> Result<Profile> {
     Ok(Profile::new(name.parse::<ProfileKind>()?, vmax, amax)?)
 }
 

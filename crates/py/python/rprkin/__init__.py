@@ -19,6 +19,7 @@ from ._rprkin import (
     Arm4,
     JointLimitError,
     KinematicsError,
+    LiveServer,
     NotConvergedError,
     RenderError,
     Rpr,
@@ -33,12 +34,14 @@ from ._rprkin import (
     plot_joints,
     record_mcap,
     render,
+    serve,
 )
 
 __all__ = [
     "Arm4",
     "JointLimitError",
     "KinematicsError",
+    "LiveServer",
     "NotConvergedError",
     "RenderError",
     "Rpr",
@@ -53,4 +56,5 @@ __all__ = [
     "plot_joints",
     "record_mcap",
     "render",
+    "serve",
 ]

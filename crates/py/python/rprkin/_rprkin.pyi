@@ -15,6 +15,7 @@ __all__ = [
     "Arm4",
     "JointLimitError",
     "KinematicsError",
+    "LiveServer",
     "NotConvergedError",
     "RenderError",
     "Rpr",
@@ -30,6 +31,7 @@ __all__ = [
     "plot_joints",
     "record_mcap",
     "render",
+    "serve",
 ]
 
 class KinematicsError(ValueError):
@@ -226,3 +228,30 @@ def record_mcap(
     *,
     start_time: Optional[float] = None,
 ) -> None: ...
+
+@final
+class LiveServer:
+    @property
+    def port(self) -> int: ...
+    @property
+    def url(self) -> str: ...
+    @property
+    def running(self) -> bool: ...
+    def stop(self) -> Optional[str]: ...
+    def __enter__(self) -> "LiveServer": ...
+    def __exit__(self, *_exc: object) -> None: ...
+
+def serve(
+    arm: _Arm,
+    trajectory: Optional[Trajectory] = None,
+    *,
+    host: str = "127.0.0.1",
+    port: int = 8765,
+    start: Optional[_ArrayLike] = None,
+    fps: float = 30.0,
+    path: str = "joint",
+    profile: str = "quintic",
+    duration: Optional[float] = None,
+    frames: Optional[int] = None,
+    record: Optional[Union[str, PathLike[str]]] = None,
+) -> LiveServer: ...
