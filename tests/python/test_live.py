@@ -227,3 +227,46 @@ def test_bad_server_arguments_are_errors_before_listening(rprkin_bin):
     proc = subprocess.run([str(rprkin_bin), "serve", "--port", port], capture_output=True, text=True, timeout=30)
     assert proc.returncode == 1 and port in proc.stderr, proc.stderr
     stop(busy)
+
+
+def test_the_readme_serve_commands_run_and_the_layout_names_what_the_server_has(rprkin_bin, tmp_path):
+    import json
+    import shlex
+
+    from conftest import ROOT
+
+    readme = (ROOT / "README.md").read_text()
+    block = next(b for b in readme.split("```sh")[1:] if "rprkin serve" in b.split("```")[0]).split("```")[0]
+    commands = [shlex.split(l)[1:] for l in block.splitlines() if l.startswith("rprkin serve")]
+    assert len(commands) >= 2
+    for args in commands:
+        args = args[1:]  # "serve" is added by start_server
+        if "--record" in args:
+            i = args.index("--record") + 1
+            args[i] = str(tmp_path / args[i])
+            (tmp_path / args[i]).parent.mkdir(parents=True, exist_ok=True)
+        proc, url = start_server(rprkin_bin, *args)
+
+        async def check():
+            c = await FoxgloveClient.connect(url)
+            await c.subscribe("/joint_states")
+            await c.next_message("/joint_states")
+            await c.close()
+
+        asyncio.run(check())
+        stop(proc)
+        if "--record" in args:
+            assert (tmp_path / args[args.index("--record") + 1]).stat().st_size > 0
+
+    layout = json.loads((ROOT / "docs/foxglove-live-layout.json").read_text())
+    kinds = {k.split("!")[0] for k in layout["configById"]}
+    assert {"3D", "Parameters", "Publish", "Plot"} <= kinds
+    published = {c["topicName"] for k, c in layout["configById"].items() if k.startswith("Publish!")}
+    assert published == {"/tool_target", "/joint_target"}
+    topics = set(layout["configById"]["3D!rprkin-live"]["topics"])
+    assert topics <= set(PUBLISHED)
+    # Every panel in the tree is configured, and every configured panel is in the tree.
+    def leaves(node):
+        return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
+
+    assert sorted(leaves(layout["layout"])) == sorted(layout["configById"])

@@ -264,7 +264,7 @@ impl LiveServer {
     /// any) and the player thread, and returns once clients can connect.
     ///
     /// # Errors
-    /// [`AppError::Kin`] for a start pose outside the limits;
+    /// [`AppError::Kin`] for a start pose or a motion sample outside the limits;
     /// [`AppError::InvalidOption`] for a bad rate; [`AppError::Io`] when the
     /// port cannot be bound or the recording cannot be created;
     /// [`AppError::InUse`] when another run writes into the recording's folder.
@@ -281,6 +281,9 @@ impl LiveServer {
             (None, None) => crate::robot::home(arm),
         };
         arm.validate(&start)?;
+        if let Some(p) = &options.motion {
+            rprkin_kin::validate_trajectory(arm, &p.trajectory)?;
+        }
         let ctx = Context::new();
         let recording = match &options.record {
             Some(path) => {
@@ -647,11 +650,12 @@ impl Player {
         };
         match planned {
             Ok(p) => {
+                self.channels
+                    .log_path(self.robot.model(), &p.trajectory.q, now_ns());
                 self.motion = Playing::Move {
                     trajectory: p.trajectory,
                     started: Instant::now(),
                 };
-                self.resend();
                 self.tick();
             }
             Err(e) => self.refuse(&|s| client.send_status(s), topic, e),

@@ -35,6 +35,8 @@ def test_serve_returns_at_once_and_stop_ends_it(tmp_path):
         assert not rec.exists()
     assert not server.running and rec.stat().st_size > 0
     assert server.stop() is None  # twice: nothing more to do
+    with pytest.raises(ValueError, match="4 values, expected 3"):
+        rprkin.serve(rprkin.Rpr(), traj, port=0)  # another arm's motion
 
 
 def test_serve_holds_a_start_pose_and_refuses_bad_arguments():
