@@ -7,23 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
-from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
-from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
-from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
-from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from conftest import ROOT, record
+from foxglove_client import PUBLISHED
 
-PUBLISHED = {
-    "/tf": FrameTransforms,
-    "/scene": SceneUpdate,
-    "/tool_pose": PoseInFrame,
-    "/tool_path": PosesInFrame,
-    "/joint_states": JointStates,
-}
 TOL = 1e-9  # metres: composed transforms against the tool pose and the closed form
 
 
@@ -62,7 +51,7 @@ def read_all(path: Path):
     return messages, attachments, metadata
 
 
-def world_poses(tf: FrameTransforms):
+def world_poses(tf):
     """Each child frame's pose in `world`, composing the parent chain."""
     poses = {"world": (np.zeros(3), (0.0, 0.0, 0.0, 1.0))}
     for t in tf.transforms:
