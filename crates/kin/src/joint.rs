@@ -317,6 +317,38 @@ pub fn validate_joints(joints: &[Joint], q: &[f64]) -> Result<()> {
     Ok(())
 }
 
+/// Whether every row of `qs` (joint vectors of `joints.len()` values, row
+/// after row) is finite and inside its limits: the test of
+/// [`validate_joints`] for a whole batch, without a branch per value (the
+/// loops vectorise). `false` for a length that is not whole rows.
+pub(crate) fn all_within(joints: &[Joint], qs: &[f64]) -> bool {
+    let n = joints.len();
+    if n == 0 || !qs.len().is_multiple_of(n) {
+        return n == 0 && qs.is_empty();
+    }
+    let mut lower = [f64::NEG_INFINITY; 8];
+    let mut upper = [f64::INFINITY; 8];
+    if n > lower.len() {
+        return qs
+            .chunks_exact(n)
+            .all(|q| validate_joints(joints, q).is_ok());
+    }
+    for (i, j) in joints.iter().enumerate() {
+        lower[i] = j.limits.lower;
+        upper[i] = j.limits.upper;
+    }
+    let (lower, upper) = (&lower[..n], &upper[..n]);
+    qs.chunks_exact(n).fold(true, |ok, q| {
+        q.iter()
+            .zip(lower)
+            .zip(upper)
+            .fold(ok, |ok, ((v, lo), hi)| {
+                // `<` against infinity is false for NaN and ±inf alike.
+                ok & (v.abs() < f64::INFINITY) & (*v >= *lo) & (*v <= *hi)
+            })
+    })
+}
+
 /// A uniformly random in-limit configuration (rotational joints over
 /// [`Joint::sampling_range`]) from `rng`.
 pub(crate) fn random_configuration(joints: &[Joint], rng: &mut impl rand::Rng) -> Vec<f64> {
@@ -383,6 +415,46 @@ pub(crate) fn within_tolerance(value: f64, limits: &JointLimits, tol: f64) -> Op
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// The batch check agrees with `validate_joints` row by row, NaN,
+        /// infinities and values on and beyond the bounds included.
+        #[test]
+        fn the_batch_check_agrees_with_validate_on_every_row(
+            rows in proptest::collection::vec(
+                proptest::collection::vec(
+                    proptest::prop_oneof![
+                        -4.0..4.0f64,
+                        proptest::strategy::Just(f64::NAN),
+                        proptest::strategy::Just(f64::INFINITY),
+                        proptest::strategy::Just(-PI),
+                        proptest::strategy::Just(2.5),
+                    ],
+                    3,
+                ),
+                0..20,
+            )
+        ) {
+            let arm = crate::Rpr::default();
+            let joints = crate::Kinematics::joints(&arm);
+            let flat: Vec<f64> = rows.concat();
+            let each = rows.iter().all(|q| validate_joints(joints, q).is_ok());
+            proptest::prop_assert_eq!(all_within(joints, &flat), each);
+            let mut out = vec![0.0; flat.len()];
+            let batch = crate::Kinematics::fk_points_into(&arm, &flat, &mut out);
+            let first = rows.iter().position(|q| validate_joints(joints, q).is_err());
+            proptest::prop_assert_eq!(batch.err().map(|(r, _)| r), first);
+        }
+    }
+
+    #[test]
+    fn the_batch_check_takes_whole_rows_only() {
+        let arm = crate::Rpr::default();
+        let joints = crate::Kinematics::joints(&arm);
+        assert!(!all_within(joints, &[0.0, 1.0]));
+        assert!(all_within(joints, &[]));
+        assert!(all_within(&[], &[]) && !all_within(&[], &[1.0]));
+    }
 
     #[test]
     fn representations_on_a_full_turn_bound_are_both_returned() {

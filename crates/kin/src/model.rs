@@ -140,7 +140,11 @@ pub trait Kinematics {
     /// validated; the first bad row's index and error are returned.
     ///
     /// A default method, so each arm gets its own copy with its FK inlined:
-    /// one dynamic call a batch instead of two a row.
+    /// one dynamic call a batch instead of two a row. The whole batch is
+    /// checked first in one branch-free pass (finite and inside the limits,
+    /// as [`validate`](Kinematics::validate) checks); only when that pass
+    /// fails does `validate` run row by row to name the first bad row. On
+    /// an error `out` is left unspecified.
     ///
     /// # Errors
     /// The first row that fails [`validate`](Kinematics::validate), with its index.
@@ -150,9 +154,19 @@ pub trait Kinematics {
         out: &mut [f64],
     ) -> std::result::Result<(), (usize, crate::KinError)> {
         let n = self.dof();
-        for (r, o) in out.chunks_exact_mut(3).enumerate() {
-            let q = &qs[r * n..(r + 1) * n];
-            self.validate(q).map_err(|e| (r, e))?;
+        if n == 0 {
+            let p = self.fk_point_unchecked(&[]);
+            for o in out.chunks_exact_mut(3) {
+                o.copy_from_slice(&[p.x, p.y, p.z]);
+            }
+            return Ok(());
+        }
+        if !crate::joint::all_within(self.joints(), qs) {
+            for (r, q) in qs.chunks_exact(n).enumerate() {
+                self.validate(q).map_err(|e| (r, e))?;
+            }
+        }
+        for (q, o) in qs.chunks_exact(n).zip(out.chunks_exact_mut(3)) {
             let p = self.fk_point_unchecked(q);
             o.copy_from_slice(&[p.x, p.y, p.z]);
         }

@@ -1,4 +1,4 @@
-//! Array arguments in, arrays out: shapes checked, values copied into owned Rust values.
+//! Array arguments in, arrays out: shapes checked; values copied into owned Rust values, except C-contiguous float64 batches, which are read in place.
 
 use numpy::{
     AllowTypeChange, PyArrayDescrMethods, PyArrayLikeDyn, PyUntypedArray, PyUntypedArrayMethods,
@@ -145,7 +145,11 @@ pub(crate) fn point3(x: &Input<'_>, what: &str) -> Result<Point3<f64>> {
 }
 
 /// A 2-D input with `cols` columns, copied row-major; returns the rows.
-pub(crate) fn mat2(x: &Input<'_>, cols: usize, what: &str) -> Result<(Vec<f64>, usize)> {
+pub(crate) fn mat2<'a>(
+    x: &'a Input<'_>,
+    cols: usize,
+    what: &str,
+) -> Result<(std::borrow::Cow<'a, [f64]>, usize)> {
     let a = x.as_array();
     if a.ndim() != 2 || a.shape()[1] != cols {
         return Err(Error::Input(format!(
@@ -153,14 +157,19 @@ pub(crate) fn mat2(x: &Input<'_>, cols: usize, what: &str) -> Result<(Vec<f64>, 
             shape_str(a.shape())
         )));
     }
+    let rows = a.shape()[0];
+    // A C-contiguous float64 array is read where it lies (no copy); any
+    // other layout or dtype is copied once, row after row.
+    // (`to_slice` is `Some` for row-major order only; a Fortran-ordered
+    // array is contiguous too, but in the other order.)
+    if let Some(s) = x.as_array().to_slice() {
+        return Ok((std::borrow::Cow::Borrowed(s), rows));
+    }
     let mut flat = zeros(0)?;
     flat.try_reserve_exact(a.len())
         .map_err(|_| Error::Memory(a.len() * 8))?;
-    match a.as_slice() {
-        Some(s) => flat.extend_from_slice(s),
-        None => flat.extend(a.iter().copied()),
-    }
-    Ok((flat, a.shape()[0]))
+    flat.extend(a.iter().copied());
+    Ok((std::borrow::Cow::Owned(flat), rows))
 }
 
 /// `n` zeros, or a `MemoryError` when they cannot be allocated.

@@ -504,3 +504,23 @@ def test_render_writes_a_video_through_ffmpeg(tmp_path):
         capture_output=True, text=True, check=True,
     )
     assert probe.stdout.strip() == "30/1,6"
+
+
+@pytest.mark.parametrize("make", ["rpr", "arm4"])
+def test_batches_read_any_layout_and_the_same_rows_give_the_same_points(make):
+    """C-contiguous float64 batches are read in place, every other layout is copied: same results."""
+    arm = rprkin.Rpr() if make == "rpr" else rprkin.Arm4()
+    qs = random_q(arm, 5000, seed=11)
+    want = arm.fk_batch(qs)
+    wide = np.zeros((5000, 2 * arm.dof))
+    wide[:, ::2] = qs
+    for layout in (np.asfortranarray(qs), wide[:, ::2], qs[::-1][::-1], qs.tolist()):
+        np.testing.assert_array_equal(arm.fk_batch(layout), want)
+    before = qs.copy()
+    arm.fk_batch(qs)
+    np.testing.assert_array_equal(qs, before)  # read, never written
+    bad = qs.copy()
+    bad[4321, 0] = np.nan
+    with pytest.raises(rprkin.KinematicsError) as e:
+        arm.fk_batch(bad)
+    assert e.value.row == 4321
