@@ -267,8 +267,8 @@ impl Robot {
     }
 }
 
-/// The home pose: every joint at 0, or at its limit nearest 0 (what the
-/// window's Reset and the live server start from).
+/// The home pose: every joint at 0, or at its limit nearest 0
+/// ([`Kinematics::neutral`]; what the window's Reset and the live server start from).
 pub fn home(arm: &(impl Kinematics + ?Sized)) -> Vec<f64> {
-    arm.joints().iter().map(|j| j.limits.clamp(0.0)).collect()
+    arm.neutral()
 }

@@ -207,6 +207,10 @@ pub struct SerialChain {
     coupled: bool,
     mimics: Vec<MimicJoint>,
     tip: Isometry3<f64>,
+    /// Where the base link sits in the world (identity unless set).
+    base: Isometry3<f64>,
+    /// The tool frame in the tip link's frame (identity unless set).
+    tool: Isometry3<f64>,
     warnings: Vec<String>,
 }
 
@@ -366,9 +370,46 @@ impl SerialChain {
             coupled,
             mimics,
             tip: pending,
+            base: Isometry3::identity(),
+            tool: Isometry3::identity(),
             boxes: Vec::new(),
             warnings: Vec::new(),
         })
+    }
+
+    /// The same chain with its base link placed at `base` in the world and
+    /// its tool frame at `tool` in the tip link's frame (Robotics Toolbox's
+    /// `base` and `tool`). FK, the Jacobian, IK and the link frames include
+    /// them; [`Kinematics::link_names`]' last frame stays the tip link, and
+    /// the tool pose is that frame times `tool`.
+    ///
+    /// ```
+    /// use rprkin_kin::{Kinematics, Rpr, SerialChain};
+    /// use rprkin_kin::nalgebra::{Isometry3, Vector3};
+    /// let chain = SerialChain::from_urdf_text(&Rpr::default().urdf().unwrap(), "rpr", None)?;
+    /// let lifted = chain.clone().with_offsets(
+    ///     Isometry3::translation(0.0, 0.0, 0.5),
+    ///     Isometry3::translation(0.1, 0.0, 0.0),
+    /// );
+    /// let q = [0.2, 1.0, 0.3];
+    /// let want = Isometry3::translation(0.0, 0.0, 0.5) * chain.fk_pose(&q)? * Isometry3::translation(0.1, 0.0, 0.0);
+    /// assert!((lifted.fk_pose(&q)?.translation.vector - want.translation.vector).norm() < 1e-12);
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    pub fn with_offsets(mut self, base: Isometry3<f64>, tool: Isometry3<f64>) -> Self {
+        self.base = base;
+        self.tool = tool;
+        self
+    }
+
+    /// Where the base link sits in the world.
+    pub fn base(&self) -> &Isometry3<f64> {
+        &self.base
+    }
+
+    /// The tool frame in the tip link's frame.
+    pub fn tool(&self) -> &Isometry3<f64> {
+        &self.tool
     }
 
     /// The same chain with these link visuals and load warnings.
@@ -455,8 +496,8 @@ impl SerialChain {
             e
         };
         half_angles(values, hs, hc);
-        let mut rot = UnitQuaternion::identity();
-        let mut pos = Vector3::zeros();
+        let mut rot = self.base.rotation;
+        let mut pos = self.base.translation.vector;
         for (i, (seg, &qi)) in self.folded.iter().zip(values).enumerate() {
             pos += rot * seg.offset;
             match seg.kind {
@@ -473,7 +514,7 @@ impl SerialChain {
                 }
             }
         }
-        Isometry3::from_parts(Translation3::from(pos), rot) * self.tip
+        Isometry3::from_parts(Translation3::from(pos), rot) * self.tip * self.tool
     }
 
     /// Jacobian into a preallocated 6 × dof matrix, returning the tool pose.
@@ -547,7 +588,7 @@ impl Kinematics for SerialChain {
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
         assert_eq!(q.len(), self.joints.len(), "joint vector length");
         let mut frames = Vec::with_capacity(self.links.len());
-        let mut t = Isometry3::identity();
+        let mut t = self.base;
         frames.push(t);
         let mut k = 0;
         for seg in &self.segments {

@@ -6,6 +6,7 @@ mod chain;
 mod closed;
 mod dh;
 mod error;
+mod frames;
 mod joint;
 mod model;
 mod numeric;
@@ -23,6 +24,7 @@ pub use dh::{DhConvention, DhParams};
 pub use error::{
     KinError, LimitViolation, MAX_LISTED, MAX_NAME_CHARS, Result, brief, name_list, parse_choice,
 };
+pub use frames::{Axes, Reference, jacobian_in, manipulability, reframe};
 pub use joint::{DisplayUnit, Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
 pub use model::{IkSolutionSet, Kinematics, Parameter, WorkspaceEnvelope};
 pub use numeric::{

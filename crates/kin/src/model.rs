@@ -161,14 +161,39 @@ pub trait Kinematics {
             }
             return Ok(());
         }
-        if !crate::joint::all_within(self.joints(), qs) {
-            for (r, q) in qs.chunks_exact(n).enumerate() {
-                self.validate(q).map_err(|e| (r, e))?;
-            }
-        }
+        self.validate_rows(qs)?;
         for (q, o) in qs.chunks_exact(n).zip(out.chunks_exact_mut(3)) {
             let p = self.fk_point_unchecked(q);
             o.copy_from_slice(&[p.x, p.y, p.z]);
+        }
+        Ok(())
+    }
+
+    /// Checks a batch: `qs` holds joint vectors row after row (`dof` values
+    /// each). One branch-free pass over the whole batch; only when it fails
+    /// does [`validate`](Kinematics::validate) run row by row to name the
+    /// first bad row.
+    ///
+    /// # Errors
+    /// The first row that fails [`validate`](Kinematics::validate), with its
+    /// index; a length that is not whole rows is row 0's
+    /// [`KinError::JointCount`](crate::KinError::JointCount).
+    fn validate_rows(&self, qs: &[f64]) -> std::result::Result<(), (usize, crate::KinError)> {
+        let n = self.dof();
+        if crate::joint::all_within(self.joints(), qs) {
+            return Ok(());
+        }
+        if n == 0 || !qs.len().is_multiple_of(n) {
+            return Err((
+                0,
+                crate::KinError::JointCount {
+                    expected: n,
+                    actual: if n == 0 { qs.len() } else { qs.len() % n },
+                },
+            ));
+        }
+        for (r, q) in qs.chunks_exact(n).enumerate() {
+            self.validate(q).map_err(|e| (r, e))?;
         }
         Ok(())
     }
@@ -253,6 +278,12 @@ pub trait Kinematics {
     /// The configuration in the middle of every joint's limits (0 for continuous joints).
     fn mid_configuration(&self) -> Vec<f64> {
         self.joints().iter().map(Joint::mid_value).collect()
+    }
+
+    /// The neutral configuration: every joint at 0, or at its limit nearest
+    /// 0 where 0 is outside them (Pinocchio's `neutral`, kept in the limits).
+    fn neutral(&self) -> Vec<f64> {
+        self.joints().iter().map(|j| j.limits.clamp(0.0)).collect()
     }
 
     /// Joint names in chain order.

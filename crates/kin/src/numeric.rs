@@ -156,6 +156,12 @@ pub struct NumericIkOptions {
     pub max_damping: f64,
     /// Seed of the restart RNG. Default 0.
     pub rng_seed: u64,
+    /// Weight of each error row (x, y, z, rx, ry, rz; Robotics Toolbox's
+    /// `mask` as 0 and 1). A 0 leaves that row free: `[0, 0, 0, 1, 1, 1]`
+    /// on a pose target asks for the orientation alone, `[1, 1, 1, 0, 0, 0]`
+    /// for the position alone. The tolerances apply to the weighted errors
+    /// (`√w` times each row). Default all 1.
+    pub weights: [f64; 6],
 }
 
 impl Default for NumericIkOptions {
@@ -168,12 +174,29 @@ impl Default for NumericIkOptions {
             damping: 1e-6,
             max_damping: 1e6,
             rng_seed: 0,
+            weights: [1.0; 6],
         }
     }
 }
 
 impl NumericIkOptions {
     fn validated(&self) -> Result<()> {
+        for (k, w) in self.weights.iter().enumerate() {
+            if !(w.is_finite() && *w >= 0.0) {
+                return Err(KinError::parameter(
+                    format!("weights[{k}]"),
+                    *w,
+                    "must be a finite number >= 0",
+                ));
+            }
+        }
+        if self.weights.iter().all(|w| *w == 0.0) {
+            return Err(KinError::parameter(
+                "weights",
+                0.0,
+                "at least one error row must have a weight > 0",
+            ));
+        }
         for (name, v) in [
             ("position_tolerance", self.position_tolerance),
             ("orientation_tolerance", self.orientation_tolerance),
@@ -211,34 +234,43 @@ pub struct NumericIkSolution {
     pub attempts: usize,
 }
 
-/// Error vector (position rows, then orientation rows) of pose `t` against `target`.
-fn error(target: &IkTarget, t: &Isometry3<f64>) -> (Vector6<f64>, f64, f64) {
-    match target {
-        IkTarget::Position(p) => {
-            let ep = p.coords - t.translation.vector;
-            (
-                Vector6::new(ep.x, ep.y, ep.z, 0.0, 0.0, 0.0),
-                ep.norm(),
-                0.0,
-            )
+/// Error vector (position rows, then orientation rows) of pose `t` against
+/// `target`, each row times `√w` (`root_w`), and the weighted position and
+/// orientation errors.
+fn error(target: &IkTarget, t: &Isometry3<f64>, root_w: &Vector6<f64>) -> (Vector6<f64>, f64, f64) {
+    let e = raw_error(target, t).component_mul(root_w);
+    let pe = e.fixed_rows::<3>(0).norm();
+    let oe = e.fixed_rows::<3>(3).norm();
+    (e, pe, oe)
+}
+
+/// The weights' square roots, and whether they are all 1.
+fn root_weights(opts: &NumericIkOptions) -> (Vector6<f64>, bool) {
+    let w = Vector6::from_iterator(opts.weights.iter().map(|w| w.sqrt()));
+    (w, opts.weights.iter().all(|w| *w == 1.0))
+}
+
+/// Scales the Jacobian's rows by `√w` (skipped for unit weights).
+fn weigh_rows(j: &mut Matrix6xX<f64>, root_w: &Vector6<f64>, unit: bool) {
+    if !unit {
+        for (r, w) in root_w.iter().enumerate() {
+            j.row_mut(r).scale_mut(*w);
         }
+    }
+}
+
+/// Unweighted error vector of pose `t` against `target`: position rows, then orientation rows.
+fn raw_error(target: &IkTarget, t: &Isometry3<f64>) -> Vector6<f64> {
+    match target {
         // Numeric IK refuses pitch targets before it iterates; treated as the position alone.
-        IkTarget::PositionPitch { position: p, .. } => {
+        IkTarget::Position(p) | IkTarget::PositionPitch { position: p, .. } => {
             let ep = p.coords - t.translation.vector;
-            (
-                Vector6::new(ep.x, ep.y, ep.z, 0.0, 0.0, 0.0),
-                ep.norm(),
-                0.0,
-            )
+            Vector6::new(ep.x, ep.y, ep.z, 0.0, 0.0, 0.0)
         }
         IkTarget::Pose(goal) => {
             let ep = goal.translation.vector - t.translation.vector;
             let er: Vector3<f64> = (goal.rotation * t.rotation.inverse()).scaled_axis();
-            (
-                Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z),
-                ep.norm(),
-                er.norm(),
-            )
+            Vector6::new(ep.x, ep.y, ep.z, er.x, er.y, er.z)
         }
     }
 }
@@ -418,8 +450,10 @@ fn descend(
     let converged =
         |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
     let mut boost = 1.0;
+    let (root_w, unit) = root_weights(opts);
     let pose = arm.jacobian_into(q, &mut s.jac);
-    let (mut e, mut pe, mut oe) = error(target, &pose);
+    weigh_rows(&mut s.jac, &root_w, unit);
+    let (mut e, mut pe, mut oe) = error(target, &pose, &root_w);
     let mut cost = e.norm_squared();
     let mut iterations = 0;
     let mut budget = opts.max_iterations;
@@ -458,13 +492,14 @@ fn descend(
         {
             *t = joint.limits.clamp(qi + d);
         }
-        let (te, tpe, toe) = error(target, &arm.fk_pose_unchecked(&s.trial));
+        let (te, tpe, toe) = error(target, &arm.fk_pose_unchecked(&s.trial), &root_w);
         let tcost = te.norm_squared();
         if tcost < cost {
             std::mem::swap(q, &mut s.trial);
             (e, pe, oe, cost) = (te, tpe, toe, tcost);
             boost = (boost * 0.1).max(1.0);
             arm.jacobian_into(q, &mut s.jac);
+            weigh_rows(&mut s.jac, &root_w, unit);
         } else {
             boost *= 10.0;
             if lambda > opts.max_damping {

@@ -148,3 +148,48 @@ fn bad_seeds_targets_and_options_are_errors() {
         Err(KinError::InvalidParameter { .. })
     ));
 }
+
+#[test]
+fn weights_free_the_rows_they_zero_orientation_only_and_a_free_yaw() {
+    let arm = iiwa();
+    let mut rng = SmallRng::seed_from_u64(7);
+    for k in 0..50 {
+        let goal = arm.fk_pose(&random_q(&mut rng, &arm)).unwrap();
+        let start = random_q(&mut rng, &arm);
+        // Orientation alone: the rotation is met, the position is free.
+        let opts = NumericIkOptions {
+            weights: [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+            rng_seed: k,
+            ..NumericIkOptions::default()
+        };
+        let sol = arm.ik(&IkTarget::Pose(goal), Some(&start), &opts).unwrap();
+        let got = arm.fk_pose(&sol.q).unwrap();
+        assert!((got.rotation * goal.rotation.inverse()).angle() <= 1e-9);
+        assert_eq!(sol.position_error, 0.0);
+        // Position and tilt, the yaw about the world z free (rtb's mask [1, 1, 1, 1, 1, 0]).
+        let opts = NumericIkOptions {
+            weights: [1.0, 1.0, 1.0, 1.0, 1.0, 0.0],
+            ..opts
+        };
+        let sol = arm.ik(&IkTarget::Pose(goal), Some(&start), &opts).unwrap();
+        let got = arm.fk_pose(&sol.q).unwrap();
+        assert!((got.translation.vector - goal.translation.vector).norm() <= 1e-9);
+        let er = (goal.rotation * got.rotation.inverse()).scaled_axis();
+        assert!(er.x.hypot(er.y) <= 1e-9, "tilt error {er:?}");
+    }
+    for bad in [
+        [0.0; 6],
+        [1.0, 1.0, 1.0, -1.0, 1.0, 1.0],
+        [f64::NAN, 1.0, 1.0, 1.0, 1.0, 1.0],
+    ] {
+        let opts = NumericIkOptions {
+            weights: bad,
+            ..NumericIkOptions::default()
+        };
+        let goal = arm.fk_pose(&arm.mid_configuration()).unwrap();
+        assert!(matches!(
+            arm.ik(&IkTarget::Pose(goal), None, &opts),
+            Err(KinError::InvalidParameter { .. })
+        ));
+    }
+}

@@ -47,6 +47,8 @@ def main():
         qs = rng.uniform(lim[:, 0], lim[:, 1], size=(n, arm.dof))
         row(f"{label}: fk(q), one call (q a numpy array)", f"{per_call(lambda: arm.fk(q)) * 1e6:.3f}", "µs")
         row(f"{label}: fk_batch, {n:,} configurations", f"{rate(lambda: arm.fk_batch(qs), n) / 1e6:.1f}", "million/s")
+        row(f"{label}: fk_pose_batch, {n:,} configurations", f"{rate(lambda: arm.fk_pose_batch(qs), n, repeat=3) / 1e6:.1f}", "million/s")
+        row(f"{label}: jacobian_batch, {n:,} configurations", f"{rate(lambda: arm.jacobian_batch(qs), n, repeat=3) / 1e6:.1f}", "million/s")
         pts = arm.fk_batch(qs)
         p = arm.fk(q)
         if pitch is None:

@@ -6,7 +6,7 @@ use pyo3::PyClassInitializer;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rprkin_app::{PackagePaths, Robot};
-use rprkin_kin::nalgebra::{Matrix4, Point3};
+use rprkin_kin::nalgebra::{Isometry3, Matrix4, Point3};
 use rprkin_kin::{
     Arm4, Arm4Dimensions, DhConvention, DhParams, IkSolutions, IkTarget, JointKind, JointLimits,
     Kinematics, NumericIkOptions, Rpr, RprDimensions, SerialChain,
@@ -30,6 +30,17 @@ pub(crate) struct PyArm {
 impl PyArm {
     fn q(&self, q: &Input<'_>) -> Result<Vec<f64>> {
         vec1(q, self.robot.model().dof(), "q")
+    }
+
+    /// The index of the frame `name` in `link_names`, or an error listing them.
+    fn frame_index(&self, name: &str) -> Result<usize> {
+        let links = self.robot.model().link_names();
+        links.iter().position(|l| l == name).ok_or_else(|| {
+            Error::Input(format!(
+                "frame \"{name}\" is not one of the arm's frames: {}",
+                rprkin_kin::name_list(links.iter().map(String::as_str))
+            ))
+        })
     }
 }
 
@@ -94,10 +105,81 @@ impl PyArm {
         Ok(PyArray1::from_slice(py, &[p.x, p.y, p.z]))
     }
 
-    /// Tool pose, a (4, 4) homogeneous transform.
-    fn fk_pose<'py>(&self, py: Python<'py>, q: Input<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
-        let t = self.robot.model().fk_pose(&self.q(&q)?)?;
+    /// Tool pose, a (4, 4) homogeneous transform; with `frame`, the pose of that frame of `link_names`.
+    #[pyo3(signature = (q, frame=None))]
+    fn fk_pose<'py>(
+        &self,
+        py: Python<'py>,
+        q: Input<'py>,
+        frame: Option<&str>,
+    ) -> Result<Bound<'py, PyArray2<f64>>> {
+        let arm = self.robot.model();
+        let q = self.q(&q)?;
+        let t = match frame {
+            None => arm.fk_pose(&q)?,
+            Some(name) => {
+                let i = self.frame_index(name)?;
+                arm.fk_frames(&q)?[i]
+            }
+        };
         Ok(array2(4, 4, pose_rows(&t))?.into_pyarray(py))
+    }
+
+    /// The neutral configuration (dof,): every joint at 0, or at its limit nearest 0.
+    fn neutral<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.robot.model().neutral())
+    }
+
+    /// Uniformly random configurations inside the limits (continuous joints over [-pi, pi)):
+    /// (dof,), or (n, dof) with `n`. `rng` is a numpy Generator (default: a fresh
+    /// `numpy.random.default_rng()`), or an int seed for one.
+    #[pyo3(signature = (rng=None, n=None))]
+    fn random_configuration<'py>(
+        &self,
+        py: Python<'py>,
+        rng: Option<Bound<'py, PyAny>>,
+        n: Option<Count>,
+    ) -> Result<Bound<'py, PyAny>> {
+        let arm = self.robot.model();
+        let (low, high): (Vec<f64>, Vec<f64>) = arm
+            .joints()
+            .iter()
+            .map(|j| {
+                let (lo, hi) = j.sampling_range();
+                (lo.max(j.limits.lower), hi.min(j.limits.upper))
+            })
+            .unzip();
+        let random = py.import("numpy.random")?;
+        let rng = match rng {
+            Some(r) if r.hasattr("uniform")? => r,
+            Some(seed) => random.call_method1("default_rng", (seed,))?,
+            None => random.call_method0("default_rng")?,
+        };
+        let size: Bound<'py, PyAny> = match n {
+            Some(n) => PyTuple::new(py, [n.get(), arm.dof()])?.into_any(),
+            None => PyTuple::new(py, [arm.dof()])?.into_any(),
+        };
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("size", size)?;
+        let q = rng.call_method(
+            "uniform",
+            (PyArray1::from_vec(py, low), PyArray1::from_vec(py, high)),
+            Some(&kwargs),
+        )?;
+        // `uniform` draws from [low, high); a locked joint (low == high) gets its value.
+        Ok(q)
+    }
+
+    /// Yoshikawa's manipulability sqrt(det(J J^T)) of the world-aligned tool Jacobian's rows
+    /// `axes`: "all" (0 for arms with fewer than six joints), "trans" or "rot" (Robotics Toolbox's).
+    #[pyo3(signature = (q, axes="all"))]
+    fn manipulability(&self, q: Input<'_>, axes: &str) -> Result<f64> {
+        let axes = axes.parse::<rprkin_kin::Axes>()?;
+        Ok(rprkin_kin::manipulability(
+            self.robot.model(),
+            &self.q(&q)?,
+            axes,
+        )?)
     }
 
     /// Every link frame, a (k, 4, 4) array (see `link_names`).
@@ -123,10 +205,104 @@ impl PyArm {
         Ok(array2(rows, 3, out)?.into_pyarray(py))
     }
 
-    /// Geometric Jacobian (6, dof): rows 0-2 linear velocity, 3-5 angular velocity, base frame.
-    fn jacobian<'py>(&self, py: Python<'py>, q: Input<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+    /// Tool poses of a batch: Q of shape (N, dof) gives (N, 4, 4). Every row is validated; runs without the GIL, on all cores.
+    fn fk_pose_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: Input<'py>,
+    ) -> Result<Bound<'py, PyArray3<f64>>> {
         let arm = self.robot.model();
-        let j = arm.jacobian(&self.q(&q)?)?;
+        let n = arm.dof();
+        let (flat, rows) = mat2(&qs, n, "Q")?;
+        let out = py
+            .detach(|| {
+                batch(&flat, rows, n, 16, |qs, out| {
+                    arm.validate_rows(qs)?;
+                    for (q, o) in qs.chunks_exact(n.max(1)).zip(out.chunks_exact_mut(16)) {
+                        let m = arm.fk_pose_unchecked(q).to_homogeneous();
+                        // Row-major (4, 4): m is column-major.
+                        for (k, v) in o.iter_mut().enumerate() {
+                            *v = m[(k / 4, k % 4)];
+                        }
+                    }
+                    Ok(())
+                })
+            })
+            .map_err(|e| match e {
+                BatchError::Row(row, e) => row_error(row, e),
+                BatchError::Memory(e) => e.into(),
+            })?;
+        Ok(Array3::from_shape_vec((rows, 4, 4), out)
+            .map_err(|e| Error::Input(e.to_string()))?
+            .into_pyarray(py))
+    }
+
+    /// Tool Jacobians of a batch: Q of shape (N, dof) gives (N, 6, dof) in `reference` (as
+    /// `jacobian`). Every row is validated; runs without the GIL, on all cores.
+    #[pyo3(signature = (qs, reference="local_world_aligned"))]
+    fn jacobian_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: Input<'py>,
+        reference: &str,
+    ) -> Result<Bound<'py, PyArray3<f64>>> {
+        let arm = self.robot.model();
+        let reference = reference.parse::<rprkin_kin::Reference>()?;
+        let n = arm.dof();
+        let (flat, rows) = mat2(&qs, n, "Q")?;
+        if n == 0 {
+            return Ok(Array3::<f64>::zeros((rows, 6, 0)).into_pyarray(py));
+        }
+        let out = py
+            .detach(|| {
+                batch(&flat, rows, n, 6 * n, |qs, out| {
+                    arm.validate_rows(qs)?;
+                    let mut j = rprkin_kin::nalgebra::Matrix6xX::zeros(n);
+                    for (q, o) in qs.chunks_exact(n).zip(out.chunks_exact_mut(6 * n)) {
+                        let pose = arm.jacobian_into(q, &mut j);
+                        rprkin_kin::reframe(&mut j, &pose, reference);
+                        // Row-major (6, n): j is column-major.
+                        for (k, v) in o.iter_mut().enumerate() {
+                            *v = j[(k / n, k % n)];
+                        }
+                    }
+                    Ok(())
+                })
+            })
+            .map_err(|e| match e {
+                BatchError::Row(row, e) => row_error(row, e),
+                BatchError::Memory(e) => e.into(),
+            })?;
+        Ok(Array3::from_shape_vec((rows, 6, n), out)
+            .map_err(|e| Error::Input(e.to_string()))?
+            .into_pyarray(py))
+    }
+
+    /// Geometric Jacobian of the tool frame (6, dof): rows 0-2 linear velocity, 3-5 angular velocity,
+    /// in `reference` with Pinocchio's meanings: "local_world_aligned" (default: the tool point's
+    /// velocity in the base axes), "world" (the spatial velocity at the base origin) or "local"
+    /// (the tool's own axes). `frame` may name the tool frame only (other frames: not yet).
+    #[pyo3(signature = (q, frame=None, reference="local_world_aligned"))]
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: Input<'py>,
+        frame: Option<&str>,
+        reference: &str,
+    ) -> Result<Bound<'py, PyArray2<f64>>> {
+        let arm = self.robot.model();
+        let reference = reference.parse::<rprkin_kin::Reference>()?;
+        if let Some(name) = frame {
+            let i = self.frame_index(name)?;
+            let tool = arm.link_names().len() - 1;
+            if i != tool {
+                return Err(Error::Input(format!(
+                    "jacobian(frame=\"{name}\"): only the tool frame \"{}\" has a Jacobian in rprkin so far (fk_pose takes any frame)",
+                    arm.link_names()[tool]
+                )));
+            }
+        }
+        let j = rprkin_kin::jacobian_in(arm, &self.q(&q)?, reference)?;
         let n = arm.dof();
         Ok(Array2::from_shape_fn((6, n), |(r, c)| j[(r, c)]).into_pyarray(py))
     }
@@ -373,7 +549,17 @@ pub(crate) struct PySerialChain {
     recipe: Recipe,
 }
 
-/// How a chain was made, to make it again (pickling).
+impl PySerialChain {
+    fn offsets(&self) -> Offsets {
+        Offsets {
+            base: *self.chain.base(),
+            tool: *self.chain.tool(),
+        }
+    }
+}
+
+/// How a chain was made, to make it again (pickling, `with_offsets`).
+#[derive(Clone)]
 enum Recipe {
     /// URDF text, the tip asked for, the file it came from and the explicit mesh packages.
     Urdf {
@@ -458,6 +644,59 @@ fn dh_row(row: &Bound<'_, PyAny>, k: usize) -> Result<DhParams> {
     ))
 }
 
+/// A chain's base and tool offsets (identity when not given).
+#[derive(Clone, Copy)]
+struct Offsets {
+    base: Isometry3<f64>,
+    tool: Isometry3<f64>,
+}
+
+impl Default for Offsets {
+    fn default() -> Self {
+        Offsets {
+            base: Isometry3::identity(),
+            tool: Isometry3::identity(),
+        }
+    }
+}
+
+/// A rigid (4, 4) transform argument; `what` names it in errors.
+fn rigid(m: &Input<'_>, what: &str) -> Result<Isometry3<f64>> {
+    let a = m.as_array();
+    if a.shape() != [4, 4] {
+        return Err(Error::Input(format!(
+            "{what} must be a (4, 4) homogeneous transform, got shape {}",
+            shape_str(a.shape())
+        )));
+    }
+    let m = Matrix4::from_fn(|r, c| a[[r, c]]);
+    match IkTarget::pose_from_matrix(&m) {
+        Ok(IkTarget::Pose(iso)) => Ok(iso),
+        Ok(_) => Err(Error::Input(format!("{what} is not a pose"))),
+        Err(e) => Err(Error::Input(format!("{what}: {e}"))),
+    }
+}
+
+impl Offsets {
+    /// `base` and `tool` arguments over `self` (None keeps the current one).
+    fn with(self, base: Option<&Input<'_>>, tool: Option<&Input<'_>>) -> Result<Self> {
+        Ok(Offsets {
+            base: base
+                .map(|b| rigid(b, "base"))
+                .transpose()?
+                .unwrap_or(self.base),
+            tool: tool
+                .map(|t| rigid(t, "tool"))
+                .transpose()?
+                .unwrap_or(self.tool),
+        })
+    }
+
+    fn is_identity(&self) -> bool {
+        self.base == Isometry3::identity() && self.tool == Isometry3::identity()
+    }
+}
+
 fn chain_object(
     py: Python<'_>,
     robot: Robot,
@@ -468,6 +707,39 @@ fn chain_object(
         py,
         base(robot).add_subclass(PySerialChain { chain, recipe }),
     )?)
+}
+
+/// The chain `recipe` makes, with `offsets`.
+fn build_chain(py: Python<'_>, recipe: Recipe, offsets: Offsets) -> Result<Py<PySerialChain>> {
+    match recipe {
+        Recipe::Urdf {
+            xml,
+            tip,
+            source,
+            packages,
+        } => urdf_chain(py, xml, tip, source, packages, offsets),
+        Recipe::Dh(rows, modified) => dh_chain(py, rows, modified, offsets),
+    }
+}
+
+fn dh_chain(
+    py: Python<'_>,
+    rows: Vec<DhParams>,
+    modified: bool,
+    offsets: Offsets,
+) -> Result<Py<PySerialChain>> {
+    let conv = if modified {
+        DhConvention::Modified
+    } else {
+        DhConvention::Standard
+    };
+    let chain = SerialChain::from_dh(&rows, conv)?.with_offsets(offsets.base, offsets.tool);
+    chain_object(
+        py,
+        Robot::new(chain.clone()),
+        chain,
+        Recipe::Dh(rows, modified),
+    )
 }
 
 /// The explicit mesh packages of a `package_paths={"NAME": folder}` argument.
@@ -500,11 +772,13 @@ fn urdf_chain(
     tip: Option<String>,
     source: Option<std::path::PathBuf>,
     packages: Vec<(String, std::path::PathBuf)>,
+    offsets: Offsets,
 ) -> Result<Py<PySerialChain>> {
     let name = source
         .as_ref()
         .map_or_else(|| "<string>".to_owned(), |p| p.display().to_string());
-    let chain = SerialChain::from_urdf_text(&xml, &name, tip.as_deref())?;
+    let chain = SerialChain::from_urdf_text(&xml, &name, tip.as_deref())?
+        .with_offsets(offsets.base, offsets.tool);
     let mut paths = PackagePaths::from_env();
     if let Some(p) = &source {
         paths = paths.with_urdf_file(p);
@@ -527,6 +801,17 @@ fn urdf_chain(
             packages,
         },
     )
+}
+
+/// The six error-row weights (x, y, z, rx, ry, rz) of numeric IK; all 1 when not given.
+fn ik_weights(w: Option<&Input<'_>>) -> Result<[f64; 6]> {
+    match w {
+        None => Ok([1.0; 6]),
+        Some(w) => {
+            let v = vec1(w, 6, "weights")?;
+            Ok([v[0], v[1], v[2], v[3], v[4], v[5]])
+        }
+    }
 }
 
 /// A numeric IK target from a (3,) point or a (4, 4) pose.
@@ -555,31 +840,39 @@ impl PySerialChain {
     /// A chain from the URDF file at `path` (str or os.PathLike), root link to `tip` (default: the only leaf);
     /// meshes are looked for in `package_paths` ({"NAME": folder}), ROS_PACKAGE_PATH, AMENT_PREFIX_PATH
     /// and the folders above the file.
+    /// `base` places the root link in the world and `tool` the tool frame in the tip link's frame
+    /// ((4, 4) rigid transforms; FK, Jacobians and IK include them; see `with_offsets`).
     #[staticmethod]
-    #[pyo3(signature = (path, tip=None, *, package_paths=None))]
+    #[pyo3(signature = (path, tip=None, *, package_paths=None, base=None, tool=None))]
     fn from_urdf(
         py: Python<'_>,
         path: std::path::PathBuf,
         tip: Option<String>,
         package_paths: Option<&Bound<'_, PyDict>>,
+        base: Option<Input<'_>>,
+        tool: Option<Input<'_>>,
     ) -> Result<Py<PySerialChain>> {
+        let offsets = Offsets::default().with(base.as_ref(), tool.as_ref())?;
         let text = rprkin_kin::read_urdf_file(&path)?;
         let packages = packages(package_paths)?;
-        urdf_chain(py, text, tip, Some(path), packages)
+        urdf_chain(py, text, tip, Some(path), packages, offsets)
     }
 
     /// A chain from URDF text, root link to `tip` (default: the only leaf);
     /// meshes are looked for in `package_paths` ({"NAME": folder}) and the environment.
     #[staticmethod]
-    #[pyo3(signature = (xml, tip=None, *, package_paths=None))]
+    #[pyo3(signature = (xml, tip=None, *, package_paths=None, base=None, tool=None))]
     fn from_urdf_string(
         py: Python<'_>,
         xml: String,
         tip: Option<String>,
         package_paths: Option<&Bound<'_, PyDict>>,
+        base: Option<Input<'_>>,
+        tool: Option<Input<'_>>,
     ) -> Result<Py<PySerialChain>> {
+        let offsets = Offsets::default().with(base.as_ref(), tool.as_ref())?;
         let packages = packages(package_paths)?;
-        urdf_chain(py, xml, tip, None, packages)
+        urdf_chain(py, xml, tip, None, packages, offsets)
     }
 
     /// Rebuilds a pickled URDF chain (its text, tip, file and packages).
@@ -591,7 +884,44 @@ impl PySerialChain {
         source: Option<std::path::PathBuf>,
         packages: Vec<(String, std::path::PathBuf)>,
     ) -> Result<Py<PySerialChain>> {
-        urdf_chain(py, xml, tip, source, packages)
+        urdf_chain(py, xml, tip, source, packages, Offsets::default())
+    }
+
+    /// Rebuilds a pickled chain with offsets: `chain` (without them) and the base and tool transforms.
+    #[staticmethod]
+    fn _with_offsets_state(
+        chain: &Bound<'_, PySerialChain>,
+        base: Input<'_>,
+        tool: Input<'_>,
+    ) -> Result<Py<PySerialChain>> {
+        let offsets = Offsets::default().with(Some(&base), Some(&tool))?;
+        build_chain(chain.py(), chain.get().recipe.clone(), offsets)
+    }
+
+    /// The same chain with its root link at `base` in the world and its tool frame at `tool` in the tip
+    /// link's frame ((4, 4) rigid transforms; None keeps the current one). Chains are immutable: this
+    /// returns a new one. The URDF text (to_urdf, recordings) stays the file's, without the offsets.
+    #[pyo3(signature = (*, base=None, tool=None))]
+    fn with_offsets(
+        &self,
+        py: Python<'_>,
+        base: Option<Input<'_>>,
+        tool: Option<Input<'_>>,
+    ) -> Result<Py<PySerialChain>> {
+        let offsets = self.offsets().with(base.as_ref(), tool.as_ref())?;
+        build_chain(py, self.recipe.clone(), offsets)
+    }
+
+    /// Where the root link sits in the world, (4, 4).
+    #[getter]
+    fn base<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+        Ok(array2(4, 4, pose_rows(self.chain.base()))?.into_pyarray(py))
+    }
+
+    /// The tool frame in the tip link's frame, (4, 4).
+    #[getter]
+    fn tool<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+        Ok(array2(4, 4, pose_rows(self.chain.tool()))?.into_pyarray(py))
     }
 
     /// The mimic joints (URDF `<mimic>`): (name, index of the joint followed, multiplier, offset);
@@ -608,36 +938,39 @@ impl PySerialChain {
     /// A chain from DH rows: dicts {a, alpha, d, theta=0, lower=-pi, upper=pi, kind="revolute", name} or
     /// sequences (a, alpha, d, theta[, lower, upper]); metres and radians. `modified` selects Craig's convention.
     #[staticmethod]
-    #[pyo3(signature = (rows, modified=false))]
+    #[pyo3(signature = (rows, modified=false, *, base=None, tool=None))]
     fn from_dh(
         py: Python<'_>,
         rows: &Bound<'_, PyAny>,
         modified: bool,
+        base: Option<Input<'_>>,
+        tool: Option<Input<'_>>,
     ) -> Result<Py<PySerialChain>> {
+        let offsets = Offsets::default().with(base.as_ref(), tool.as_ref())?;
         let rows: Vec<DhParams> = rows
             .try_iter()?
             .enumerate()
             .map(|(k, r)| dh_row(&r?, k))
             .collect::<Result<_>>()?;
-        let conv = if modified {
-            DhConvention::Modified
-        } else {
-            DhConvention::Standard
-        };
-        let chain = SerialChain::from_dh(&rows, conv)?;
-        chain_object(
-            py,
-            Robot::new(chain.clone()),
-            chain,
-            Recipe::Dh(rows, modified),
-        )
+        dh_chain(py, rows, modified, offsets)
     }
 
     /// Pickling (and `copy`): the URDF text and tip, or the DH rows, that rebuild this chain.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let cls = slf.get_type();
-        match &slf.get().recipe {
+        let this = slf.get();
+        if !this.offsets().is_identity() {
+            let bare = build_chain(py, this.recipe.clone(), Offsets::default())?;
+            let pose = |iso: &Isometry3<f64>| -> Result<Bound<'py, PyArray2<f64>>> {
+                Ok(array2(4, 4, pose_rows(iso))?.into_pyarray(py))
+            };
+            return Ok((
+                cls.getattr("_with_offsets_state")?,
+                (bare, pose(this.chain.base())?, pose(this.chain.tool())?).into_pyobject(py)?,
+            ));
+        }
+        match &this.recipe {
             Recipe::Urdf {
                 xml,
                 tip,
@@ -671,11 +1004,110 @@ impl PySerialChain {
         }
     }
 
+    /// Numeric IK for a batch, on all cores without the GIL: `targets` (N, 3) points or (N, 4, 4) poses,
+    /// `seeds` None (mid-limits), one (dof,) seed, or (N, dof). Returns (Q, ok): Q (N, dof) with NaN rows
+    /// where `ok` is False (no solution within the attempts); each row equals `ik` of that row, whose
+    /// random restarts use `rng_seed + row`. The options are `ik`'s.
+    #[pyo3(
+        signature = (targets, seeds=None, *, position_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0), weights=None),
+        text_signature = "(self, targets, seeds=None, *, position_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0, weights=None)"
+    )]
+    #[allow(clippy::too_many_arguments)]
+    fn ik_batch<'py>(
+        &self,
+        py: Python<'py>,
+        targets: Input<'py>,
+        seeds: Option<Input<'py>>,
+        position_only: bool,
+        position_tolerance: f64,
+        orientation_tolerance: f64,
+        max_iterations: Count,
+        max_attempts: Count,
+        rng_seed: Count,
+        weights: Option<Input<'py>>,
+    ) -> Result<Bound<'py, PyTuple>> {
+        let n = self.chain.dof();
+        let a = targets.as_array();
+        let goals: Vec<IkTarget> = match a.shape() {
+            [rows, 3] => (0..*rows)
+                .map(|r| IkTarget::Position(Point3::new(a[[r, 0]], a[[r, 1]], a[[r, 2]])))
+                .collect(),
+            [rows, 4, 4] => (0..*rows)
+                .map(|r| {
+                    let m = Matrix4::from_fn(|i, j| a[[r, i, j]]);
+                    let pose = IkTarget::pose_from_matrix(&m).map_err(|e| row_error(r, e))?;
+                    Ok(if position_only {
+                        IkTarget::Position(pose.position())
+                    } else {
+                        pose
+                    })
+                })
+                .collect::<Result<_>>()?,
+            s => {
+                return Err(Error::Input(format!(
+                    "targets must have shape (N, 3) or (N, 4, 4), got {}",
+                    shape_str(s)
+                )));
+            }
+        };
+        let rows = goals.len();
+        let seeds: Option<Vec<f64>> = match &seeds {
+            None => None,
+            Some(sd) if sd.as_array().ndim() == 1 => {
+                Some(vec1(sd, n, "seeds").map(|v| v.repeat(rows))?)
+            }
+            Some(sd) => {
+                let (flat, r) = mat2(sd, n, "seeds")?;
+                if r != rows {
+                    return Err(Error::Input(format!(
+                        "seeds has {r} rows, targets {rows}: give one seed per target, one for all, or None"
+                    )));
+                }
+                Some(flat.into_owned())
+            }
+        };
+        let opts = NumericIkOptions {
+            position_tolerance,
+            orientation_tolerance,
+            max_iterations: max_iterations.get(),
+            max_attempts: max_attempts.get(),
+            rng_seed: rng_seed.0,
+            weights: ik_weights(weights.as_ref())?,
+            ..NumericIkOptions::default()
+        };
+        if let Some(sd) = &seeds {
+            // A seed outside the limits is a mistake, not a failed row.
+            self.chain
+                .validate_rows(sd)
+                .map_err(|(r, e)| row_error(r, e))?;
+        }
+        let chain = &self.chain;
+        let result = py.detach(|| {
+            ik_rows::<(), _>(rows, n, |_, r, out| {
+                let seed = seeds.as_ref().map(|s| &s[r * n..(r + 1) * n]);
+                let o = NumericIkOptions {
+                    rng_seed: opts.rng_seed.wrapping_add(r as u64),
+                    ..opts
+                };
+                match chain.ik(&goals[r], seed, &o) {
+                    Ok(sol) => {
+                        out.copy_from_slice(&sol.q);
+                        true
+                    }
+                    Err(_) => false,
+                }
+            })
+        });
+        ik_batch_result(py, result, n)
+    }
+
     /// Numeric IK for a (3,) point or a (4, 4) pose, from `seed` (default: mid-limits) with random restarts.
     /// Returns the (dof,) solution, inside the limits, or raises NotConvergedError (with best_q). Runs without the GIL.
+    /// `weights` (x, y, z, rx, ry, rz; default all 1) weigh the error rows, Robotics Toolbox's `mask`:
+    /// [0, 0, 0, 1, 1, 1] asks a pose target for its orientation alone; tolerances apply to the weighted errors.
     #[pyo3(
-        signature = (target, *, seed=None, position_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0)),
-        text_signature = "(self, target, *, seed=None, position_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0)"
+        signature = (target, *, seed=None, position_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0), weights=None),
+        text_signature = "(self, target, *, seed=None, position_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0, weights=None)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
@@ -689,6 +1121,7 @@ impl PySerialChain {
         max_iterations: Count,
         max_attempts: Count,
         rng_seed: Count,
+        weights: Option<Input<'py>>,
     ) -> Result<Bound<'py, PyArray1<f64>>> {
         let goal = chain_target(&target, position_only)?;
         let seed = seed
@@ -700,6 +1133,7 @@ impl PySerialChain {
             max_iterations: max_iterations.get(),
             max_attempts: max_attempts.get(),
             rng_seed: rng_seed.0,
+            weights: ik_weights(weights.as_ref())?,
             ..NumericIkOptions::default()
         };
         let chain = &self.chain;

@@ -118,8 +118,22 @@ def disagreement(
         pose = chain.fk_pose(q)
         dp = np.abs(pose[:3, 3] - ref.translation).max()
         dr = np.abs(pose[:3, :3] - ref.rotation).max()
-        jac = pin.computeFrameJacobian(model, data, x, fid, pin.LOCAL_WORLD_ALIGNED)
-        dj = np.abs(chain.jacobian(q) - pin_jacobian_columns(model, chain, jac)).max()
+        dj = 0.0
+        for ours, theirs in [
+            ("local_world_aligned", pin.LOCAL_WORLD_ALIGNED),
+            ("world", pin.WORLD),
+            ("local", pin.LOCAL),
+        ]:
+            jac = pin.computeFrameJacobian(model, data, x, fid, theirs)
+            dj = max(dj, np.abs(chain.jacobian(q, reference=ours) - pin_jacobian_columns(model, chain, jac)).max())
+        # Every frame by name, where Pinocchio has a link (BODY) frame of that name.
+        assert sum(model.existFrame(n, pin.BODY) for n in chain.link_names) >= 2, chain.link_names
+        for name in chain.link_names:
+            if model.existFrame(name, pin.BODY):
+                ref_f = data.oMf[model.getFrameId(name, pin.BODY)]
+                f = chain.fk_pose(q, frame=name)
+                dp = max(dp, np.abs(f[:3, 3] - ref_f.translation).max())
+                dr = max(dr, np.abs(f[:3, :3] - ref_f.rotation).max())
         assert max(dp, dr, dj) < TOLERANCE, (
             f"{path.name} tip {tip}: |Δp| {dp:.2e}, |ΔR| {dr:.2e}, |ΔJ| {dj:.2e} at q={q.tolist()}"
         )

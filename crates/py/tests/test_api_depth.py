@@ -1,0 +1,212 @@
+"""Frames by name, Jacobian reference frames, manipulability and configurations, checked
+against independent formulas (finite differences, the closed form); the Pinocchio
+comparisons of the same quantities on public URDFs are in test_real_robots.py."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rprkin
+
+ARMS = [rprkin.Rpr(), rprkin.Arm4(), rprkin.SerialChain.from_urdf_string(rprkin.Arm4().to_urdf())]
+
+
+def twist_rows(arm, q, h=1e-6):
+    """Central-difference Jacobian of the tool point and rotation (LOCAL_WORLD_ALIGNED)."""
+    cols = []
+    for k in range(arm.dof):
+        dq = np.zeros(arm.dof)
+        dq[k] = h
+        a, b = arm.fk_pose(q - dq), arm.fk_pose(q + dq)
+        v = (b[:3, 3] - a[:3, 3]) / (2 * h)
+        dr = (b[:3, :3] - a[:3, :3]) / (2 * h) @ arm.fk_pose(q)[:3, :3].T
+        w = np.array([dr[2, 1], dr[0, 2], dr[1, 0]])
+        cols.append(np.concatenate([v, w]))
+    return np.array(cols).T
+
+
+@pytest.mark.parametrize("arm", ARMS, ids=lambda a: a.__class__.__name__)
+def test_jacobian_references_have_pinocchios_meanings(arm):
+    rng = np.random.default_rng(3)
+    for q in arm.random_configuration(rng, n=50):
+        lwa = arm.jacobian(q)
+        np.testing.assert_allclose(lwa, twist_rows(arm, q), atol=1e-6)
+        pose = arm.fk_pose(q)
+        R, p = pose[:3, :3], pose[:3, 3]
+        world = arm.jacobian(q, reference="world")
+        np.testing.assert_allclose(world[3:], lwa[3:], atol=1e-12)
+        np.testing.assert_allclose(world[:3], lwa[:3] + np.cross(p, lwa[3:].T).T, atol=1e-12)
+        local = arm.jacobian(q, reference="local")
+        np.testing.assert_allclose(local, np.vstack([R.T @ lwa[:3], R.T @ lwa[3:]]), atol=1e-12)
+    tool = arm.link_names[-1]
+    np.testing.assert_array_equal(arm.jacobian(q, frame=tool), arm.jacobian(q))
+    with pytest.raises(ValueError, match="only the tool frame"):
+        arm.jacobian(q, frame=arm.link_names[1])
+    with pytest.raises(ValueError, match="reference"):
+        arm.jacobian(q, reference="body")
+
+
+@pytest.mark.parametrize("arm", ARMS, ids=lambda a: a.__class__.__name__)
+def test_every_frame_by_name(arm):
+    q = arm.random_configuration(7)
+    frames = arm.fk_frames(q)
+    for name, f in zip(arm.link_names, frames):
+        np.testing.assert_array_equal(arm.fk_pose(q, frame=name), f)
+    np.testing.assert_allclose(arm.fk_pose(q, frame=arm.link_names[-1]), arm.fk_pose(q), atol=1e-12)  # two FK paths
+    with pytest.raises(ValueError, match='frame "hand" is not one of') as e:
+        arm.fk_pose(q, frame="hand")
+    assert arm.link_names[0] in str(e.value)
+
+
+def test_manipulability_matches_the_closed_form_and_rtbs_conventions():
+    arm = rprkin.Rpr()
+    rng = np.random.default_rng(5)
+    for q in arm.random_configuration(rng, n=200):
+        _, s, tb = q
+        want = 0.5 * abs(math.cos(tb)) * abs(s + 0.5 * math.cos(tb))  # |det J_v|, l2 = 0.5
+        assert arm.manipulability(q, axes="trans") == pytest.approx(want, abs=1e-12)
+        assert arm.manipulability(q) == 0.0  # three joints: J J^T (6 x 6) is singular
+    arm4 = rprkin.Arm4()
+    for q in arm4.random_configuration(rng, n=50):
+        j = arm4.jacobian(q)[:3]
+        assert arm4.manipulability(q, axes="trans") == pytest.approx(
+            math.sqrt(max(np.linalg.det(j @ j.T), 0.0)), abs=1e-9
+        )
+    with pytest.raises(ValueError, match="axes"):
+        arm.manipulability([0, 1, 0], axes="xyz")
+
+
+@pytest.mark.parametrize("arm", ARMS, ids=lambda a: a.__class__.__name__)
+def test_configurations_are_inside_the_limits_and_reproducible(arm):
+    lim = arm.limits
+    neutral = arm.neutral()
+    assert neutral.shape == (arm.dof,)
+    arm.validate(neutral)
+    np.testing.assert_array_equal(neutral, np.clip(0.0, lim[:, 0], lim[:, 1]))
+    qs = arm.random_configuration(np.random.default_rng(1), n=10_000)
+    assert qs.shape == (10_000, arm.dof)
+    for q in qs[:500]:
+        arm.validate(q)
+    assert (qs >= lim[:, 0]).all() and (qs <= lim[:, 1]).all()
+    np.testing.assert_array_equal(arm.random_configuration(42, n=3), arm.random_configuration(42, n=3))
+    assert arm.random_configuration().shape == (arm.dof,)
+    # They spread over the whole range: every joint's samples reach both ends' tenths.
+    span = lim[:, 1] - lim[:, 0]
+    assert (qs.min(axis=0) < lim[:, 0] + 0.1 * span).all() and (qs.max(axis=0) > lim[:, 1] - 0.1 * span).all()
+
+
+@pytest.mark.parametrize("arm", ARMS, ids=lambda a: a.__class__.__name__)
+def test_pose_and_jacobian_batches_equal_the_per_row_calls(arm):
+    qs = arm.random_configuration(9, n=3000)
+    poses = arm.fk_pose_batch(qs)
+    assert poses.shape == (3000, 4, 4)
+    for reference in ("local_world_aligned", "world", "local"):
+        jacs = arm.jacobian_batch(qs, reference=reference)
+        assert jacs.shape == (3000, 6, arm.dof)
+        for k in range(0, 3000, 97):
+            np.testing.assert_array_equal(jacs[k], arm.jacobian(qs[k], reference=reference))
+    for k in range(0, 3000, 97):
+        np.testing.assert_array_equal(poses[k], arm.fk_pose(qs[k]))
+    bad = qs.copy()
+    bad[2345, -1] = 1e3
+    for f in (arm.fk_pose_batch, arm.jacobian_batch):
+        with pytest.raises(rprkin.JointLimitError) as e:
+            f(bad)
+        assert e.value.row == 2345
+    with pytest.raises(ValueError, match=r"shape \(N, %d\)" % arm.dof):
+        arm.fk_pose_batch(np.zeros((4, arm.dof + 1)))
+
+
+def rot_z(a, t=(0.0, 0.0, 0.0)):
+    c, s = math.cos(a), math.sin(a)
+    m = np.eye(4)
+    m[:2, :2] = [[c, -s], [s, c]]
+    m[:3, 3] = t
+    return m
+
+
+def test_tool_and_base_offsets_enter_fk_jacobian_and_ik(tmp_path):
+    import pickle
+
+    urdf = rprkin.Arm4().to_urdf()
+    plain = rprkin.SerialChain.from_urdf_string(urdf)
+    base, tool = rot_z(0.7, (0.3, -0.2, 0.5)), rot_z(-0.4, (0.05, 0.0, 0.1))
+    chain = rprkin.SerialChain.from_urdf_string(urdf, base=base, tool=tool)
+    np.testing.assert_allclose(chain.base, base, atol=1e-15)  # through a unit quaternion
+    np.testing.assert_allclose(chain.tool, tool, atol=1e-15)
+    for q in plain.random_configuration(4, n=100):
+        np.testing.assert_allclose(chain.fk_pose(q), base @ plain.fk_pose(q) @ tool, atol=1e-12)
+        frames = chain.fk_frames(q)
+        np.testing.assert_allclose(frames, base @ plain.fk_frames(q), atol=1e-12)
+        np.testing.assert_allclose(chain.jacobian(q), twist_rows(chain, q), atol=1e-6)
+    # IK reaches a pose of the offset tool, and FK of the answer is that pose.
+    q0 = plain.random_configuration(5)
+    goal = chain.fk_pose(q0)
+    sol = chain.ik(goal[:3, 3], position_only=True)
+    assert np.linalg.norm(chain.fk(sol) - goal[:3, 3]) < 1e-9
+    # Changed later (a new chain), pickled with them, refused when not rigid.
+    moved = plain.with_offsets(tool=tool)
+    np.testing.assert_array_equal(moved.base, np.eye(4))
+    np.testing.assert_allclose(moved.fk_pose(q0), plain.fk_pose(q0) @ tool, atol=1e-12)
+    both = moved.with_offsets(base=base)
+    np.testing.assert_allclose(both.fk_pose(q0), chain.fk_pose(q0), atol=1e-12)
+    again = pickle.loads(pickle.dumps(both))
+    np.testing.assert_array_equal(again.fk_pose(q0), both.fk_pose(q0))
+    np.testing.assert_array_equal(again.tool, both.tool)
+    with pytest.raises(ValueError, match="tool"):
+        plain.with_offsets(tool=np.diag([1.0, 1.0, -1.0, 1.0]))
+    with pytest.raises(ValueError, match=r"base must be a \(4, 4\)"):
+        plain.with_offsets(base=np.eye(3))
+    dh = rprkin.SerialChain.from_dh([(0.0, 0.0, 0.3, 0.0), (0.4, 0.0, 0.0, 0.0)], tool=tool)
+    np.testing.assert_allclose(dh.fk_pose([0.1, 0.2]), rprkin.SerialChain.from_dh([(0.0, 0.0, 0.3, 0.0), (0.4, 0.0, 0.0, 0.0)]).fk_pose([0.1, 0.2]) @ tool, atol=1e-12)
+
+
+def test_chain_ik_batch_equals_the_per_row_calls():
+    chain = rprkin.SerialChain.from_urdf_string(rprkin.Arm4().to_urdf())
+    qs = chain.random_configuration(8, n=60)
+    poses = chain.fk_pose_batch(qs)
+    points = poses[:, :3, 3].copy()
+    points[7] = [9.0, 9.0, 9.0]  # out of reach: that row fails, the rest go on
+    q, ok = chain.ik_batch(points, seeds=qs[::-1].copy())
+    assert q.shape == (60, 4) and ok.dtype == bool and not ok[7] and np.isnan(q[7]).all()
+    assert ok.sum() >= 55, ok
+    for r in range(0, 60, 3):
+        if ok[r]:
+            want = chain.ik(points[r], seed=qs[::-1][r], rng_seed=r)
+            np.testing.assert_array_equal(q[r], want)
+            assert np.linalg.norm(chain.fk(q[r]) - points[r]) < 1e-9
+        else:
+            with pytest.raises(rprkin.KinematicsError):
+                chain.ik(points[r], seed=qs[::-1][r], rng_seed=r)
+    q2, ok2 = chain.ik_batch(poses[:10])  # full poses, mid-limit seeds
+    assert ok2.all()
+    np.testing.assert_allclose(chain.fk_pose_batch(q2), poses[:10], atol=1e-8)
+    with pytest.raises(ValueError, match=r"shape \(N, 3\) or \(N, 4, 4\)"):
+        chain.ik_batch(np.zeros((5, 2)))
+    bad = poses.copy()
+    bad[3, 3, 3] = 2.0
+    with pytest.raises(ValueError) as e:
+        chain.ik_batch(bad)
+    assert e.value.row == 3
+    with pytest.raises(ValueError, match="seeds has 2 rows"):
+        chain.ik_batch(points, seeds=qs[:2])
+
+
+def test_ik_weights_are_rtbs_mask():
+    import pathlib
+    import sysconfig
+
+    erd = pathlib.Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix/share/example-robot-data/robots"
+    chain = rprkin.SerialChain.from_urdf(erd / "ur_description/urdf/ur5_robot.urdf", "tool0")
+    goal = chain.fk_pose(chain.random_configuration(2))
+    q = chain.ik(goal, weights=[0, 0, 0, 1, 1, 1])  # orientation alone
+    np.testing.assert_allclose(chain.fk_pose(q)[:3, :3], goal[:3, :3], atol=1e-8)
+    q = chain.ik(goal, weights=[1, 1, 1, 0, 0, 0])  # position alone, as position_only=True
+    assert np.linalg.norm(chain.fk(q) - goal[:3, 3]) < 1e-9
+    qb, ok = chain.ik_batch(goal[None], weights=[0, 0, 0, 1, 1, 1])
+    assert ok.all()
+    with pytest.raises(ValueError, match="weights"):
+        chain.ik(goal, weights=[0, 0, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match="weights"):
+        chain.ik(goal, weights=[1, 1, 1])
