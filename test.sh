@@ -70,7 +70,7 @@ cargo test --workspace --locked
 step "the renderer and the window's view on wgpu's GL backend too (Vulkan is preferred when both exist)"
 WGPU_BACKEND=gl cargo test --workspace --locked --test render_golden --test snapshots --test real_window
 
-step "Python: tests in .venv (MCAP recordings read back with Foxglove's schemas)"
+step "Python: tests in .venv (MCAP recordings and the live server read back with Foxglove's schemas)"
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 python_tests=(tests/python)

@@ -56,18 +56,6 @@ fn plot_err(e: impl std::fmt::Display) -> AppError {
     })
 }
 
-/// Central differences of `y` over `t` (one-sided at the ends).
-fn derivative(t: &[f64], y: &[f64]) -> Vec<f64> {
-    let n = y.len();
-    (0..n)
-        .map(|k| {
-            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-            let dt = t[b] - t[a];
-            if dt > 0.0 { (y[b] - y[a]) / dt } else { 0.0 }
-        })
-        .collect()
-}
-
 /// The joint plot of `traj` for `arm` as an image of [`PLOT_SIZE`]: three
 /// rows (position, velocity, acceleration; velocity and acceleration by
 /// central differences of the samples), one column per unit (degrees for
@@ -102,8 +90,8 @@ pub fn joint_plot(arm: &(impl Kinematics + ?Sized), traj: &Trajectory) -> Result
         .map(|i| {
             let unit = joints[i].display_unit();
             let p: Vec<f64> = traj.q.iter().map(|q| unit.from_si(q[i])).collect();
-            let v = derivative(t, &p);
-            let a = derivative(t, &v);
+            let v = rprkin_kin::derivative(t, &p);
+            let a = rprkin_kin::derivative(t, &v);
             [p, v, a]
         })
         .collect();

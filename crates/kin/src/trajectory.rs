@@ -182,6 +182,54 @@ impl Trajectory {
     pub fn points(&self, arm: &(impl Kinematics + ?Sized)) -> Vec<Point3<f64>> {
         self.q.iter().map(|q| arm.fk_point_unchecked(q)).collect()
     }
+
+    /// Joint velocities at every sample (rad/s or m/s): central differences
+    /// of the samples, one-sided at the ends ([`derivative`]). Second-order
+    /// accurate inside, first-order at the ends; no profile is assumed, so
+    /// it is the same for every kind of trajectory.
+    ///
+    /// ```
+    /// use rprkin_kin::Trajectory;
+    /// let tr = Trajectory { t: vec![0.0, 1.0, 2.0], q: vec![vec![0.0], vec![1.0], vec![4.0]] };
+    /// assert_eq!(tr.velocities(), vec![vec![1.0], vec![2.0], vec![3.0]]);
+    /// ```
+    pub fn velocities(&self) -> Vec<Vec<f64>> {
+        per_joint(&self.t, &self.q, 1)
+    }
+
+    /// Joint accelerations at every sample (rad/s² or m/s²): the same
+    /// differences applied to [`velocities`](Trajectory::velocities).
+    pub fn accelerations(&self) -> Vec<Vec<f64>> {
+        per_joint(&self.t, &self.q, 2)
+    }
+}
+
+/// Central differences of `y` over `t` (one-sided at the ends; 0 where two samples share a time).
+pub fn derivative(t: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = y.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+            let dt = t[b] - t[a];
+            if dt > 0.0 { (y[b] - y[a]) / dt } else { 0.0 }
+        })
+        .collect()
+}
+
+/// The `order`-th derivative of each joint's samples, row per sample.
+fn per_joint(t: &[f64], q: &[Vec<f64>], order: usize) -> Vec<Vec<f64>> {
+    let dof = q.first().map_or(0, Vec::len);
+    let mut columns: Vec<Vec<f64>> = (0..dof)
+        .map(|j| q.iter().map(|row| row[j]).collect())
+        .collect();
+    for _ in 0..order {
+        for c in columns.iter_mut() {
+            *c = derivative(t, c);
+        }
+    }
+    (0..q.len())
+        .map(|k| columns.iter().map(|c| c[k]).collect())
+        .collect()
 }
 
 /// Sample count and duration of a motion.

@@ -803,15 +803,31 @@ fn urdf_chain(
     )
 }
 
-/// The six error-row weights (x, y, z, rx, ry, rz) of numeric IK; all 1 when not given.
-fn ik_weights(w: Option<&Input<'_>>) -> Result<[f64; 6]> {
-    match w {
-        None => Ok([1.0; 6]),
+/// Numeric IK options from the keyword arguments `ik` and `ik_batch` share:
+/// the tolerances, the iteration and attempt budgets, the restart seed and
+/// the six error-row weights (x, y, z, rx, ry, rz; all 1 when not given).
+fn ik_options(
+    (position_tolerance, orientation_tolerance): (f64, f64),
+    (max_iterations, max_attempts): (Count, Count),
+    rng_seed: Count,
+    weights: Option<&Input<'_>>,
+) -> Result<NumericIkOptions> {
+    let weights = match weights {
+        None => [1.0; 6],
         Some(w) => {
             let v = vec1(w, 6, "weights")?;
-            Ok([v[0], v[1], v[2], v[3], v[4], v[5]])
+            [v[0], v[1], v[2], v[3], v[4], v[5]]
         }
-    }
+    };
+    Ok(NumericIkOptions {
+        position_tolerance,
+        orientation_tolerance,
+        max_iterations: max_iterations.get(),
+        max_attempts: max_attempts.get(),
+        rng_seed: rng_seed.0,
+        weights,
+        ..NumericIkOptions::default()
+    })
 }
 
 /// A numeric IK target from a (3,) point or a (4, 4) pose.
@@ -1066,15 +1082,12 @@ impl PySerialChain {
                 Some(flat.into_owned())
             }
         };
-        let opts = NumericIkOptions {
-            position_tolerance,
-            orientation_tolerance,
-            max_iterations: max_iterations.get(),
-            max_attempts: max_attempts.get(),
-            rng_seed: rng_seed.0,
-            weights: ik_weights(weights.as_ref())?,
-            ..NumericIkOptions::default()
-        };
+        let opts = ik_options(
+            (position_tolerance, orientation_tolerance),
+            (max_iterations, max_attempts),
+            rng_seed,
+            weights.as_ref(),
+        )?;
         if let Some(sd) = &seeds {
             // A seed outside the limits is a mistake, not a failed row.
             self.chain
@@ -1127,15 +1140,12 @@ impl PySerialChain {
         let seed = seed
             .map(|s| vec1(&s, self.chain.dof(), "seed"))
             .transpose()?;
-        let opts = NumericIkOptions {
-            position_tolerance,
-            orientation_tolerance,
-            max_iterations: max_iterations.get(),
-            max_attempts: max_attempts.get(),
-            rng_seed: rng_seed.0,
-            weights: ik_weights(weights.as_ref())?,
-            ..NumericIkOptions::default()
-        };
+        let opts = ik_options(
+            (position_tolerance, orientation_tolerance),
+            (max_iterations, max_attempts),
+            rng_seed,
+            weights.as_ref(),
+        )?;
         let chain = &self.chain;
         let sol = py.detach(|| chain.ik(&goal, seed.as_deref(), &opts))?;
         Ok(PyArray1::from_slice(py, &sol.q))

@@ -38,6 +38,20 @@ impl PyTrajectory {
         PyArray2::from_vec2(py, &self.points).map_err(|e| Error::Input(e.to_string()))
     }
 
+    /// Joint velocities (N, dof), rad/s or m/s: central differences of the samples (one-sided at the ends).
+    #[getter]
+    fn qd<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+        PyArray2::from_vec2(py, &self.plan.trajectory.velocities())
+            .map_err(|e| Error::Input(e.to_string()))
+    }
+
+    /// Joint accelerations (N, dof), rad/s² or m/s²: the same differences applied to `qd`.
+    #[getter]
+    fn qdd<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyArray2<f64>>> {
+        PyArray2::from_vec2(py, &self.plan.trajectory.accelerations())
+            .map_err(|e| Error::Input(e.to_string()))
+    }
+
     fn __len__(&self) -> usize {
         self.plan.trajectory.len()
     }

@@ -210,3 +210,20 @@ def test_ik_weights_are_rtbs_mask():
         chain.ik(goal, weights=[0, 0, 0, 0, 0, 0])
     with pytest.raises(ValueError, match="weights"):
         chain.ik(goal, weights=[1, 1, 1])
+
+
+def test_trajectory_velocities_and_accelerations_follow_the_profile():
+    arm = rprkin.Rpr()
+    q0, q1 = np.array([0.0, 1.0, 0.0]), np.array([1.2, 2.0, -0.5])
+    lin = rprkin.joint_trajectory(arm, q0, q1, frames=50, duration=2.0, profile="linear")
+    np.testing.assert_allclose(lin.qd, np.tile((q1 - q0) / 2.0, (50, 1)), atol=1e-12)
+    np.testing.assert_allclose(lin.qdd, 0.0, atol=1e-9)
+    T, n = 2.0, 2001
+    quintic = rprkin.joint_trajectory(arm, q0, q1, frames=n, duration=T, profile="quintic")
+    tau = quintic.t / T
+    sd = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / T
+    sdd = (60 * tau - 180 * tau**2 + 120 * tau**3) / T**2
+    inner = slice(2, -2)  # central differences inside; one-sided at the ends
+    np.testing.assert_allclose(quintic.qd[inner], np.outer(sd, q1 - q0)[inner], atol=1e-5)
+    np.testing.assert_allclose(quintic.qdd[inner], np.outer(sdd, q1 - q0)[inner], atol=1e-4)
+    assert quintic.qd.shape == quintic.qdd.shape == (n, 3)
