@@ -1,9 +1,7 @@
-"""A pick-and-place cycle for the four-joint arm: above the part, down, up, across, down,
-up, home, as tool points with the tool pitched down; each leg a straight tool line
-(IK at every sample), and the velocities and accelerations of the whole cycle.
-
-rprkin has no via-point trajectories yet (issue 16): each leg here starts and stops at
-rest, so the cycle's velocity is continuous (zero) at every via point, but the arm stops there.
+"""A pick-and-place cycle for the four-joint arm through via points: above the part, down,
+up, across, down, up, with the tool pitched down. IK gives the joints at each via point
+(nearest the previous one), and one joint-space motion passes through all of them without
+stopping (velocity and acceleration continuous), at rest only at both ends.
 
     python examples/python/pick_and_place.py [out_dir]
 """
@@ -23,25 +21,20 @@ def main(out_dir=None) -> None:
     pick, place = np.array([0.25, -0.12, 0.05]), np.array([0.22, 0.15, 0.05])
     lift = np.array([0.0, 0.0, 0.08])
     via = [pick + lift, pick, pick + lift, place + lift, place, place + lift]
-    legs, q = [], None
-    for a, b in zip(via, via[1:]):
-        leg = rprkin.cartesian_trajectory(arm, a, b, pitch=(DOWN, DOWN), current=q, duration=0.6, fps=50.0)
-        legs.append(leg)
-        q = leg.q[-1]
-    t = np.concatenate([leg.t + 0.6 * k for k, leg in enumerate(legs)])
-    qs = np.concatenate([leg.q for leg in legs])
-    qd = np.concatenate([leg.qd for leg in legs])
-    qdd = np.concatenate([leg.qdd for leg in legs])
-    pts = arm.fk_batch(qs)
-    for k, (leg, b) in enumerate(zip(legs, via[1:])):
-        assert np.linalg.norm(arm.fk(leg.q[-1]) - b) < 1e-9, k
-    print(f"{len(legs)} legs, {len(t)} samples over {t[-1]:.2f} s; tool within 1e-9 m of every via point")
-    print(f"largest joint speed {np.abs(qd).max():.3f} rad/s, acceleration {np.abs(qdd).max():.2f} rad/s²")
-    print(f"tool height from {pts[:, 2].min():.3f} to {pts[:, 2].max():.3f} m")
+    qs, q = [], None
+    for p in via:
+        q = arm.ik(p, DOWN, current=q)
+        qs.append(q)
+    traj = rprkin.joint_trajectory(arm, np.array(qs), duration=3.0, fps=50.0)
+    for p in via:  # every via point is a sample of the motion
+        assert min(np.linalg.norm(traj.points - p, axis=1)) < 1e-9
+    jumps = np.abs(np.diff(traj.qd, axis=0)).max()
+    print(f"{len(via)} via points, {len(traj)} samples over {traj.t[-1]:.2f} s; tool within 1e-9 m of every via point")
+    print(f"largest joint speed {np.abs(traj.qd).max():.3f} rad/s; largest change of speed between samples {jumps:.4f} rad/s")
+    print(f"at rest at both ends: |qd| {np.abs(traj.qd[0]).max():.1e} and {np.abs(traj.qd[-1]).max():.1e} rad/s")
     if out_dir:
-        for k, leg in enumerate(legs):
-            rprkin.record_mcap(arm, leg, f"{out_dir}/leg{k}.mcap")
-        print(f"wrote {len(legs)} MCAP recordings into {out_dir}")
+        rprkin.record_mcap(arm, traj, f"{out_dir}/pick_and_place.mcap")
+        print(f"wrote {out_dir}/pick_and_place.mcap")
 
 
 if __name__ == "__main__":

@@ -337,6 +337,138 @@ pub fn joint_trajectory(
     })
 }
 
+/// Joint-space motion through `waypoints` (two or more joint vectors), at
+/// rest at both ends and moving through every via point without stopping:
+/// quintic Hermite segments with zero acceleration at the via points, so
+/// position, velocity and acceleration are continuous.
+///
+/// * Each segment's share of the time is proportional to its largest joint
+///   change, rounded to whole sample steps so that every via point is a
+///   sample, exactly.
+/// * At a via point each joint's velocity is the harmonic mean of the
+///   neighbouring segments' slopes, or 0 where the joint turns back there
+///   (Fritsch–Butland): no joint overshoots a via point it turns at.
+///
+/// # Errors
+/// The errors of [`Kinematics::validate`] for a via point (as a
+/// [`KinError::Trajectory`] naming the sample it becomes); [`KinError::InvalidParameter`] for
+/// fewer than two via points or fewer sample steps than segments; a sample
+/// outside the limits, naming it.
+///
+/// ```
+/// use rprkin_kin::{Rpr, Timing, via_trajectory};
+/// let arm = Rpr::default();
+/// let via = [vec![0.0, 1.0, 0.0], vec![0.5, 1.5, 0.2], vec![1.0, 1.0, 0.4]];
+/// let tr = via_trajectory(&arm, &via, Timing { samples: 41, duration: 2.0 })?;
+/// assert!(via.iter().all(|v| tr.q.contains(v))); // every via point is a sample
+/// # Ok::<(), rprkin_kin::KinError>(())
+/// ```
+pub fn via_trajectory(
+    arm: &(impl Kinematics + ?Sized),
+    waypoints: &[Vec<f64>],
+    timing: Timing,
+) -> Result<Trajectory> {
+    let timing = timing.validated()?;
+    let k = waypoints.len();
+    if k < 2 {
+        return Err(KinError::parameter(
+            "waypoints",
+            k as f64,
+            "a motion through via points needs at least 2 of them",
+        ));
+    }
+    let steps = timing.samples - 1;
+    if steps < k - 1 {
+        return Err(KinError::parameter(
+            "samples",
+            timing.samples as f64,
+            format!("{k} via points need at least {k} samples, one per via point"),
+        ));
+    }
+    let t = timing.times();
+    let dt = timing.duration / steps as f64;
+    // Whole steps per segment, proportional to the largest joint change (largest remainder).
+    let spans: Vec<f64> = waypoints
+        .windows(2)
+        .map(|w| {
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(a, b)| (b - a).abs())
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let total: f64 = spans.iter().sum();
+    let free = steps - (k - 1);
+    let share: Vec<f64> = spans
+        .iter()
+        .map(|s| {
+            if total > 0.0 {
+                s / total * free as f64
+            } else {
+                free as f64 / (k - 1) as f64
+            }
+        })
+        .collect();
+    let mut seg: Vec<usize> = share.iter().map(|x| 1 + x.floor() as usize).collect();
+    let mut left = steps - seg.iter().sum::<usize>();
+    let mut order: Vec<usize> = (0..k - 1).collect();
+    order.sort_by(|&a, &b| {
+        let (fa, fb) = (share[a] - share[a].floor(), share[b] - share[b].floor());
+        fb.total_cmp(&fa).then(a.cmp(&b))
+    });
+    for &i in order.iter().cycle() {
+        if left == 0 {
+            break;
+        }
+        seg[i] += 1;
+        left -= 1;
+    }
+    let h: Vec<f64> = seg.iter().map(|m| *m as f64 * dt).collect();
+    // Each via point is checked as the sample it becomes.
+    let mut at = 0;
+    for (i, w) in waypoints.iter().enumerate() {
+        arm.validate(w).map_err(|e| at_sample(at, t[at], e))?;
+        at += seg.get(i).copied().unwrap_or(0);
+    }
+    // Velocities at the via points, joint by joint.
+    let n = arm.dof();
+    let mut v = vec![vec![0.0; n]; k];
+    for i in 1..k - 1 {
+        for j in 0..n {
+            let d0 = (waypoints[i][j] - waypoints[i - 1][j]) / h[i - 1];
+            let d1 = (waypoints[i + 1][j] - waypoints[i][j]) / h[i];
+            v[i][j] = if d0 * d1 > 0.0 {
+                2.0 * d0 * d1 / (d0 + d1)
+            } else {
+                0.0
+            };
+        }
+    }
+    let mut q = Vec::with_capacity(t.len());
+    let mut first = 0usize;
+    for (i, m) in seg.iter().enumerate() {
+        let (p0, p1, v0, v1) = (&waypoints[i], &waypoints[i + 1], &v[i], &v[i + 1]);
+        for step in 0..*m {
+            let s = step as f64 / *m as f64;
+            let (s3, s4, s5) = (s * s * s, s * s * s * s, s * s * s * s * s);
+            let h01 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5;
+            let h10 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5;
+            let h11 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5;
+            q.push(
+                (0..n)
+                    .map(|j| p0[j] + (p1[j] - p0[j]) * h01 + h[i] * (v0[j] * h10 + v1[j] * h11))
+                    .collect(),
+            );
+        }
+        first += m;
+    }
+    debug_assert_eq!(first, steps);
+    q.push(waypoints[k - 1].clone());
+    let tr = Trajectory { t, q };
+    validate_trajectory(arm, &tr)?;
+    Ok(tr)
+}
+
 /// The samples with the ends exactly `q0` and `q1` and every value between
 /// them (rounding in `a + s (b − a)` can land an ulp outside, and so outside a limit).
 fn exact_ends(mut q: Vec<Vec<f64>>, q0: &[f64], q1: &[f64]) -> Vec<Vec<f64>> {

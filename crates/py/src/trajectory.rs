@@ -207,6 +207,47 @@ pub(crate) fn gcode_trajectory(
     Ok(with_points(a, run.plan))
 }
 
+/// The motion through the via points `rows` ((K, dof)), timed as `joint_trajectory` times a motion.
+fn via_points(
+    py: Python<'_>,
+    arm: &PyArm,
+    rows: &Input<'_>,
+    req: TimingRequest,
+) -> Result<PyTrajectory> {
+    let robot = &arm.robot;
+    let dof = robot.model().dof();
+    let (flat, k) = crate::convert::mat2(rows, dof, "waypoints")?;
+    let waypoints: Vec<Vec<f64>> = flat.chunks(dof.max(1)).map(<[f64]>::to_vec).collect();
+    let fps = req.fps;
+    if !(fps.is_finite() && (rprkin_app::MIN_FPS..=rprkin_app::MAX_FPS).contains(&fps)) {
+        return Err(rprkin_kin::KinError::InvalidParameter {
+            name: "fps".into(),
+            value: fps,
+            reason: format!(
+                "must be {} to {} frames/s",
+                rprkin_app::MIN_FPS,
+                rprkin_app::MAX_FPS
+            ),
+        }
+        .into());
+    }
+    let default_samples = rprkin_app::plan::DEFAULT_SAMPLES.max(k);
+    let (samples, duration) = match (req.frames, req.duration) {
+        (Some(n), Some(d)) => (n, d),
+        (Some(n), None) => (n, n.saturating_sub(1).max(1) as f64 / fps),
+        (None, Some(d)) => (((d * fps).round() as usize).saturating_add(1), d),
+        (None, None) => (default_samples, (default_samples - 1) as f64 / fps),
+    };
+    let timing = rprkin_kin::Timing { samples, duration };
+    let tr = py.detach(|| rprkin_kin::via_trajectory(robot.model(), &waypoints, timing))?;
+    let motion = Motion::Forward {
+        from: waypoints.first().cloned().unwrap_or_default(),
+        to: waypoints.last().cloned().unwrap_or_default(),
+    };
+    let plan = Plan::from_trajectory(robot, tr, motion, PathKind::Joint, Profile::Quintic, fps)?;
+    Ok(with_points(arm, plan))
+}
+
 pub(crate) fn timing(frames: Option<Count>, duration: Option<f64>, fps: f64) -> TimingRequest {
     TimingRequest {
         frames: frames.as_ref().map(Count::get),
@@ -224,14 +265,17 @@ pub(crate) fn profile(
 }
 
 /// Joint-space motion from q0 to q1 (SI units) with a time profile; both ends and every sample validated.
+/// With q1 omitted, q0 is a (K, dof) list of via points (K >= 2): the motion starts and ends at rest and
+/// moves through every via point without stopping (quintic Hermite segments, velocity and acceleration
+/// continuous; each via point is a sample); `profile` and the velocity limits do not apply to it.
 #[pyfunction]
-#[pyo3(signature = (arm, q0, q1, *, frames=None, duration=None, fps=30.0, profile="quintic", max_velocity=None, max_acceleration=None))]
+#[pyo3(signature = (arm, q0, q1=None, *, frames=None, duration=None, fps=30.0, profile="quintic", max_velocity=None, max_acceleration=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn joint_trajectory(
     py: Python<'_>,
     arm: &Bound<'_, PyArm>,
     q0: Input<'_>,
-    q1: Input<'_>,
+    q1: Option<Input<'_>>,
     frames: Option<Count>,
     duration: Option<f64>,
     fps: f64,
@@ -241,6 +285,14 @@ pub(crate) fn joint_trajectory(
 ) -> Result<PyTrajectory> {
     let a = arm.get();
     let dof = a.robot.model().dof();
+    let Some(q1) = q1 else {
+        if profile != "quintic" || max_velocity.is_some() || max_acceleration.is_some() {
+            return Err(Error::Input(
+                "a motion through via points has its own blend: leave profile, max_velocity and max_acceleration out".into(),
+            ));
+        }
+        return via_points(py, a, &q0, timing(frames, duration, fps));
+    };
     let req = MotionRequest {
         motion: Motion::Forward {
             from: vec1(&q0, dof, "q0")?,

@@ -227,3 +227,26 @@ def test_trajectory_velocities_and_accelerations_follow_the_profile():
     np.testing.assert_allclose(quintic.qd[inner], np.outer(sd, q1 - q0)[inner], atol=1e-5)
     np.testing.assert_allclose(quintic.qdd[inner], np.outer(sdd, q1 - q0)[inner], atol=1e-4)
     assert quintic.qd.shape == quintic.qdd.shape == (n, 3)
+
+
+def test_via_points_are_samples_and_the_motion_does_not_stop_at_them():
+    arm = rprkin.Rpr()
+    via = np.array([[0.0, 1.0, 0.0], [0.6, 1.6, 0.3], [1.2, 1.2, 0.5], [0.4, 2.0, -0.2]])
+    tr = rprkin.joint_trajectory(arm, via, frames=301, duration=3.0)
+    assert len(tr) == 301 and tr.t[-1] == 3.0
+    hits = [int(np.argmin(np.abs(tr.q - v).max(axis=1))) for v in via]
+    for v, i in zip(via, hits):
+        np.testing.assert_array_equal(tr.q[i], v)
+    assert hits == sorted(hits) and hits[0] == 0 and hits[-1] == 300
+    qd = tr.qd
+    np.testing.assert_allclose(qd[[0, -1]], 0.0, atol=0.02)  # at rest at the ends (one-sided differences)
+    # theta_a passes its middle via points moving (it turns only at the third one).
+    assert abs(qd[hits[1], 0]) > 0.1
+    assert np.abs(np.diff(qd, axis=0)).max() < 0.05  # no jump in velocity anywhere
+    with pytest.raises(ValueError, match="own blend"):
+        rprkin.joint_trajectory(arm, via, profile="linear")
+    with pytest.raises(rprkin.JointLimitError) as e:
+        rprkin.joint_trajectory(arm, [[0.0, 1.0, 0.0], [0.0, 3.0, 0.0]])
+    assert e.value.sample == 59
+    with pytest.raises(ValueError, match="at least 2"):
+        rprkin.joint_trajectory(arm, [[0.0, 1.0, 0.0]])

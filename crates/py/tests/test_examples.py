@@ -30,4 +30,4 @@ def test_example_runs(name, tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert expected in proc.stdout, proc.stdout
     if name == "pick_and_place.py":
-        assert len(list(tmp_path.glob("leg*.mcap"))) == 5
+        assert (tmp_path / "pick_and_place.mcap").stat().st_size > 0

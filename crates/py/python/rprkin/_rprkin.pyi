@@ -209,7 +209,7 @@ class Trajectory:
 def joint_trajectory(
     arm: _Arm,
     q0: _ArrayLike,
-    q1: _ArrayLike,
+    q1: Optional[_ArrayLike] = None,
     *,
     frames: Optional[int] = None,
     duration: Optional[float] = None,
