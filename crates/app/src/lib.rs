@@ -50,6 +50,7 @@ pub use outputs::{
 };
 pub use plan::{
     MAX_FPS, MAX_SAMPLES, MIN_FPS, Motion, MotionRequest, PathKind, Plan, TimingRequest, plan,
+    plan_via,
 };
 pub use robot::{BuiltinArm, Model, Robot};
 pub use visuals::{PackagePaths, Visuals};

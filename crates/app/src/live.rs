@@ -9,7 +9,7 @@
 //!   `/scene` and `/tool_path` are sent again whenever a client subscribes
 //!   to either; the other three at every tick.
 //! * **Motion**: a [`Plan`] plays on a loop at real time, or the arm holds a
-//!   pose ([`crate::robot::home`] when nothing else is given). Ticks come at
+//!   pose ([`Kinematics::neutral`](rprkin_kin::Kinematics::neutral) when nothing else is given). Ticks come at
 //!   the plan's frame rate (or [`LiveOptions::fps`]).
 //! * **Parameters** `joint.<joint name>` (float64, SI: rad or m): reading
 //!   them gives the current pose; setting them moves the arm there at once
@@ -95,7 +95,7 @@ pub struct LiveOptions {
     pub port: u16,
     /// A motion to play on a loop at real time; `None` holds [`LiveOptions::start`].
     pub motion: Option<Plan>,
-    /// The pose held when no motion plays (default [`crate::robot::home`]).
+    /// The pose held when no motion plays (default [`Kinematics::neutral`](rprkin_kin::Kinematics::neutral)).
     pub start: Option<Vec<f64>>,
     /// Samples streamed per second when no motion sets the rate (the plan's fps does).
     pub fps: f64,
@@ -138,11 +138,24 @@ enum Command {
 
 /// The state the callbacks read without waiting for the player.
 struct Shared {
-    joints: Vec<String>,
+    /// The parameters' names, `joint.<joint name>` in joint order.
+    names: Vec<String>,
     current: Mutex<Vec<f64>>,
 }
 
 impl Shared {
+    /// The parameters of `arm`'s joints, standing at `q`.
+    fn new(arm: &(impl rprkin_kin::Kinematics + ?Sized), q: Vec<f64>) -> Self {
+        Shared {
+            names: arm
+                .joint_names()
+                .iter()
+                .map(|j| format!("{JOINT_PARAMETER_PREFIX}{j}"))
+                .collect(),
+            current: Mutex::new(q),
+        }
+    }
+
     fn current(&self) -> Vec<f64> {
         self.current
             .lock()
@@ -151,12 +164,11 @@ impl Shared {
     }
 
     fn parameters(&self, q: &[f64], names: &[String]) -> Vec<Parameter> {
-        self.joints
+        self.names
             .iter()
             .zip(q)
-            .map(|(j, v)| (format!("{JOINT_PARAMETER_PREFIX}{j}"), *v))
             .filter(|(n, _)| names.is_empty() || names.contains(n))
-            .map(|(n, v)| Parameter::float64(n, v))
+            .map(|(n, v)| Parameter::float64(n.clone(), *v))
             .collect()
     }
 }
@@ -164,16 +176,13 @@ impl Shared {
 /// The SDK's callbacks: they only queue commands (they must not block).
 struct Handler {
     shared: Arc<Shared>,
-    tx: Mutex<Sender<Command>>,
+    tx: Sender<Command>,
 }
 
 impl Handler {
     fn send(&self, c: Command) {
-        let _ = self
-            .tx
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .send(c);
+        // The player has stopped only when the server is stopping: nothing to do.
+        let _ = self.tx.send(c);
     }
 }
 
@@ -243,22 +252,6 @@ impl std::fmt::Debug for LiveServer {
     }
 }
 
-fn check_rate(rate: f64) -> Result<()> {
-    if rate.is_finite() && (crate::plan::MIN_FPS..=crate::plan::MAX_FPS).contains(&rate) {
-        Ok(())
-    } else {
-        Err(AppError::option(
-            "fps",
-            rate,
-            format!(
-                "must be {} to {} frames/s",
-                crate::plan::MIN_FPS,
-                crate::plan::MAX_FPS
-            ),
-        ))
-    }
-}
-
 impl LiveServer {
     /// Starts serving `robot`: binds the port, starts the recording (if
     /// any) and the player thread, and returns once clients can connect.
@@ -274,11 +267,11 @@ impl LiveServer {
             Some(p) => p.fps,
             None => options.fps,
         };
-        check_rate(rate)?;
+        crate::plan::check_fps(rate)?;
         let start = match (&options.motion, &options.start) {
             (Some(p), _) => p.trajectory.q.first().cloned().unwrap_or_default(),
             (None, Some(q)) => q.clone(),
-            (None, None) => crate::robot::home(arm),
+            (None, None) => arm.neutral(),
         };
         arm.validate(&start)?;
         if let Some(p) = &options.motion {
@@ -289,29 +282,28 @@ impl LiveServer {
             Some(path) => {
                 let (mut writer, name) = OutputWriter::for_file(path)?;
                 let staged = writer.stage(&name, OutputKind::File)?;
-                let mut params = crate::record::robot_metadata(&robot);
-                params.insert("mode".into(), "live".into());
-                if let Some(p) = &options.motion {
-                    params.extend(crate::record::metadata(&robot, p));
-                    params.insert("mode".into(), format!("live ({} loop)", p.motion.mode()));
-                }
+                let (mut params, mode) = match &options.motion {
+                    Some(p) => (
+                        crate::record::metadata(&robot, p),
+                        format!("live ({} loop)", p.motion.mode()),
+                    ),
+                    None => (crate::record::robot_metadata(&robot), "live".to_owned()),
+                };
+                params.insert("mode".into(), mode);
                 Some((Recording::start(&ctx, &staged)?, writer, params))
             }
             None => None,
         };
         let channels = ArmChannels::new(&ctx);
-        let shared = Arc::new(Shared {
-            joints: arm.joint_names().iter().map(|s| (*s).to_owned()).collect(),
-            current: Mutex::new(start.clone()),
-        });
+        let shared = Arc::new(Shared::new(arm, start.clone()));
         let (tx, rx) = mpsc::channel();
         let handler = Arc::new(Handler {
             shared: Arc::clone(&shared),
-            tx: Mutex::new(tx.clone()),
+            tx: tx.clone(),
         });
         let mut info = std::collections::HashMap::new();
         info.insert("arm".to_owned(), arm.name().to_owned());
-        info.insert("joints".to_owned(), shared.joints.join(","));
+        info.insert("joints".to_owned(), arm.joint_names().join(","));
         let handle = WebSocketServer::new()
             .name(format!("rprkin {}", arm.name()))
             .bind(options.host.clone(), options.port)
@@ -530,15 +522,19 @@ impl Player {
 
     /// `/scene` and `/tool_path` again (for a client that just subscribed).
     fn resend(&self) {
-        let ns = now_ns();
-        self.channels.log_scene(&self.robot, ns);
+        self.channels.log_scene(&self.robot, now_ns());
+        self.log_path();
+    }
+
+    /// The tool path of what the arm is doing on `/tool_path`: the motion's, or the held pose.
+    fn log_path(&self) {
         let path = match &self.motion {
-            Playing::Hold(q) => vec![q.clone()],
+            Playing::Hold(q) => std::slice::from_ref(q),
             Playing::Loop { trajectory, .. } | Playing::Move { trajectory, .. } => {
-                trajectory.q.clone()
+                trajectory.q.as_slice()
             }
         };
-        self.channels.log_path(self.robot.model(), &path, ns);
+        self.channels.log_path(self.robot.model(), path, now_ns());
     }
 
     fn publish_parameters(&self, q: &[f64]) {
@@ -563,17 +559,12 @@ impl Player {
         match self.joints_from(params, &current) {
             Ok(q) => {
                 self.motion = Playing::Hold(q.clone());
-                *self
-                    .shared
-                    .current
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner) = q.clone();
+                // Stream the new pose now, not at the next tick (this also makes it the current one).
+                self.tick();
                 let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
                 responder.respond(self.shared.parameters(&q, &names));
                 self.publish_parameters(&q);
-                self.resend_path();
-                // Stream the new pose now, not at the next tick.
-                self.tick();
+                self.log_path();
             }
             Err(e) => {
                 let names: Vec<String> = params.iter().map(|p| p.name.clone()).collect();
@@ -588,34 +579,20 @@ impl Player {
         }
     }
 
-    fn resend_path(&self) {
-        if let Playing::Hold(q) = &self.motion {
-            self.channels
-                .log_path(self.robot.model(), std::slice::from_ref(q), now_ns());
-        }
-    }
-
     /// The joint vector the parameters set, from `current`, validated.
     fn joints_from(&self, params: &[Parameter], current: &[f64]) -> Result<Vec<f64>> {
         let mut q = current.to_vec();
         for p in params {
-            let joint = p
-                .name
-                .strip_prefix(JOINT_PARAMETER_PREFIX)
-                .and_then(|n| self.shared.joints.iter().position(|j| j == n))
+            let joint = self
+                .shared
+                .names
+                .iter()
+                .position(|n| *n == p.name)
                 .ok_or_else(|| {
                     AppError::Request(format!(
                         "unknown parameter \"{}\": the parameters are {}",
                         p.name,
-                        rprkin_kin::name_list(
-                            self.shared
-                                .joints
-                                .iter()
-                                .map(|j| format!("{JOINT_PARAMETER_PREFIX}{j}"))
-                                .collect::<Vec<_>>()
-                                .iter()
-                                .map(String::as_str)
-                        )
+                        rprkin_kin::name_list(self.shared.names.iter().map(String::as_str))
                     ))
                 })?;
             q[joint] = match &p.value {
@@ -650,12 +627,11 @@ impl Player {
         };
         match planned {
             Ok(p) => {
-                self.channels
-                    .log_path(self.robot.model(), &p.trajectory.q, now_ns());
                 self.motion = Playing::Move {
                     trajectory: p.trajectory,
                     started: Instant::now(),
                 };
+                self.log_path();
                 self.tick();
             }
             Err(e) => self.refuse(&|s| client.send_status(s), topic, e),
@@ -786,15 +762,7 @@ mod tests {
         let ctx = Context::new();
         Player {
             channels: ArmChannels::new(&ctx),
-            shared: Arc::new(Shared {
-                joints: robot
-                    .model()
-                    .joint_names()
-                    .iter()
-                    .map(|s| (*s).to_owned())
-                    .collect(),
-                current: Mutex::new(q.clone()),
-            }),
+            shared: Arc::new(Shared::new(robot.model(), q.clone())),
             robot,
             server: Arc::new(Mutex::new(None)),
             moves: MoveSettings::default(),

@@ -218,7 +218,8 @@ impl Plan {
     }
 }
 
-fn check_fps(fps: f64) -> Result<()> {
+/// Checks a frame rate: [`MIN_FPS`] to [`MAX_FPS`] frames/s.
+pub(crate) fn check_fps(fps: f64) -> Result<()> {
     if (MIN_FPS..=MAX_FPS).contains(&fps) {
         Ok(())
     } else {
@@ -369,6 +370,51 @@ pub fn plan(robot: &Robot, req: &MotionRequest) -> Result<Plan> {
         motion: req.motion.clone(),
         path: req.path,
         profile: req.profile.clone(),
+        fps: req.timing.fps,
+    })
+}
+
+/// Plans a joint-space motion through `waypoints` (two or more joint
+/// vectors; [`rprkin_kin::via_trajectory`]), timed as [`plan`] times a
+/// motion: `frames` and `duration` as given, else [`DEFAULT_SAMPLES`] (or
+/// one per via point, when there are more) at the frame rate.
+///
+/// # Errors
+/// [`AppError::InvalidOption`] for bad timing; [`AppError::Kin`] naming the
+/// bad via point or sample, or too few via points or samples.
+pub fn plan_via(robot: &Robot, waypoints: &[Vec<f64>], timing: TimingRequest) -> Result<Plan> {
+    let (Some(first), Some(last)) = (waypoints.first(), waypoints.last()) else {
+        return Err(AppError::Kin(KinError::InvalidParameter {
+            name: "waypoints".into(),
+            value: 0.0,
+            reason: "a motion through via points needs at least 2 of them".into(),
+        }));
+    };
+    let req = MotionRequest {
+        timing: TimingRequest {
+            frames: timing
+                .frames
+                .or((timing.duration.is_none()).then_some(DEFAULT_SAMPLES.max(waypoints.len()))),
+            ..timing
+        },
+        ..MotionRequest::new(Motion::Forward {
+            from: first.clone(),
+            to: last.clone(),
+        })
+    };
+    let ends = Ends {
+        q0: first.clone(),
+        q1: Some(last.clone()),
+        points: (Point3::origin(), Point3::origin()),
+        pitch: None,
+    };
+    let timing = resolve_timing(robot, &req, &ends)?;
+    let trajectory = rprkin_kin::via_trajectory(robot.model(), waypoints, timing)?;
+    Ok(Plan {
+        trajectory,
+        motion: req.motion,
+        path: PathKind::Joint,
+        profile: Profile::Quintic,
         fps: req.timing.fps,
     })
 }

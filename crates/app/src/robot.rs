@@ -266,9 +266,3 @@ impl Robot {
             .unwrap_or_else(|| View::around_reach(self.model(), self.visuals()))
     }
 }
-
-/// The home pose: every joint at 0, or at its limit nearest 0
-/// ([`Kinematics::neutral`]; what the window's Reset and the live server start from).
-pub fn home(arm: &(impl Kinematics + ?Sized)) -> Vec<f64> {
-    arm.neutral()
-}

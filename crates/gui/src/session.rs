@@ -189,13 +189,11 @@ fn parse_list(what: &str, text: &str) -> Result<Vec<f64>, String> {
         .collect::<Result<Vec<f64>, String>>()
 }
 
-pub use rprkin_app::robot::home;
-
 impl Session {
     /// A session on `robot` at its home pose, with its default animation.
     pub fn new(robot: Robot) -> Self {
         let arm = robot.model();
-        let q = home(arm);
+        let q = arm.neutral();
         let fields = arm
             .joints()
             .iter()
@@ -320,7 +318,7 @@ impl Session {
 
     /// Back to the home pose: the animation stops and the view shows the sliders' pose.
     pub fn reset(&mut self) {
-        self.q = home(self.robot.model());
+        self.q = self.robot.model().neutral();
         self.sync_fields();
         self.showing_animation = false;
         self.playback.playing = false;
@@ -692,7 +690,7 @@ impl Session {
 }
 
 /// The animation fields of a new session: the robot's default motion, else
-/// from `home` halfway to every joint's upper limit.
+/// from the home pose (`Kinematics::neutral`) halfway to every joint's upper limit.
 fn default_animation(robot: &Robot, home: &[f64]) -> AnimationFields {
     let arm = robot.model();
     let joints = |q: &[f64]| -> Vec<String> {

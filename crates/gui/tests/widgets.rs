@@ -212,10 +212,7 @@ fn animate_then_scrub_to_the_end_reaches_the_final_point() {
     assert!(h.state().session.playback.playing);
     h.key_press(egui::Key::Home);
     h.run_steps(1);
-    assert_eq!(
-        h.state().session.joints(),
-        &rprkin_gui::session::home(&Rpr::default())[..]
-    );
+    assert_eq!(h.state().session.joints(), &Rpr::default().neutral()[..]);
 }
 
 #[test]

@@ -196,14 +196,17 @@ pub struct Joint {
 }
 
 impl Joint {
-    /// The range random or swept configurations should cover: the limits,
-    /// whatever they are ([0.82, 5.46] rad is sampled whole), and [−π, π]
-    /// (one full turn) for a joint without finite limits.
+    /// The range random or swept configurations should cover, always inside
+    /// the limits: the limits, whatever they are ([0.82, 5.46] rad is
+    /// sampled whole); [−π, π] (one full turn) for a joint without finite
+    /// limits; one full turn from the finite bound for a joint with one.
     pub fn sampling_range(&self) -> (f64, f64) {
-        if self.limits.lower.is_finite() && self.limits.upper.is_finite() {
-            (self.limits.lower, self.limits.upper)
-        } else {
-            (-PI, PI)
+        let JointLimits { lower, upper } = self.limits;
+        match (lower.is_finite(), upper.is_finite()) {
+            (true, true) => (lower, upper),
+            (true, false) => (lower, lower + 2.0 * PI),
+            (false, true) => (upper - 2.0 * PI, upper),
+            (false, false) => (-PI, PI),
         }
     }
 

@@ -445,7 +445,6 @@ pub fn via_trajectory(
         }
     }
     let mut q = Vec::with_capacity(t.len());
-    let mut first = 0usize;
     for (i, m) in seg.iter().enumerate() {
         let (p0, p1, v0, v1) = (&waypoints[i], &waypoints[i + 1], &v[i], &v[i + 1]);
         for step in 0..*m {
@@ -460,9 +459,7 @@ pub fn via_trajectory(
                     .collect(),
             );
         }
-        first += m;
     }
-    debug_assert_eq!(first, steps);
     q.push(waypoints[k - 1].clone());
     let tr = Trajectory { t, q };
     validate_trajectory(arm, &tr)?;

@@ -8,8 +8,8 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use rprkin_app::{PackagePaths, Robot};
 use rprkin_kin::nalgebra::{Isometry3, Matrix4, Point3};
 use rprkin_kin::{
-    Arm4, Arm4Dimensions, DhConvention, DhParams, IkSolutions, IkTarget, JointKind, JointLimits,
-    Kinematics, NumericIkOptions, Rpr, RprDimensions, SerialChain,
+    Arm4, Arm4Dimensions, DhConvention, DhParams, IkSolutions, IkTarget, Joint, JointKind,
+    JointLimits, Kinematics, NumericIkOptions, Rpr, RprDimensions, SerialChain,
 };
 
 use crate::convert::{
@@ -141,14 +141,8 @@ impl PyArm {
         n: Option<Count>,
     ) -> Result<Bound<'py, PyAny>> {
         let arm = self.robot.model();
-        let (low, high): (Vec<f64>, Vec<f64>) = arm
-            .joints()
-            .iter()
-            .map(|j| {
-                let (lo, hi) = j.sampling_range();
-                (lo.max(j.limits.lower), hi.min(j.limits.upper))
-            })
-            .unzip();
+        let (low, high): (Vec<f64>, Vec<f64>) =
+            arm.joints().iter().map(Joint::sampling_range).unzip();
         let random = py.import("numpy.random")?;
         let rng = match rng {
             Some(r) if r.hasattr("uniform")? => r,
@@ -218,8 +212,11 @@ impl PyArm {
             .detach(|| {
                 batch(&flat, rows, n, 16, |qs, out| {
                     arm.validate_rows(qs)?;
-                    for (q, o) in qs.chunks_exact(n.max(1)).zip(out.chunks_exact_mut(16)) {
-                        let m = arm.fk_pose_unchecked(q).to_homogeneous();
+                    // By row index, so that a chain without joints gets its fixed pose too.
+                    for (r, o) in out.chunks_exact_mut(16).enumerate() {
+                        let m = arm
+                            .fk_pose_unchecked(&qs[r * n..(r + 1) * n])
+                            .to_homogeneous();
                         // Row-major (4, 4): m is column-major.
                         for (k, v) in o.iter_mut().enumerate() {
                             *v = m[(k / 4, k % 4)];

@@ -216,35 +216,9 @@ fn via_points(
 ) -> Result<PyTrajectory> {
     let robot = &arm.robot;
     let dof = robot.model().dof();
-    let (flat, k) = crate::convert::mat2(rows, dof, "waypoints")?;
+    let (flat, _) = crate::convert::mat2(rows, dof, "waypoints")?;
     let waypoints: Vec<Vec<f64>> = flat.chunks(dof.max(1)).map(<[f64]>::to_vec).collect();
-    let fps = req.fps;
-    if !(fps.is_finite() && (rprkin_app::MIN_FPS..=rprkin_app::MAX_FPS).contains(&fps)) {
-        return Err(rprkin_kin::KinError::InvalidParameter {
-            name: "fps".into(),
-            value: fps,
-            reason: format!(
-                "must be {} to {} frames/s",
-                rprkin_app::MIN_FPS,
-                rprkin_app::MAX_FPS
-            ),
-        }
-        .into());
-    }
-    let default_samples = rprkin_app::plan::DEFAULT_SAMPLES.max(k);
-    let (samples, duration) = match (req.frames, req.duration) {
-        (Some(n), Some(d)) => (n, d),
-        (Some(n), None) => (n, n.saturating_sub(1).max(1) as f64 / fps),
-        (None, Some(d)) => (((d * fps).round() as usize).saturating_add(1), d),
-        (None, None) => (default_samples, (default_samples - 1) as f64 / fps),
-    };
-    let timing = rprkin_kin::Timing { samples, duration };
-    let tr = py.detach(|| rprkin_kin::via_trajectory(robot.model(), &waypoints, timing))?;
-    let motion = Motion::Forward {
-        from: waypoints.first().cloned().unwrap_or_default(),
-        to: waypoints.last().cloned().unwrap_or_default(),
-    };
-    let plan = Plan::from_trajectory(robot, tr, motion, PathKind::Joint, Profile::Quintic, fps)?;
+    let plan = py.detach(|| rprkin_app::plan_via(robot, &waypoints, req))?;
     Ok(with_points(arm, plan))
 }
 
