@@ -30,7 +30,7 @@ use crate::closed::{
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
-use crate::model::{IkSolutionSet, Kinematics, Parameter};
+use crate::model::{IkSolutionSet, JointPlacement, Kinematics, Parameter};
 use crate::numeric::IkTarget;
 use crate::trig::{atan2_n, sin_cos, sin_cos_n};
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
@@ -518,6 +518,17 @@ impl Kinematics for Arm4 {
 
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
         self.frames(&[q[0], q[1], q[2], q[3]]).to_vec()
+    }
+
+    /// t1 turns `link1` about z; t2, t3, t4 pitch `link2`, `link3`, `link4` about −y.
+    fn joint_placements(&self) -> Vec<JointPlacement> {
+        let pitch = pitch_axis().into_inner();
+        vec![
+            JointPlacement::own(1, Vector3::z(), false, 0),
+            JointPlacement::own(2, pitch, false, 1),
+            JointPlacement::own(3, pitch, false, 2),
+            JointPlacement::own(4, pitch, false, 3),
+        ]
     }
 
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {

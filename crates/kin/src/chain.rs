@@ -6,7 +6,7 @@ use nalgebra::{
 
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits};
-use crate::model::Kinematics;
+use crate::model::{JointPlacement, Kinematics};
 use crate::trig::sin_cos_n;
 use crate::visual::LinkVisual;
 
@@ -606,6 +606,24 @@ impl Kinematics for SerialChain {
             frames.push(t);
         }
         frames
+    }
+
+    /// Each movable segment moves its child link (`links[i + 1]` for segment i).
+    fn joint_placements(&self) -> Vec<JointPlacement> {
+        self.segments
+            .iter()
+            .enumerate()
+            .filter(|(_, seg)| seg.kind != JointKind::Fixed)
+            .zip(&self.folded)
+            .enumerate()
+            .map(|(k, ((i, seg), f))| JointPlacement {
+                frame: i + 1,
+                axis: seg.axis.into_inner(),
+                prismatic: seg.kind == JointKind::Prismatic,
+                source: if self.coupled { f.source } else { k },
+                multiplier: if self.coupled { f.multiplier } else { 1.0 },
+            })
+            .collect()
     }
 
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {

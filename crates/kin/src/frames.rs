@@ -13,10 +13,10 @@
 use std::fmt;
 use std::str::FromStr;
 
-use nalgebra::{DMatrix, Isometry3, Matrix6xX, Vector3};
+use nalgebra::{DMatrix, Isometry3, Matrix6xX, Vector3, Vector6};
 
 use crate::error::{KinError, Result};
-use crate::model::Kinematics;
+use crate::model::{JointPlacement, Kinematics};
 
 /// The frame a Jacobian's rows are expressed in (Pinocchio's `ReferenceFrame`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -90,6 +90,94 @@ pub fn jacobian_in(
     let pose = arm.jacobian_into(q, &mut j);
     reframe(&mut j, &pose, reference);
     Ok(j)
+}
+
+/// The Jacobian of link frame `frame` (an index of
+/// [`Kinematics::link_names`]; the tool frame is the last one, unless a
+/// chain has a tool offset) at `q` in `reference`: the velocity of that
+/// frame's origin and its angular velocity, 6 × dof, columns of the joints
+/// after it zero (Pinocchio's `getFrameJacobian`).
+///
+/// Built from [`Kinematics::joint_placements`] and the link frames: a
+/// revolute column is `[a × (p − o); a]`, a prismatic one `[a; 0]`, with the
+/// joint's world axis `a` and origin `o` and the frame's origin `p`; a
+/// mimic joint adds its column times its multiplier to its leader's.
+///
+/// ```
+/// use rprkin_kin::{Kinematics, Reference, Rpr, frame_jacobian};
+/// let arm = Rpr::default();
+/// let q = [0.3, 1.2, -0.4];
+/// let tool = frame_jacobian(&arm, &q, 4, Reference::LocalWorldAligned)?;
+/// assert!((tool - arm.jacobian(&q)?).amax() < 1e-12);
+/// // The column frame turns with θA only.
+/// let column = frame_jacobian(&arm, &q, 1, Reference::LocalWorldAligned)?;
+/// assert_eq!(column[(5, 0)], 1.0);
+/// assert_eq!(column.column(1).amax(), 0.0);
+/// # Ok::<(), rprkin_kin::KinError>(())
+/// ```
+///
+/// # Errors
+/// As [`Kinematics::validate`]; [`KinError::InvalidParameter`] for a frame
+/// index past the last frame, or an arm that does not give its joint
+/// placements.
+pub fn frame_jacobian(
+    arm: &(impl Kinematics + ?Sized),
+    q: &[f64],
+    frame: usize,
+    reference: Reference,
+) -> Result<Matrix6xX<f64>> {
+    arm.validate(q)?;
+    let frames = arm.fk_frames_unchecked(q);
+    if frame >= frames.len() {
+        return Err(KinError::parameter(
+            "frame",
+            frame as f64,
+            format!(
+                "the arm has {} frames, indices 0 to {}",
+                frames.len(),
+                frames.len().saturating_sub(1)
+            ),
+        ));
+    }
+    let placements = arm.joint_placements();
+    if placements.is_empty() && arm.dof() > 0 {
+        return Err(KinError::parameter(
+            "frame",
+            frame as f64,
+            format!(
+                "arm \"{}\" does not give its joint placements (Kinematics::joint_placements), so only its tool Jacobian is known",
+                arm.name()
+            ),
+        ));
+    }
+    let mut j = placement_jacobian(&frames, &placements, arm.dof(), frame, &frames[frame]);
+    reframe(&mut j, &frames[frame], reference);
+    Ok(j)
+}
+
+/// The world-aligned Jacobian of the point `at` carried by frame `frame`:
+/// the columns of every joint placed at or before it.
+fn placement_jacobian(
+    frames: &[Isometry3<f64>],
+    placements: &[JointPlacement],
+    dof: usize,
+    frame: usize,
+    at: &Isometry3<f64>,
+) -> Matrix6xX<f64> {
+    let mut j = Matrix6xX::zeros(dof);
+    let p = at.translation.vector;
+    for pl in placements.iter().filter(|pl| pl.frame <= frame) {
+        let f = &frames[pl.frame];
+        let a = f.rotation * pl.axis;
+        let col = if pl.prismatic {
+            Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0)
+        } else {
+            let v = a.cross(&(p - f.translation.vector));
+            Vector6::new(v.x, v.y, v.z, a.x, a.y, a.z)
+        };
+        j.column_mut(pl.source).axpy(pl.multiplier, &col, 1.0);
+    }
+    j
 }
 
 /// Re-expresses `j`, a tool Jacobian in [`Reference::LocalWorldAligned`]

@@ -24,9 +24,9 @@ pub use dh::{DhConvention, DhParams};
 pub use error::{
     KinError, LimitViolation, MAX_LISTED, MAX_NAME_CHARS, Result, brief, name_list, parse_choice,
 };
-pub use frames::{Axes, Reference, jacobian_in, manipulability, reframe};
+pub use frames::{Axes, Reference, frame_jacobian, jacobian_in, manipulability, reframe};
 pub use joint::{DisplayUnit, Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
-pub use model::{IkSolutionSet, Kinematics, Parameter, WorkspaceEnvelope};
+pub use model::{IkSolutionSet, JointPlacement, Kinematics, Parameter, WorkspaceEnvelope};
 pub use numeric::{
     ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution, RIGID_TOLERANCE, solve_numeric,
 };

@@ -1,7 +1,7 @@
 //! The interface every arm offers: joints, forward kinematics, Jacobian,
 //! inverse kinematics, and what the arm says about itself.
 
-use nalgebra::{Isometry3, Matrix6xX, Point3};
+use nalgebra::{Isometry3, Matrix6xX, Point3, Vector3};
 
 use crate::error::Result;
 use crate::joint::{Joint, Unit, validate_joints};
@@ -65,6 +65,40 @@ pub struct WorkspaceEnvelope {
     pub max_radius: f64,
 }
 
+/// How a movable joint sits among an arm's link frames (see
+/// [`Kinematics::joint_placements`]).
+///
+/// The joint turns or slides the frame `frame` of
+/// [`link_names`](Kinematics::link_names) and every frame after it; that
+/// frame's origin lies on the joint's axis, and `axis` is the axis in that
+/// frame's own axes (unchanged by the joint's own motion).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointPlacement {
+    /// Index of the first frame the joint moves.
+    pub frame: usize,
+    /// The joint axis in that frame's axes, a unit vector.
+    pub axis: Vector3<f64>,
+    /// Whether the joint slides along `axis` (prismatic) rather than turning about it.
+    pub prismatic: bool,
+    /// The joint-vector entry that drives the joint (itself, or a mimic joint's leader).
+    pub source: usize,
+    /// d(joint value)/d(q\[source\]): 1, or a mimic joint's multiplier.
+    pub multiplier: f64,
+}
+
+impl JointPlacement {
+    /// A joint driven by its own joint-vector entry `index`.
+    pub fn own(frame: usize, axis: Vector3<f64>, prismatic: bool, index: usize) -> Self {
+        JointPlacement {
+            frame,
+            axis,
+            prismatic,
+            source: index,
+            multiplier: 1.0,
+        }
+    }
+}
+
 /// Forward kinematics of a serial arm, in SI units.
 ///
 /// Implemented by the closed-form arms ([`Rpr`](crate::Rpr), [`Arm4`](crate::Arm4))
@@ -116,6 +150,15 @@ pub trait Kinematics {
     /// # Panics
     /// When `q.len()` differs from [`dof`](Kinematics::dof).
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64>;
+
+    /// Where each movable joint sits among the link frames, in joint-vector
+    /// order of the joints that drive them: what
+    /// [`frame_jacobian`](crate::frame_jacobian) needs to give the Jacobian
+    /// of any frame. Empty (the default) when the arm does not say; then only
+    /// the tool Jacobian is available.
+    fn joint_placements(&self) -> Vec<JointPlacement> {
+        Vec::new()
+    }
 
     /// Tool point in the base frame, metres, without validating `q`.
     ///

@@ -26,7 +26,7 @@ use crate::closed::{
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
-use crate::model::{IkSolutionSet, Kinematics, Parameter, WorkspaceEnvelope};
+use crate::model::{IkSolutionSet, JointPlacement, Kinematics, Parameter, WorkspaceEnvelope};
 use crate::numeric::IkTarget;
 use crate::trig::sin_cos_n;
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
@@ -507,6 +507,15 @@ impl Kinematics for Rpr {
 
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
         self.frames(&[q[0], q[1], q[2]]).to_vec()
+    }
+
+    /// θA turns `column` about z, S slides `slider` along the column's x, θB turns `arm` about y.
+    fn joint_placements(&self) -> Vec<JointPlacement> {
+        vec![
+            JointPlacement::own(1, Vector3::z(), false, 0),
+            JointPlacement::own(2, Vector3::x(), true, 1),
+            JointPlacement::own(3, Vector3::y(), false, 2),
+        ]
     }
 
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {

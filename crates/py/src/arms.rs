@@ -275,10 +275,11 @@ impl PyArm {
             .into_pyarray(py))
     }
 
-    /// Geometric Jacobian of the tool frame (6, dof): rows 0-2 linear velocity, 3-5 angular velocity,
-    /// in `reference` with Pinocchio's meanings: "local_world_aligned" (default: the tool point's
-    /// velocity in the base axes), "world" (the spatial velocity at the base origin) or "local"
-    /// (the tool's own axes). `frame` may name the tool frame only (other frames: not yet).
+    /// Geometric Jacobian (6, dof): rows 0-2 linear velocity, 3-5 angular velocity, of the tool
+    /// frame, or with `frame` of that frame of `link_names` (the velocity of its origin; columns of
+    /// joints after it are 0), in `reference` with Pinocchio's meanings: "local_world_aligned"
+    /// (default: the origin's velocity in the base axes), "world" (the spatial velocity at the base
+    /// origin) or "local" (the frame's own axes).
     #[pyo3(signature = (q, frame=None, reference="local_world_aligned"))]
     fn jacobian<'py>(
         &self,
@@ -289,17 +290,11 @@ impl PyArm {
     ) -> Result<Bound<'py, PyArray2<f64>>> {
         let arm = self.robot.model();
         let reference = reference.parse::<rprkin_kin::Reference>()?;
-        if let Some(name) = frame {
-            let i = self.frame_index(name)?;
-            let tool = arm.link_names().len() - 1;
-            if i != tool {
-                return Err(Error::Input(format!(
-                    "jacobian(frame=\"{name}\"): only the tool frame \"{}\" has a Jacobian in rprkin so far (fk_pose takes any frame)",
-                    arm.link_names()[tool]
-                )));
-            }
-        }
-        let j = rprkin_kin::jacobian_in(arm, &self.q(&q)?, reference)?;
+        let q = self.q(&q)?;
+        let j = match frame {
+            Some(name) => rprkin_kin::frame_jacobian(arm, &q, self.frame_index(name)?, reference)?,
+            None => rprkin_kin::jacobian_in(arm, &q, reference)?,
+        };
         let n = arm.dof();
         Ok(Array2::from_shape_fn((6, n), |(r, c)| j[(r, c)]).into_pyarray(py))
     }

@@ -12,15 +12,15 @@ import rprkin
 ARMS = [rprkin.Rpr(), rprkin.Arm4(), rprkin.SerialChain.from_urdf_string(rprkin.Arm4().to_urdf())]
 
 
-def twist_rows(arm, q, h=1e-6):
-    """Central-difference Jacobian of the tool point and rotation (LOCAL_WORLD_ALIGNED)."""
+def twist_rows(arm, q, h=1e-6, frame=None):
+    """Central-difference Jacobian of a frame's origin and rotation (LOCAL_WORLD_ALIGNED)."""
     cols = []
     for k in range(arm.dof):
         dq = np.zeros(arm.dof)
         dq[k] = h
-        a, b = arm.fk_pose(q - dq), arm.fk_pose(q + dq)
+        a, b = arm.fk_pose(q - dq, frame=frame), arm.fk_pose(q + dq, frame=frame)
         v = (b[:3, 3] - a[:3, 3]) / (2 * h)
-        dr = (b[:3, :3] - a[:3, :3]) / (2 * h) @ arm.fk_pose(q)[:3, :3].T
+        dr = (b[:3, :3] - a[:3, :3]) / (2 * h) @ arm.fk_pose(q, frame=frame)[:3, :3].T
         w = np.array([dr[2, 1], dr[0, 2], dr[1, 0]])
         cols.append(np.concatenate([v, w]))
     return np.array(cols).T
@@ -40,9 +40,18 @@ def test_jacobian_references_have_pinocchios_meanings(arm):
         local = arm.jacobian(q, reference="local")
         np.testing.assert_allclose(local, np.vstack([R.T @ lwa[:3], R.T @ lwa[3:]]), atol=1e-12)
     tool = arm.link_names[-1]
-    np.testing.assert_array_equal(arm.jacobian(q, frame=tool), arm.jacobian(q))
-    with pytest.raises(ValueError, match="only the tool frame"):
-        arm.jacobian(q, frame=arm.link_names[1])
+    np.testing.assert_allclose(arm.jacobian(q, frame=tool), arm.jacobian(q), atol=1e-12)
+    # Every other frame: the velocity of its origin, against finite differences of its pose;
+    # the joints after it have zero columns.
+    for k, name in enumerate(arm.link_names):
+        jf = arm.jacobian(q, frame=name)
+        np.testing.assert_allclose(jf, twist_rows(arm, q, frame=name), atol=1e-6)
+        f = arm.fk_pose(q, frame=name)
+        local = arm.jacobian(q, frame=name, reference="local")
+        np.testing.assert_allclose(local[3:], f[:3, :3].T @ jf[3:], atol=1e-12)
+    assert not arm.jacobian(q, frame=arm.link_names[0]).any()
+    with pytest.raises(ValueError, match='frame "hand" is not one of'):
+        arm.jacobian(q, frame="hand")
     with pytest.raises(ValueError, match="reference"):
         arm.jacobian(q, reference="body")
 

@@ -1,6 +1,7 @@
 """Real robots nobody here wrote: every URDF of the example-robot-data package
 (BSD-3-Clause, installed from PyPI by ./test.sh) is loaded for each of its
-tip links, and forward kinematics and Jacobians are checked against Pinocchio
+tip links, and forward kinematics and Jacobians (of the tool and of every link
+frame Pinocchio also names) are checked against Pinocchio
 (PyPI `pin`), an independent implementation, on random in-limit configurations.
 """
 
@@ -134,6 +135,15 @@ def disagreement(
                 f = chain.fk_pose(q, frame=name)
                 dp = max(dp, np.abs(f[:3, 3] - ref_f.translation).max())
                 dr = max(dr, np.abs(f[:3, :3] - ref_f.rotation).max())
+                fid_n = model.getFrameId(name, pin.BODY)
+                for ours, theirs in [
+                    ("local_world_aligned", pin.LOCAL_WORLD_ALIGNED),
+                    ("world", pin.WORLD),
+                    ("local", pin.LOCAL),
+                ]:
+                    jac = pin.computeFrameJacobian(model, data, x, fid_n, theirs)
+                    mine = chain.jacobian(q, frame=name, reference=ours)
+                    dj = max(dj, np.abs(mine - pin_jacobian_columns(model, chain, jac)).max())
         assert max(dp, dr, dj) < TOLERANCE, (
             f"{path.name} tip {tip}: |Δp| {dp:.2e}, |ΔR| {dr:.2e}, |ΔJ| {dj:.2e} at q={q.tolist()}"
         )
