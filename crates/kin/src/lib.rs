@@ -28,7 +28,8 @@ pub use frames::{Axes, Reference, frame_jacobian, jacobian_in, manipulability, r
 pub use joint::{DisplayUnit, Joint, JointKind, JointLimits, Unit, validate_joints, wrap_to_pi};
 pub use model::{IkSolutionSet, JointPlacement, Kinematics, Parameter, WorkspaceEnvelope};
 pub use numeric::{
-    ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution, RIGID_TOLERANCE, solve_numeric,
+    ERROR_DAMPING, IkTarget, NumericIkOptions, NumericIkSolution, RIGID_TOLERANCE,
+    check_numeric_request, solve_numeric,
 };
 pub use rpr::{Rpr, RprDimensions};
 pub use trajectory::{

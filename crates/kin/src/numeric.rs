@@ -27,7 +27,7 @@ use rand::rngs::SmallRng;
 
 use crate::chain::SerialChain;
 use crate::error::{KinError, Result};
-use crate::joint::{JointKind, wrap_to_pi};
+use crate::joint::{Joint, JointKind, wrap_to_pi};
 use crate::model::Kinematics;
 
 /// How far a pose target may be from a rigid transform (entries of `RᵀR − I`,
@@ -162,6 +162,12 @@ pub struct NumericIkOptions {
     /// for the position alone. The tolerances apply to the weighted errors
     /// (`√w` times each row). Default all 1.
     pub weights: [f64; 6],
+    /// Keep revolute joints this far inside their limits, radians: every
+    /// iterate, restart and answer lies in `[lower + m, upper − m]` (a bound
+    /// that is infinite stays so). Default 0.
+    pub angular_margin: f64,
+    /// The same for prismatic joints, metres. Default 0.
+    pub linear_margin: f64,
 }
 
 impl Default for NumericIkOptions {
@@ -175,6 +181,8 @@ impl Default for NumericIkOptions {
             max_damping: 1e6,
             rng_seed: 0,
             weights: [1.0; 6],
+            angular_margin: 0.0,
+            linear_margin: 0.0,
         }
     }
 }
@@ -208,6 +216,14 @@ impl NumericIkOptions {
             }
         }
         for (name, v) in [
+            ("angular_margin", self.angular_margin),
+            ("linear_margin", self.linear_margin),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(KinError::parameter(name, v, "must be a finite number >= 0"));
+            }
+        }
+        for (name, v) in [
             ("max_iterations", self.max_iterations),
             ("max_attempts", self.max_attempts),
         ] {
@@ -217,6 +233,44 @@ impl NumericIkOptions {
         }
         Ok(())
     }
+}
+
+/// The joints with their limits narrowed by the options' margins, or
+/// `None` when both margins are 0.
+///
+/// # Errors
+/// [`KinError::InvalidParameter`] naming the margin and the first joint
+/// whose range is not wider than twice it.
+fn narrowed(joints: &[Joint], opts: &NumericIkOptions) -> Result<Option<Vec<Joint>>> {
+    if opts.angular_margin == 0.0 && opts.linear_margin == 0.0 {
+        return Ok(None);
+    }
+    joints
+        .iter()
+        .map(|j| {
+            let (name, m, unit) = match j.kind {
+                JointKind::Prismatic => ("linear_margin", opts.linear_margin, "m"),
+                _ => ("angular_margin", opts.angular_margin, "rad"),
+            };
+            let mut j = j.clone();
+            let (lo, hi) = (j.limits.lower, j.limits.upper);
+            if lo.is_finite() && hi.is_finite() && hi - lo <= 2.0 * m {
+                return Err(KinError::parameter(
+                    name,
+                    m,
+                    format!(
+                        "joint \"{}\" spans only {:.6} {unit} ([{lo}, {hi}]): twice the margin must be less",
+                        j.name,
+                        hi - lo
+                    ),
+                ));
+            }
+            j.limits.lower = lo + m;
+            j.limits.upper = hi - m;
+            Ok(j)
+        })
+        .collect::<Result<Vec<_>>>()
+        .map(Some)
 }
 
 /// A converged numeric IK answer.
@@ -323,7 +377,7 @@ fn damped_step(
 /// pushes it further out is taken out and the step solved again without it,
 /// so the others make up for it instead of the step being clipped.
 fn limited_step(
-    joints: &[crate::joint::Joint],
+    joints: &[Joint],
     q: &[f64],
     system: (&Matrix6xX<f64>, &Vector6<f64>, f64, bool),
     active: &mut [bool],
@@ -441,6 +495,7 @@ fn near(pe: f64, oe: f64, opts: &NumericIkOptions) -> bool {
 /// run out. Returns the position and orientation errors and the iterations spent.
 fn descend(
     arm: &(impl Kinematics + ?Sized),
+    joints: &[Joint],
     target: &IkTarget,
     position_only: bool,
     opts: &NumericIkOptions,
@@ -475,7 +530,7 @@ fn descend(
         let floor = opts.damping.min(cost).max(MIN_DAMPING);
         let lambda = boost * (ERROR_DAMPING * cost + floor);
         if !limited_step(
-            arm.joints(),
+            joints,
             q,
             (&s.jac, &e, lambda, position_only),
             &mut s.active,
@@ -488,7 +543,7 @@ fn descend(
             .trial
             .iter_mut()
             .zip(q.iter())
-            .zip(s.dq.iter().zip(arm.joints()))
+            .zip(s.dq.iter().zip(joints))
         {
             *t = joint.limits.clamp(qi + d);
         }
@@ -510,6 +565,39 @@ fn descend(
     (pe, oe, iterations)
 }
 
+/// Checks a numeric IK request without solving it: the options, the
+/// target's kind and numbers, and the margins against the arm's joints (what
+/// [`solve_numeric`] refuses before it iterates; a batch checks once).
+///
+/// # Errors
+/// As [`solve_numeric`], less [`KinError::NotConverged`] and the seed's errors.
+pub fn check_numeric_request(
+    arm: &(impl Kinematics + ?Sized),
+    target: &IkTarget,
+    opts: &NumericIkOptions,
+) -> Result<()> {
+    checked_request(arm, target, opts).map(|_| ())
+}
+
+/// [`check_numeric_request`], returning whether the target is position-only
+/// and the joints narrowed by the margins.
+fn checked_request(
+    arm: &(impl Kinematics + ?Sized),
+    target: &IkTarget,
+    opts: &NumericIkOptions,
+) -> Result<(bool, Option<Vec<Joint>>)> {
+    opts.validated()?;
+    let position_only = check_numeric_target(arm, target)?;
+    if position_only && opts.weights[..3].iter().all(|w| *w == 0.0) {
+        return Err(KinError::parameter(
+            "weights",
+            0.0,
+            "x, y and z are all 0, which leaves nothing of a position target to solve: orientation-only IK needs a pose target",
+        ));
+    }
+    Ok((position_only, narrowed(arm.joints(), opts)?))
+}
+
 /// Numeric IK on any arm (see the module docs): a joint vector that puts the
 /// tool at `target`, starting from `seed` (or the middle of the limits), with
 /// random restarts. Every iterate, and so the answer, lies inside the joint limits.
@@ -528,15 +616,24 @@ pub fn solve_numeric<K: Kinematics + ?Sized>(
     seed: Option<&[f64]>,
     opts: &NumericIkOptions,
 ) -> Result<NumericIkSolution> {
-    opts.validated()?;
-    let position_only = check_numeric_target(arm, target)?;
+    let (position_only, narrow) = checked_request(arm, target, opts)?;
     let n = arm.dof();
+    let joints = narrow.as_deref().unwrap_or(arm.joints());
     let mut q: Vec<f64> = match seed {
         Some(s) => {
             arm.validate(s)?;
-            s.to_vec()
+            // A seed inside the limits but inside a margin starts at the margin.
+            s.iter()
+                .zip(joints)
+                .map(|(v, j)| j.limits.clamp(*v))
+                .collect()
         }
-        None => arm.mid_configuration(),
+        None => arm
+            .mid_configuration()
+            .iter()
+            .zip(joints)
+            .map(|(v, j)| j.limits.clamp(*v))
+            .collect(),
     };
     let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
     let mut scratch = Scratch {
@@ -550,9 +647,17 @@ pub fn solve_numeric<K: Kinematics + ?Sized>(
     let mut iterations = 0;
     for attempt in 1..=opts.max_attempts {
         if attempt > 1 {
-            q = crate::joint::random_configuration(arm.joints(), &mut rng);
+            q = crate::joint::random_configuration(joints, &mut rng);
         }
-        let (pe, oe, spent) = descend(arm, target, position_only, opts, &mut q, &mut scratch);
+        let (pe, oe, spent) = descend(
+            arm,
+            joints,
+            target,
+            position_only,
+            opts,
+            &mut q,
+            &mut scratch,
+        );
         iterations += spent;
         let score = pe / opts.position_tolerance + oe / opts.orientation_tolerance;
         if score < best.0 {

@@ -193,3 +193,65 @@ fn weights_free_the_rows_they_zero_orientation_only_and_a_free_yaw() {
         ));
     }
 }
+
+/// Every joint at least `m` inside its limits.
+fn inside_by(arm: &impl Kinematics, q: &[f64], m: f64) -> bool {
+    q.iter()
+        .zip(arm.joints())
+        .all(|(v, j)| *v >= j.limits.lower + m - 1e-15 && *v <= j.limits.upper - m + 1e-15)
+}
+
+#[test]
+fn limit_margins_keep_every_answer_off_the_limits() {
+    let arm = iiwa();
+    let m = 0.15;
+    let mut rng = SmallRng::seed_from_u64(11);
+    let opts = NumericIkOptions {
+        angular_margin: m,
+        ..NumericIkOptions::default()
+    };
+    let (mut ok, mut near_limit) = (0, 0);
+    for k in 0..200 {
+        // Targets from anywhere in the limits, some of them reachable only near a limit.
+        let q0 = random_q(&mut rng, &arm);
+        near_limit += usize::from(!inside_by(&arm, &q0, m));
+        let goal = arm.fk_pose(&q0).unwrap();
+        // Seeds anywhere in the limits too, margins included: moved inside first.
+        let seed = random_q(&mut rng, &arm);
+        let o = NumericIkOptions {
+            rng_seed: k,
+            ..opts
+        };
+        match arm.ik(&IkTarget::Pose(goal), Some(&seed), &o) {
+            Ok(sol) => {
+                assert!(inside_by(&arm, &sol.q, m), "{:?}", sol.q);
+                let got = arm.fk_pose(&sol.q).unwrap();
+                assert!((got.translation.vector - goal.translation.vector).norm() <= 1e-9);
+                ok += 1;
+            }
+            Err(KinError::NotConverged { best_q, .. }) => {
+                assert!(inside_by(&arm, &best_q, m), "{best_q:?}");
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    assert!(near_limit > 20, "{near_limit} targets near a limit");
+    assert!(ok >= 150, "{ok}/200 solved with a {m} rad margin");
+    // A margin as wide as half a joint's range is refused, naming the joint.
+    let wide = NumericIkOptions {
+        angular_margin: 3.0,
+        ..NumericIkOptions::default()
+    };
+    let goal = arm.fk_pose(&arm.mid_configuration()).unwrap();
+    let e = arm.ik(&IkTarget::Pose(goal), None, &wide).unwrap_err();
+    assert!(
+        matches!(&e, KinError::InvalidParameter { name, .. } if name == "angular_margin")
+            && e.to_string().contains("joint \"iiwa_joint_"),
+        "{e}"
+    );
+    let negative = NumericIkOptions {
+        linear_margin: -0.1,
+        ..NumericIkOptions::default()
+    };
+    assert!(arm.ik(&IkTarget::Pose(goal), None, &negative).is_err());
+}

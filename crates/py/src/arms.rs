@@ -798,28 +798,53 @@ fn urdf_chain(
 /// Numeric IK options from the keyword arguments `ik` and `ik_batch` share:
 /// the tolerances, the iteration and attempt budgets, the restart seed and
 /// the six error-row weights (x, y, z, rx, ry, rz; all 1 when not given).
-fn ik_options(
-    (position_tolerance, orientation_tolerance): (f64, f64),
-    (max_iterations, max_attempts): (Count, Count),
-    rng_seed: Count,
-    weights: Option<&Input<'_>>,
-) -> Result<NumericIkOptions> {
-    let weights = match weights {
+fn ik_options(a: IkArgs<'_, '_>) -> Result<NumericIkOptions> {
+    let mut weights = match a.weights {
         None => [1.0; 6],
         Some(w) => {
             let v = vec1(w, 6, "weights")?;
             [v[0], v[1], v[2], v[3], v[4], v[5]]
         }
     };
+    match a.only {
+        (true, true) => {
+            return Err(Error::Input(
+                "position_only and orientation_only cannot both be True".into(),
+            ));
+        }
+        (_, true) if a.weights.is_some() => {
+            return Err(Error::Input(
+                "orientation_only is weights=[0, 0, 0, 1, 1, 1]: give one or the other".into(),
+            ));
+        }
+        (_, true) => weights = [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+        _ => {}
+    }
     Ok(NumericIkOptions {
-        position_tolerance,
-        orientation_tolerance,
-        max_iterations: max_iterations.get(),
-        max_attempts: max_attempts.get(),
-        rng_seed: rng_seed.0,
+        position_tolerance: a.tolerances.0,
+        orientation_tolerance: a.tolerances.1,
+        max_iterations: a.budget.0.get(),
+        max_attempts: a.budget.1.get(),
+        rng_seed: a.rng_seed.0,
         weights,
+        angular_margin: a.margins.0,
+        linear_margin: a.margins.1,
         ..NumericIkOptions::default()
     })
+}
+
+/// The keyword arguments `ik` and `ik_batch` share.
+struct IkArgs<'a, 'py> {
+    /// `position_only`, `orientation_only`.
+    only: (bool, bool),
+    /// Position (m) and orientation (rad) tolerances.
+    tolerances: (f64, f64),
+    /// `max_iterations`, `max_attempts`.
+    budget: (Count, Count),
+    rng_seed: Count,
+    weights: Option<&'a Input<'py>>,
+    /// `angular_margin` (rad), `linear_margin` (m).
+    margins: (f64, f64),
 }
 
 /// A numeric IK target from a (3,) point or a (4, 4) pose.
@@ -1017,8 +1042,8 @@ impl PySerialChain {
     /// where `ok` is False (no solution within the attempts); each row equals `ik` of that row, whose
     /// random restarts use `rng_seed + row`. The options are `ik`'s.
     #[pyo3(
-        signature = (targets, seeds=None, *, position_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0), weights=None),
-        text_signature = "(self, targets, seeds=None, *, position_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0, weights=None)"
+        signature = (targets, seeds=None, *, position_only=false, orientation_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0), weights=None, angular_margin=0.0, linear_margin=0.0),
+        text_signature = "(self, targets, seeds=None, *, position_only=False, orientation_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0, weights=None, angular_margin=0.0, linear_margin=0.0)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn ik_batch<'py>(
@@ -1027,12 +1052,15 @@ impl PySerialChain {
         targets: Input<'py>,
         seeds: Option<Input<'py>>,
         position_only: bool,
+        orientation_only: bool,
         position_tolerance: f64,
         orientation_tolerance: f64,
         max_iterations: Count,
         max_attempts: Count,
         rng_seed: Count,
         weights: Option<Input<'py>>,
+        angular_margin: f64,
+        linear_margin: f64,
     ) -> Result<Bound<'py, PyTuple>> {
         let n = self.chain.dof();
         let a = targets.as_array();
@@ -1074,12 +1102,18 @@ impl PySerialChain {
                 Some(flat.into_owned())
             }
         };
-        let opts = ik_options(
-            (position_tolerance, orientation_tolerance),
-            (max_iterations, max_attempts),
+        let opts = ik_options(IkArgs {
+            only: (position_only, orientation_only),
+            tolerances: (position_tolerance, orientation_tolerance),
+            budget: (max_iterations, max_attempts),
             rng_seed,
-            weights.as_ref(),
-        )?;
+            weights: weights.as_ref(),
+            margins: (angular_margin, linear_margin),
+        })?;
+        if let Some(goal) = goals.first() {
+            // Bad options are a mistake, not failed rows.
+            rprkin_kin::check_numeric_request(&self.chain, goal, &opts)?;
+        }
         if let Some(sd) = &seeds {
             // A seed outside the limits is a mistake, not a failed row.
             self.chain
@@ -1109,10 +1143,14 @@ impl PySerialChain {
     /// Numeric IK for a (3,) point or a (4, 4) pose, from `seed` (default: mid-limits) with random restarts.
     /// Returns the (dof,) solution, inside the limits, or raises NotConvergedError (with best_q). Runs without the GIL.
     /// `weights` (x, y, z, rx, ry, rz; default all 1) weigh the error rows, Robotics Toolbox's `mask`:
-    /// [0, 0, 0, 1, 1, 1] asks a pose target for its orientation alone; tolerances apply to the weighted errors.
+    /// [0, 0, 0, 1, 1, 1] asks a pose target for its orientation alone (also `orientation_only=True`;
+    /// `position_only=True` takes a pose's position alone); tolerances apply to the weighted errors.
+    /// `angular_margin` (rad) and `linear_margin` (m) keep revolute and prismatic joints that far inside
+    /// their limits (iterates, restarts and the answer). `max_attempts` counts the seed's attempt and
+    /// every random restart.
     #[pyo3(
-        signature = (target, *, seed=None, position_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0), weights=None),
-        text_signature = "(self, target, *, seed=None, position_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0, weights=None)"
+        signature = (target, *, seed=None, position_only=false, orientation_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0), weights=None, angular_margin=0.0, linear_margin=0.0),
+        text_signature = "(self, target, *, seed=None, position_only=False, orientation_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0, weights=None, angular_margin=0.0, linear_margin=0.0)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
@@ -1121,23 +1159,28 @@ impl PySerialChain {
         target: Input<'py>,
         seed: Option<Input<'py>>,
         position_only: bool,
+        orientation_only: bool,
         position_tolerance: f64,
         orientation_tolerance: f64,
         max_iterations: Count,
         max_attempts: Count,
         rng_seed: Count,
         weights: Option<Input<'py>>,
+        angular_margin: f64,
+        linear_margin: f64,
     ) -> Result<Bound<'py, PyArray1<f64>>> {
         let goal = chain_target(&target, position_only)?;
         let seed = seed
             .map(|s| vec1(&s, self.chain.dof(), "seed"))
             .transpose()?;
-        let opts = ik_options(
-            (position_tolerance, orientation_tolerance),
-            (max_iterations, max_attempts),
+        let opts = ik_options(IkArgs {
+            only: (position_only, orientation_only),
+            tolerances: (position_tolerance, orientation_tolerance),
+            budget: (max_iterations, max_attempts),
             rng_seed,
-            weights.as_ref(),
-        )?;
+            weights: weights.as_ref(),
+            margins: (angular_margin, linear_margin),
+        })?;
         let chain = &self.chain;
         let sol = py.detach(|| chain.ik(&goal, seed.as_deref(), &opts))?;
         Ok(PyArray1::from_slice(py, &sol.q))

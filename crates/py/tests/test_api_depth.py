@@ -3,6 +3,7 @@ against independent formulas (finite differences, the closed form); the Pinocchi
 comparisons of the same quantities on public URDFs are in test_real_robots.py."""
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -203,7 +204,6 @@ def test_chain_ik_batch_equals_the_per_row_calls():
 
 
 def test_ik_weights_are_rtbs_mask():
-    import pathlib
     import sysconfig
 
     erd = pathlib.Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix/share/example-robot-data/robots"
@@ -219,6 +219,40 @@ def test_ik_weights_are_rtbs_mask():
         chain.ik(goal, weights=[0, 0, 0, 0, 0, 0])
     with pytest.raises(ValueError, match="weights"):
         chain.ik(goal, weights=[1, 1, 1])
+    # orientation_only is the mask [0, 0, 0, 1, 1, 1]: the same answer.
+    np.testing.assert_array_equal(chain.ik(goal, orientation_only=True), chain.ik(goal, weights=[0, 0, 0, 1, 1, 1]))
+    with pytest.raises(ValueError, match="both"):
+        chain.ik(goal, position_only=True, orientation_only=True)
+    with pytest.raises(ValueError, match="one or the other"):
+        chain.ik(goal, orientation_only=True, weights=[1] * 6)
+    # A point has no orientation to solve for: refused, in a batch too (not rows of False).
+    with pytest.raises(ValueError, match="needs a pose target"):
+        chain.ik(goal[:3, 3], orientation_only=True)
+    with pytest.raises(ValueError, match="needs a pose target"):
+        chain.ik_batch(goal[None, :3, 3], orientation_only=True)
+    with pytest.raises(ValueError, match="position_tolerance"):
+        chain.ik_batch(goal[None], position_tolerance=-1.0)
+
+
+def test_ik_limit_margins_keep_answers_off_the_limits():
+    chain = rprkin.SerialChain.from_urdf(
+        pathlib.Path(__file__).parents[3] / "crates/kin/tests/data/iiwa14.urdf"
+    )
+    m = 0.2
+    lim = chain.limits
+    qs = chain.random_configuration(5, n=40)
+    q, ok = chain.ik_batch(chain.fk_pose_batch(qs), angular_margin=m)
+    assert ok.sum() >= 30, ok
+    assert (q[ok] >= lim[:, 0] + m - 1e-12).all() and (q[ok] <= lim[:, 1] - m + 1e-12).all()
+    np.testing.assert_allclose(chain.fk_pose_batch(q[ok]), chain.fk_pose_batch(qs[ok]), atol=1e-8)
+    # A seed on a limit is moved inside the margin first; the answer stays inside it.
+    seed = lim[:, 1].copy()
+    one = chain.ik(chain.fk_pose(qs[0]), seed=seed, angular_margin=m)
+    assert (one <= lim[:, 1] - m + 1e-12).all()
+    with pytest.raises(ValueError, match='angular_margin.*joint "iiwa_joint_1"'):
+        chain.ik(chain.fk_pose(qs[0]), angular_margin=3.0)
+    with pytest.raises(ValueError, match="linear_margin"):
+        chain.ik_batch(chain.fk_pose_batch(qs[:2]), linear_margin=-1.0)
 
 
 def test_trajectory_velocities_and_accelerations_follow_the_profile():

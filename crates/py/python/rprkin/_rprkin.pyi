@@ -171,12 +171,15 @@ class SerialChain(_Arm):
         seeds: Optional[_ArrayLike] = None,
         *,
         position_only: bool = False,
+        orientation_only: bool = False,
         position_tolerance: float = 1e-9,
         orientation_tolerance: float = 1e-9,
         max_iterations: int = 20,
         max_attempts: int = 100,
         rng_seed: int = 0,
         weights: Optional[_ArrayLike] = None,
+        angular_margin: float = 0.0,
+        linear_margin: float = 0.0,
     ) -> tuple[_FloatArray, npt.NDArray[np.bool_]]: ...
     def ik(
         self,
@@ -184,12 +187,15 @@ class SerialChain(_Arm):
         *,
         seed: Optional[_ArrayLike] = None,
         position_only: bool = False,
+        orientation_only: bool = False,
         position_tolerance: float = 1e-9,
         orientation_tolerance: float = 1e-9,
         max_iterations: int = 20,
         max_attempts: int = 100,
         rng_seed: int = 0,
         weights: Optional[_ArrayLike] = None,
+        angular_margin: float = 0.0,
+        linear_margin: float = 0.0,
     ) -> _FloatArray: ...
 
 @final
