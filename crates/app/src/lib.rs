@@ -49,8 +49,8 @@ pub use outputs::{
     AnimateReport, Cancel, OutputRequest, Outputs, animate, animate_plan, file_stem, write_outputs,
 };
 pub use plan::{
-    MAX_FPS, MAX_SAMPLES, MIN_FPS, Motion, MotionRequest, PathKind, Plan, TimingRequest, plan,
-    plan_via,
+    MAX_FPS, MAX_SAMPLES, MIN_FPS, Motion, MotionRequest, PathKind, Plan, TimingRequest,
+    concatenate, plan, plan_pose, plan_samples, plan_via, resample,
 };
 pub use robot::{BuiltinArm, Model, Robot};
 pub use visuals::{PackagePaths, Visuals};

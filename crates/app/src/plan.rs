@@ -4,7 +4,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use rprkin_kin::nalgebra::Point3;
+use rprkin_kin::nalgebra::{Isometry3, Point3};
 use rprkin_kin::{
     IkTarget, KinError, Profile, Timing, Trajectory, cartesian_trajectory, joint_trajectory,
     trapezoid_duration, validate_trajectory,
@@ -415,6 +415,205 @@ pub fn plan_via(robot: &Robot, waypoints: &[Vec<f64>], timing: TimingRequest) ->
         motion: req.motion,
         path: PathKind::Joint,
         profile: Profile::Quintic,
+        fps: req.timing.fps,
+    })
+}
+
+/// The frame rate of samples `t` when none is given: (samples − 1) / duration,
+/// kept within [`MIN_FPS`]…[`MAX_FPS`].
+fn sample_rate(t: &[f64]) -> f64 {
+    let d = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    if t.len() < 2 || d <= 0.0 {
+        return DEFAULT_FPS;
+    }
+    ((t.len() - 1) as f64 / d).clamp(MIN_FPS, MAX_FPS)
+}
+
+/// A plan of the user's samples ([`Trajectory::from_samples`]: times
+/// strictly increasing, shifted to start at 0; every sample validated),
+/// a joint motion from the first sample to the last with the linear profile
+/// (the samples are taken as linear between them). `fps` is the rate of
+/// pictures and recordings (one frame a sample); default: the samples' own
+/// mean rate, within [`MIN_FPS`]…[`MAX_FPS`].
+///
+/// # Errors
+/// [`AppError::Kin`] naming the bad time or sample; [`AppError::InvalidOption`] for a bad `fps`.
+pub fn plan_samples(
+    robot: &Robot,
+    t: Vec<f64>,
+    q: Vec<Vec<f64>>,
+    fps: Option<f64>,
+) -> Result<Plan> {
+    let fps = fps.unwrap_or_else(|| sample_rate(&t));
+    check_fps(fps)?;
+    let trajectory = Trajectory::from_samples(robot.model(), t, q)?;
+    let motion = Motion::Forward {
+        from: trajectory.q[0].clone(),
+        to: trajectory.q[trajectory.len() - 1].clone(),
+    };
+    Ok(Plan {
+        trajectory,
+        motion,
+        path: PathKind::Joint,
+        profile: Profile::Linear,
+        fps,
+    })
+}
+
+/// `plan` at evenly spaced times over its duration, linear between its
+/// samples ([`Trajectory::resampled`]): `frames` samples, or one every
+/// 1/`fps` s (rounded so that the last falls on the end; the plan's rate
+/// becomes the spacing's). With neither, at the plan's own rate.
+///
+/// # Errors
+/// [`AppError::InvalidOption`] for both at once, a bad `fps`, or a sample
+/// count outside 2…[`MAX_SAMPLES`]; [`AppError::Kin`] for a sample that
+/// fails the robot's [`validate`](rprkin_kin::Kinematics::validate) (a plan
+/// of another arm).
+pub fn resample(
+    robot: &Robot,
+    plan: &Plan,
+    frames: Option<usize>,
+    fps: Option<f64>,
+) -> Result<Plan> {
+    let duration = plan.duration();
+    let samples = match (frames, fps) {
+        (Some(_), Some(f)) => {
+            return Err(AppError::option(
+                "fps",
+                f,
+                "give frames or fps to resample, not both: the duration stays",
+            ));
+        }
+        (Some(n), None) => n,
+        (None, f) => {
+            let f = f.unwrap_or(plan.fps);
+            check_fps(f)?;
+            ((duration * f).round() as usize + 1).max(2)
+        }
+    };
+    if !(2..=MAX_SAMPLES).contains(&samples) {
+        return Err(AppError::option(
+            "frames",
+            samples,
+            format!("a motion needs 2 to {MAX_SAMPLES} samples ({duration} s)"),
+        ));
+    }
+    let trajectory = plan.trajectory.resampled(samples)?;
+    validate_trajectory(robot.model(), &trajectory)?;
+    Ok(Plan {
+        fps: sample_rate(&trajectory.t),
+        trajectory,
+        ..plan.clone()
+    })
+}
+
+/// `plans` one after another ([`Trajectory::concatenate`]: each must start
+/// where the one before ends). The motion runs from the first's start to the
+/// last's end (inverse mode where every part is; else forward, joint vectors);
+/// the path and profile are the parts' where they all agree (else joint,
+/// linear); the rate is theirs where they all agree, else the samples' mean.
+///
+/// # Errors
+/// [`AppError::Kin`] for no parts, a part that does not start where the one
+/// before ends (naming the joint and the gap), or a sample outside the limits.
+pub fn concatenate(robot: &Robot, plans: &[Plan]) -> Result<Plan> {
+    let parts: Vec<Trajectory> = plans.iter().map(|p| p.trajectory.clone()).collect();
+    let trajectory = Trajectory::concatenate(robot.model(), &parts)?;
+    let (first, last) = (&plans[0], &plans[plans.len() - 1]);
+    let motion = match (&first.motion, &last.motion) {
+        (
+            Motion::Inverse {
+                from, pitch: p0, ..
+            },
+            Motion::Inverse { to, pitch: p1, .. },
+        ) if plans
+            .iter()
+            .all(|p| matches!(p.motion, Motion::Inverse { .. })) =>
+        {
+            Motion::inverse(*from, *to, p0.zip(*p1).map(|(a, b)| (a.0, b.1)))
+        }
+        _ => Motion::Forward {
+            from: trajectory.q[0].clone(),
+            to: trajectory.q[trajectory.len() - 1].clone(),
+        },
+    };
+    let all = |f: &dyn Fn(&Plan, &Plan) -> bool| plans.iter().all(|p| f(p, first));
+    Ok(Plan {
+        motion,
+        path: if all(&|p, f| p.path == f.path) {
+            first.path
+        } else {
+            PathKind::Joint
+        },
+        profile: if all(&|p, f| p.profile == f.profile) {
+            first.profile.clone()
+        } else {
+            Profile::Linear
+        },
+        fps: if all(&|p, f| p.fps == f.fps) {
+            first.fps
+        } else {
+            sample_rate(&trajectory.t)
+        },
+        trajectory,
+    })
+}
+
+/// A straight-line motion of the tool pose from `t0` to `t1` (position on
+/// the line, orientation by slerp; [`rprkin_kin::pose_trajectory`]) with
+/// numeric IK at every sample, the first nearest `seed` (default the middle
+/// of the limits), timed as [`plan`] times a motion. Recorded as an
+/// inverse-mode Cartesian motion between the two positions.
+///
+/// # Errors
+/// [`AppError::Kin`] naming the first sample that cannot be reached (its
+/// index, time and why), or an arm without pose IK; [`AppError::InvalidOption`]
+/// for bad timing or the trapezoidal profile.
+pub fn plan_pose(
+    robot: &Robot,
+    (t0, t1): (&Isometry3<f64>, &Isometry3<f64>),
+    seed: Option<&[f64]>,
+    profile: &Profile,
+    timing: TimingRequest,
+) -> Result<Plan> {
+    let arm = robot.model();
+    let (p0, p1) = (t0.translation.vector, t1.translation.vector);
+    let req = MotionRequest {
+        path: PathKind::Cartesian,
+        profile: profile.clone(),
+        timing,
+        seed: seed.map(<[f64]>::to_vec),
+        ..MotionRequest::new(Motion::inverse(p0.into(), p1.into(), None))
+    };
+    if matches!(profile, Profile::Trapezoidal { .. }) {
+        return Err(AppError::option(
+            "profile",
+            "trapezoidal",
+            "the trapezoidal profile times joint-space paths only (use linear, cubic or quintic with a Cartesian path)",
+        ));
+    }
+    let start = match seed {
+        Some(s) => {
+            arm.validate(s)?;
+            s.to_vec()
+        }
+        None => arm.mid_configuration(),
+    };
+    let ends = Ends {
+        q0: start.clone(),
+        q1: None,
+        points: (p0.into(), p1.into()),
+        pitch: None,
+    };
+    let timing = resolve_timing(robot, &req, &ends)?;
+    let trajectory = rprkin_kin::pose_trajectory(arm, t0, t1, &start, profile, timing)?;
+    validate_trajectory(arm, &trajectory)?;
+    Ok(Plan {
+        trajectory,
+        motion: req.motion,
+        path: PathKind::Cartesian,
+        profile: req.profile,
         fps: req.timing.fps,
     })
 }

@@ -33,8 +33,9 @@ pub use numeric::{
 };
 pub use rpr::{Rpr, RprDimensions};
 pub use trajectory::{
-    Profile, ProfileKind, Timing, Trajectory, cartesian_trajectory, derivative, joint_trajectory,
-    path_trajectory, trapezoid_duration, validate_trajectory, via_trajectory,
+    JOIN_TOLERANCE, Profile, ProfileKind, Timing, Trajectory, cartesian_trajectory, derivative,
+    joint_trajectory, path_trajectory, pose_at, pose_trajectory, trapezoid_duration,
+    validate_trajectory, via_trajectory,
 };
 pub use urdf_in::{MAX_URDF_BYTES, read_urdf_file};
 pub use visual::{LinkVisual, PALETTE, Shape};

@@ -4,7 +4,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use nalgebra::Point3;
+use nalgebra::{Isometry3, Point3, Translation3};
 
 use crate::error::{KinError, Result};
 use crate::model::Kinematics;
@@ -201,6 +201,176 @@ impl Trajectory {
     /// differences applied to [`velocities`](Trajectory::velocities).
     pub fn accelerations(&self) -> Vec<Vec<f64>> {
         per_joint(&self.t, &self.q, 2)
+    }
+}
+
+/// Two joint vectors of a concatenation may differ by this much where one
+/// part ends and the next begins (radians or metres).
+pub const JOIN_TOLERANCE: f64 = 1e-9;
+
+/// # Trajectories from samples
+impl Trajectory {
+    /// A trajectory from the user's samples: one joint vector per time, the
+    /// times finite and strictly increasing (shifted so the first is 0), every
+    /// joint vector validated against `arm`. Between samples it is taken as
+    /// linear ([`at`](Trajectory::at)).
+    ///
+    /// ```
+    /// use rprkin_kin::{Rpr, Trajectory};
+    /// let tr = Trajectory::from_samples(&Rpr::default(), vec![10.0, 10.5, 11.0],
+    ///     vec![vec![0.0, 1.0, 0.0], vec![0.2, 1.1, 0.0], vec![0.4, 1.2, 0.1]])?;
+    /// assert_eq!(tr.t, [0.0, 0.5, 1.0]);
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] for fewer than 2 samples, a count of
+    /// joint vectors that differs from the times, or times that are not
+    /// finite and strictly increasing (naming the first bad one);
+    /// [`KinError::Trajectory`] naming the first sample that fails
+    /// [`Kinematics::validate`].
+    pub fn from_samples(
+        arm: &(impl Kinematics + ?Sized),
+        t: Vec<f64>,
+        q: Vec<Vec<f64>>,
+    ) -> Result<Self> {
+        if t.len() != q.len() || t.len() < 2 {
+            return Err(KinError::parameter(
+                "samples",
+                t.len() as f64,
+                format!(
+                    "a trajectory needs one joint vector per time, at least 2 ({} times, {} joint vectors)",
+                    t.len(),
+                    q.len()
+                ),
+            ));
+        }
+        if let Some(k) = t.iter().position(|v| !v.is_finite()) {
+            return Err(KinError::parameter(
+                format!("t[{k}]"),
+                t[k],
+                "sample times must be finite seconds",
+            ));
+        }
+        if let Some(k) = t.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(KinError::parameter(
+                format!("t[{}]", k + 1),
+                t[k + 1],
+                format!("sample times must increase strictly (t[{k}] = {})", t[k]),
+            ));
+        }
+        let t0 = t[0];
+        let traj = Trajectory {
+            t: t.iter().map(|v| v - t0).collect(),
+            q,
+        };
+        validate_trajectory(arm, &traj)?;
+        Ok(traj)
+    }
+
+    /// Duration, seconds (the last sample's time).
+    pub fn duration(&self) -> f64 {
+        self.t.last().copied().unwrap_or(0.0)
+    }
+
+    /// The joint vector at `time` (seconds, clamped to the trajectory), linear
+    /// between the samples around it: inside the limits whenever the samples are.
+    ///
+    /// # Panics
+    /// When the trajectory is empty.
+    pub fn at(&self, time: f64) -> Vec<f64> {
+        let n = self.t.len();
+        let k = self.t.partition_point(|v| *v <= time);
+        if k == 0 {
+            return self.q[0].clone();
+        }
+        if k == n {
+            return self.q[n - 1].clone();
+        }
+        let (ta, tb) = (self.t[k - 1], self.t[k]);
+        let u = ((time - ta) / (tb - ta)).clamp(0.0, 1.0);
+        self.q[k - 1]
+            .iter()
+            .zip(&self.q[k])
+            .map(|(a, b)| a + u * (b - a))
+            .collect()
+    }
+
+    /// The same motion at `samples` evenly spaced times over its duration
+    /// (start and end kept exactly), linear between the old samples.
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] for fewer than 2 samples or a trajectory
+    /// without duration.
+    pub fn resampled(&self, samples: usize) -> Result<Trajectory> {
+        let timing = Timing {
+            samples,
+            duration: self.duration(),
+        }
+        .validated()?;
+        let t = timing.times();
+        let q = t.iter().map(|ti| self.at(*ti)).collect();
+        Ok(Trajectory { t, q })
+    }
+
+    /// `parts` one after another: each part's times shifted to start where
+    /// the one before ends, and its first sample, which must equal the last
+    /// sample before it within [`JOIN_TOLERANCE`], dropped.
+    ///
+    /// ```
+    /// use rprkin_kin::{Rpr, Trajectory};
+    /// let arm = Rpr::default();
+    /// let a = Trajectory::from_samples(&arm, vec![0.0, 1.0], vec![vec![0.0, 1.0, 0.0], vec![0.5, 1.0, 0.0]])?;
+    /// let b = Trajectory::from_samples(&arm, vec![0.0, 2.0], vec![vec![0.5, 1.0, 0.0], vec![0.5, 2.0, 0.0]])?;
+    /// let ab = Trajectory::concatenate(&arm, &[a, b])?;
+    /// assert_eq!(ab.t, [0.0, 1.0, 3.0]);
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`KinError::InvalidParameter`] for no parts, or where a part does not
+    /// start where the one before ends (naming the parts, the joint and the
+    /// gap); [`KinError::Trajectory`] for a sample that fails
+    /// [`Kinematics::validate`].
+    pub fn concatenate(arm: &(impl Kinematics + ?Sized), parts: &[Trajectory]) -> Result<Self> {
+        let Some(first) = parts.first() else {
+            return Err(KinError::parameter(
+                "trajectories",
+                0.0,
+                "concatenating needs at least one trajectory",
+            ));
+        };
+        let mut out = first.clone();
+        for (i, part) in parts.iter().enumerate().skip(1) {
+            let (Some(end), Some(start)) = (out.q.last(), part.q.first()) else {
+                return Err(KinError::parameter(
+                    format!("trajectories[{i}]"),
+                    0.0,
+                    "a trajectory to concatenate has no samples",
+                ));
+            };
+            if let Some((j, gap)) = largest_step(end, start).filter(|(_, g)| *g > JOIN_TOLERANCE) {
+                let (joint, unit) = arm
+                    .joints()
+                    .get(j)
+                    .map_or(("?".to_owned(), String::new()), |jt| {
+                        (jt.name.clone(), jt.kind.unit().to_string())
+                    });
+                return Err(KinError::parameter(
+                    format!("trajectories[{i}]"),
+                    gap,
+                    format!(
+                        "does not start where trajectories[{}] ends: joint \"{joint}\" (index {j}) would jump {gap:.6} {unit} (at most {JOIN_TOLERANCE:e})",
+                        i - 1
+                    ),
+                ));
+            }
+            let shift = out.duration() - part.t[0];
+            out.t.extend(part.t.iter().skip(1).map(|v| v + shift));
+            out.q.extend(part.q.iter().skip(1).cloned());
+        }
+        validate_trajectory(arm, &out)?;
+        Ok(out)
     }
 }
 
@@ -633,7 +803,68 @@ pub fn cartesian_trajectory(
     }
     let timing = timing.validated()?;
     let t = timing.times();
-    let line = Line { p0, p1, pitch };
+    let line = Line::Point { p0, p1, pitch };
+    let mut q = Vec::with_capacity(t.len());
+    let mut current = start.to_vec();
+    let mut s_prev = 0.0;
+    for (k, &ti) in t.iter().enumerate() {
+        let s = profile.fraction(ti / timing.duration);
+        let qk = if k == 0 {
+            arm.ik_nearest(&line.at(s), &current)
+        } else {
+            line.track(arm, (s_prev, &current), s, CONTINUITY_DEPTH)
+        }
+        .map_err(|e| at_sample(k, ti, e))?;
+        current.clone_from(&qk);
+        s_prev = s;
+        q.push(qk);
+    }
+    Ok(Trajectory { t, q })
+}
+
+/// The pose at fraction `s` of the way from `t0` to `t1`: the position on
+/// the straight line, the rotation by spherical linear interpolation (the
+/// shorter way round; when the two are half a turn apart either way is as
+/// short, and the turn is about the axis of `t0⁻¹ t1` as nalgebra gives it).
+pub fn pose_at(t0: &Isometry3<f64>, t1: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
+    let p = t0.translation.vector + (t1.translation.vector - t0.translation.vector) * s;
+    let r = t0
+        .rotation
+        .try_slerp(&t1.rotation, s, 1e-12)
+        .unwrap_or_else(|| t0.rotation * (t0.rotation.inverse() * t1.rotation).powf(s));
+    Isometry3::from_parts(Translation3::from(p), r)
+}
+
+/// Straight-line motion of the tool pose from `t0` to `t1`: the position
+/// along the line, the orientation by slerp ([`pose_at`]), both at the
+/// profile's fraction; numeric IK at every sample, the first nearest
+/// `start`, each next reached continuously from the one before (as
+/// [`cartesian_trajectory`] tracks its line). For arms that take pose
+/// targets (a [`SerialChain`](crate::SerialChain)).
+///
+/// # Errors
+/// [`KinError::Trajectory`] naming the first sample that cannot be reached
+/// (not converged, or a jump a joint cannot make), with its time;
+/// [`KinError::UnsupportedTarget`] for an arm without pose IK;
+/// [`KinError::InvalidParameter`] for `Trapezoidal` or bad timing.
+pub fn pose_trajectory(
+    arm: &(impl Kinematics + ?Sized),
+    t0: &Isometry3<f64>,
+    t1: &Isometry3<f64>,
+    start: &[f64],
+    profile: &Profile,
+    timing: Timing,
+) -> Result<Trajectory> {
+    if let Profile::Trapezoidal { .. } = profile {
+        return Err(KinError::parameter(
+            "profile",
+            f64::NAN,
+            "the trapezoidal profile is for joint-space motion only",
+        ));
+    }
+    let timing = timing.validated()?;
+    let t = timing.times();
+    let line = Line::Pose { t0, t1 };
     let mut q = Vec::with_capacity(t.len());
     let mut current = start.to_vec();
     let mut s_prev = 0.0;
@@ -696,7 +927,7 @@ pub fn path_trajectory(
         let qk = if k == 0 {
             arm.ik_nearest(&IkTarget::point(*p, pitch), &current)
         } else {
-            let line = Line {
+            let line = Line::Point {
                 p0: &points[k - 1],
                 p1: p,
                 pitch: pitch.map(|a| (a, a)),
@@ -717,17 +948,29 @@ const CONTINUITY_STEP: f64 = 0.1;
 /// [`CONTINUITY_STEP`] over 2⁻³⁰ of the line is a jump, not motion.
 const CONTINUITY_DEPTH: u32 = 30;
 
-/// A straight tool line with its pitch, at path fraction `s` ∈ [0, 1].
-struct Line<'a> {
-    p0: &'a Point3<f64>,
-    p1: &'a Point3<f64>,
-    pitch: Option<(f64, f64)>,
+/// A straight tool line with its pitch, or a pose path (straight line,
+/// rotation by slerp), at path fraction `s` ∈ [0, 1].
+enum Line<'a> {
+    Point {
+        p0: &'a Point3<f64>,
+        p1: &'a Point3<f64>,
+        pitch: Option<(f64, f64)>,
+    },
+    Pose {
+        t0: &'a Isometry3<f64>,
+        t1: &'a Isometry3<f64>,
+    },
 }
 
 impl Line<'_> {
     fn at(&self, s: f64) -> IkTarget {
-        let p = self.p0 + (self.p1 - self.p0) * s;
-        IkTarget::point(p, self.pitch.map(|(a, b)| a + s * (b - a)))
+        match self {
+            Line::Point { p0, p1, pitch } => {
+                let p = *p0 + (*p1 - *p0) * s;
+                IkTarget::point(p, pitch.map(|(a, b)| a + s * (b - a)))
+            }
+            Line::Pose { t0, t1 } => IkTarget::Pose(pose_at(t0, t1, s)),
+        }
     }
 
     /// The solution at `s` reached continuously from `q` at `s0`: each step is

@@ -364,3 +364,125 @@ fn path_trajectory_solves_every_point_and_checks_its_times() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn samples_are_checked_shifted_and_linear_between() {
+    let arm = Rpr::default();
+    let q = vec![
+        vec![0.0, 1.0, 0.0],
+        vec![0.4, 1.2, 0.2],
+        vec![0.4, 2.0, -0.2],
+    ];
+    let tr = Trajectory::from_samples(&arm, vec![5.0, 5.5, 7.0], q.clone()).unwrap();
+    assert_eq!(tr.t, [0.0, 0.5, 2.0]);
+    // Halfway between samples 1 and 2, and clamped outside the motion.
+    let mid = tr.at(1.25);
+    assert!(
+        (mid[1] - 1.6).abs() < EXACT && mid[2].abs() < EXACT,
+        "{mid:?}"
+    );
+    assert_eq!(tr.at(-1.0), q[0]);
+    assert_eq!(tr.at(9.0), q[2]);
+    // Resampled evenly: the ends kept exactly, every sample on the old polyline.
+    let r = tr.resampled(9).unwrap();
+    assert_eq!(r.t.len(), 9);
+    assert_eq!((r.t[0], r.t[8]), (0.0, 2.0));
+    assert_eq!(r.q[8], q[2]);
+    assert!((r.q[1][0] - 0.4 * 0.25 / 0.5).abs() < EXACT);
+    for (bad_t, what) in [
+        (vec![0.0, 0.0, 1.0], "t[1]"),
+        (vec![0.0, 1.0, f64::NAN], "t[2]"),
+        (vec![0.0, 1.0], "samples"),
+    ] {
+        let e = Trajectory::from_samples(&arm, bad_t, q.clone()).unwrap_err();
+        assert!(
+            matches!(&e, KinError::InvalidParameter { name, .. } if name == what),
+            "{e}"
+        );
+    }
+    let mut out = q.clone();
+    out[1][2] = 2.0;
+    let e = Trajectory::from_samples(&arm, vec![0.0, 1.0, 2.0], out).unwrap_err();
+    assert!(matches!(e, KinError::Trajectory { index: 1, .. }), "{e}");
+}
+
+#[test]
+fn concatenation_joins_at_a_shared_sample_and_refuses_a_jump() {
+    let arm = Rpr::default();
+    let a = Trajectory::from_samples(
+        &arm,
+        vec![0.0, 1.0],
+        vec![vec![0.0, 1.0, 0.0], vec![0.5, 1.0, 0.0]],
+    )
+    .unwrap();
+    let b = Trajectory::from_samples(
+        &arm,
+        vec![0.0, 0.5, 2.0],
+        vec![
+            vec![0.5, 1.0, 0.0],
+            vec![0.5, 1.5, 0.0],
+            vec![0.5, 2.0, 0.1],
+        ],
+    )
+    .unwrap();
+    let ab = Trajectory::concatenate(&arm, &[a.clone(), b.clone()]).unwrap();
+    assert_eq!(ab.t, [0.0, 1.0, 1.5, 3.0]);
+    assert_eq!(ab.q[1], a.q[1]);
+    assert_eq!(ab.q[3], b.q[2]);
+    let e = Trajectory::concatenate(&arm, &[b, a]).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("joint \"s_a\" (index 1) would jump 1.000000 m"),
+        "{e}"
+    );
+    assert!(Trajectory::concatenate(&arm, &[]).is_err());
+}
+
+#[test]
+fn pose_paths_follow_the_line_and_the_slerp() {
+    use rprkin_kin::{SerialChain, pose_at, pose_trajectory};
+    let chain = SerialChain::from_urdf_file(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ur5.urdf"),
+        None,
+    )
+    .unwrap();
+    let qa = [0.3, -1.2, 1.1, -0.4, 1.2, 0.2];
+    let qb = [0.6, -1.0, 0.9, -0.9, 1.0, 0.7];
+    let (t0, t1) = (chain.fk_pose(&qa).unwrap(), chain.fk_pose(&qb).unwrap());
+    let timing = Timing {
+        samples: 41,
+        duration: 2.0,
+    };
+    let tr = pose_trajectory(&chain, &t0, &t1, &qa, &Profile::Cubic, timing).unwrap();
+    let angle = t0.rotation.angle_to(&t1.rotation);
+    for (t, q) in tr.t.iter().zip(&tr.q) {
+        let tau = t / 2.0;
+        let s = 3.0 * tau * tau - 2.0 * tau * tau * tau;
+        let got = chain.fk_pose(q).unwrap();
+        let want = pose_at(&t0, &t1, s);
+        assert!((got.translation.vector - want.translation.vector).norm() < 1e-9);
+        assert!(got.rotation.angle_to(&want.rotation) < 1e-9);
+        // The slerp turns at a constant rate about one axis: s of the angle from t0, the rest to t1.
+        assert!((want.rotation.angle_to(&t0.rotation) - s * angle).abs() < 1e-9);
+        assert!((want.rotation.angle_to(&t1.rotation) - (1.0 - s) * angle).abs() < 1e-9);
+    }
+    // Continuous: no joint steps more than the tracker allows between samples.
+    for w in tr.q.windows(2) {
+        assert!(
+            w[0].iter()
+                .zip(&w[1])
+                .all(|(a, b)| (a - b).abs() <= 0.1 + 1e-12)
+        );
+    }
+    // The closed-form arms take no pose targets: the first sample says so.
+    let e = pose_trajectory(
+        &Rpr::default(),
+        &t0,
+        &t1,
+        &[0.0, 1.0, 0.0],
+        &Profile::Cubic,
+        timing,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("sample 0"), "{e}");
+}

@@ -653,7 +653,7 @@ impl Default for Offsets {
 }
 
 /// A rigid (4, 4) transform argument; `what` names it in errors.
-fn rigid(m: &Input<'_>, what: &str) -> Result<Isometry3<f64>> {
+pub(crate) fn rigid(m: &Input<'_>, what: &str) -> Result<Isometry3<f64>> {
     let a = m.as_array();
     if a.shape() != [4, 4] {
         return Err(Error::Input(format!(

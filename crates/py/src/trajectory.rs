@@ -20,6 +20,68 @@ pub(crate) struct PyTrajectory {
 
 #[pymethods]
 impl PyTrajectory {
+    /// A trajectory from your own samples: `t` (N,) seconds, strictly increasing (shifted so the first
+    /// is 0), `q` (N, dof) joint vectors in SI units, every one checked against `arm`'s limits; linear
+    /// between samples (its profile reads "linear"). `fps` is the rate of pictures and recordings, one
+    /// frame a sample (default: the samples' mean rate, within 0.01 to 100); `resample` makes the
+    /// frames even.
+    #[new]
+    #[pyo3(signature = (arm, t, q, *, fps=None))]
+    fn new(
+        py: Python<'_>,
+        arm: &Bound<'_, PyArm>,
+        t: Input<'_>,
+        q: Input<'_>,
+        fps: Option<f64>,
+    ) -> Result<Self> {
+        let a = arm.get();
+        let dof = a.robot.model().dof();
+        let (flat, rows) = crate::convert::mat2(&q, dof, "q")?;
+        let t = vec1(&t, rows, "t")?;
+        let q: Vec<Vec<f64>> = if dof == 0 {
+            vec![Vec::new(); rows]
+        } else {
+            flat.chunks(dof).map(<[f64]>::to_vec).collect()
+        };
+        let robot = &a.robot;
+        let plan = py.detach(|| rprkin_app::plan_samples(robot, t, q, fps))?;
+        Ok(with_points(a, plan))
+    }
+
+    /// The same motion at evenly spaced times over its duration, linear between the samples:
+    /// `frames` samples, or one every 1/`fps` s (rounded so the last falls on the end; the new
+    /// trajectory's fps is the spacing's). With neither, at the trajectory's own fps.
+    #[pyo3(signature = (arm, *, frames=None, fps=None))]
+    fn resample(
+        &self,
+        py: Python<'_>,
+        arm: &Bound<'_, PyArm>,
+        frames: Option<Count>,
+        fps: Option<f64>,
+    ) -> Result<PyTrajectory> {
+        let a = arm.get();
+        let robot = &a.robot;
+        let plan = &self.plan;
+        let frames = frames.as_ref().map(Count::get);
+        let out = py.detach(|| rprkin_app::resample(robot, plan, frames, fps))?;
+        Ok(with_points(a, out))
+    }
+
+    /// `parts` one after another: each must start where the one before ends (every joint within
+    /// 1e-9 rad or m; that repeated sample is kept once) and is shifted in time to follow it.
+    #[staticmethod]
+    fn concatenate(
+        py: Python<'_>,
+        arm: &Bound<'_, PyArm>,
+        parts: Vec<Bound<'_, PyTrajectory>>,
+    ) -> Result<PyTrajectory> {
+        let a = arm.get();
+        let robot = &a.robot;
+        let plans: Vec<Plan> = parts.iter().map(|p| p.get().plan.clone()).collect();
+        let out = py.detach(|| rprkin_app::concatenate(robot, &plans))?;
+        Ok(with_points(a, out))
+    }
+
     /// Sample times, seconds.
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -281,7 +343,9 @@ pub(crate) fn joint_trajectory(
 }
 
 /// Straight-line motion of the tool point from p0 to p1 (m), IK at every sample on one branch
-/// (pitch = (start, end) radians for the four-joint arm). Raises naming the first bad sample.
+/// (pitch = (start, end) radians for the four-joint arm). With (4, 4) poses p0 and p1 (a SerialChain),
+/// the tool pose: the position on the line and the orientation by slerp, numeric IK at every sample,
+/// each reached continuously from the one before. Raises naming the first bad sample.
 #[pyfunction]
 #[pyo3(signature = (arm, p0, p1, *, pitch=None, current=None, frames=None, duration=None, fps=30.0, profile="quintic"))]
 #[allow(clippy::too_many_arguments)]
@@ -299,13 +363,32 @@ pub(crate) fn cartesian_trajectory(
 ) -> Result<PyTrajectory> {
     let a = arm.get();
     let dof = a.robot.model().dof();
+    let seed = current.map(|c| vec1(&c, dof, "current")).transpose()?;
+    if p0.as_array().shape() == [4, 4] || p1.as_array().shape() == [4, 4] {
+        if pitch.is_some() {
+            return Err(Error::Input(
+                "a pose path takes its orientation from the poses: leave pitch out".into(),
+            ));
+        }
+        let (t0, t1) = (
+            crate::arms::rigid(&p0, "p0")?,
+            crate::arms::rigid(&p1, "p1")?,
+        );
+        let profile = self::profile(profile, None, None)?;
+        let timing = timing(frames, duration, fps);
+        let robot = &a.robot;
+        let plan = py.detach(|| {
+            rprkin_app::plan_pose(robot, (&t0, &t1), seed.as_deref(), &profile, timing)
+        })?;
+        return Ok(with_points(a, plan));
+    }
     let (p0, p1) = (point3(&p0, "p0")?, point3(&p1, "p1")?);
     let req = MotionRequest {
         motion: Motion::inverse(p0.into(), p1.into(), pitch),
         path: PathKind::Cartesian,
         profile: self::profile(profile, None, None)?,
         timing: timing(frames, duration, fps),
-        seed: current.map(|c| vec1(&c, dof, "current")).transpose()?,
+        seed,
     };
     planned(py, a, &req)
 }

@@ -293,3 +293,89 @@ def test_via_points_are_samples_and_the_motion_does_not_stop_at_them():
     assert e.value.sample == 59
     with pytest.raises(ValueError, match="at least 2"):
         rprkin.joint_trajectory(arm, [[0.0, 1.0, 0.0]])
+
+
+def ur5():
+    import sysconfig
+
+    erd = pathlib.Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix/share/example-robot-data/robots"
+    return rprkin.SerialChain.from_urdf(erd / "ur_description/urdf/ur5_robot.urdf", "tool0")
+
+
+def test_trajectories_from_arrays_resample_and_concatenate(tmp_path):
+    import pickle
+
+    arm = rprkin.Rpr()
+    t = np.array([100.0, 100.2, 100.5, 101.5])  # uneven, not from 0
+    q = np.array([[0.0, 1.0, 0.0], [0.3, 1.1, 0.1], [0.5, 1.4, 0.1], [0.5, 2.0, -0.3]])
+    tr = rprkin.Trajectory(arm, t, q)
+    np.testing.assert_allclose(tr.t, t - t[0], atol=1e-12)
+    np.testing.assert_array_equal(tr.q, q)
+    np.testing.assert_allclose(tr.points, arm.fk_batch(q), atol=1e-12)
+    assert len(pickle.loads(pickle.dumps(tr))) == 4
+    # Resampled evenly: numpy's own linear interpolation of every joint.
+    r = tr.resample(arm, frames=16)
+    np.testing.assert_allclose(r.t, np.linspace(0.0, 1.5, 16), atol=1e-12)
+    for j in range(3):
+        np.testing.assert_allclose(r.q[:, j], np.interp(r.t, tr.t, q[:, j]), atol=1e-12)
+    r30 = tr.resample(arm, fps=30)
+    assert len(r30) == 46 and abs(r30.t[1] - 1 / 30) < 1e-12
+    # Concatenated after a planned motion that ends where the samples start.
+    lead = rprkin.joint_trajectory(arm, [0.0, 1.0, -0.5], q[0], frames=11, duration=1.0)
+    both = rprkin.Trajectory.concatenate(arm, [lead, tr])
+    assert len(both) == 11 + 4 - 1
+    np.testing.assert_allclose(both.t[10:], 1.0 + tr.t, atol=1e-12)
+    np.testing.assert_allclose(both.q[10:], q, atol=1e-12)
+    # A user trajectory writes the same outputs as a planned one.
+    rprkin.record_mcap(arm, both, tmp_path / "joined.mcap")
+    assert (tmp_path / "joined.mcap").stat().st_size > 1000
+    # Every bad input is an error naming it.
+    with pytest.raises(ValueError, match=r"t\[2\].*increase strictly"):
+        rprkin.Trajectory(arm, [0.0, 1.0, 1.0, 2.0], q)
+    with pytest.raises(ValueError, match=r"t must have shape \(4,\)"):
+        rprkin.Trajectory(arm, [0.0, 1.0], q)
+    bad = q.copy()
+    bad[2, 2] = 2.0
+    with pytest.raises(rprkin.JointLimitError, match="sample 2"):
+        rprkin.Trajectory(arm, t, bad)
+    with pytest.raises(ValueError, match='would jump'):
+        rprkin.Trajectory.concatenate(arm, [tr, lead])
+    with pytest.raises(ValueError, match="not both"):
+        tr.resample(arm, frames=10, fps=30)
+    with pytest.raises(ValueError, match="3 values, expected 4"):
+        tr.resample(rprkin.Arm4())  # another arm's trajectory
+
+
+def quat(R):
+    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method)."""
+    w = math.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    x = math.copysign(math.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
+    y = math.copysign(math.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
+    z = math.copysign(math.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
+    return np.array([w, x, y, z])
+
+
+def test_pose_paths_slerp_the_orientation():
+    chain = ur5()
+    qa = np.array([0.3, -1.2, 1.1, -0.4, 1.2, 0.2])
+    qb = np.array([0.6, -1.0, 0.9, -0.9, 1.0, 0.7])
+    T0, T1 = chain.fk_pose(qa), chain.fk_pose(qb)
+    tr = rprkin.cartesian_trajectory(chain, T0, T1, current=qa, frames=31, duration=1.5)
+    a, b = quat(T0[:3, :3]), quat(T1[:3, :3])
+    if a @ b < 0:
+        b = -b
+    omega = math.acos(min(1.0, a @ b))
+    for t, q in zip(tr.t, tr.q):
+        tau = t / 1.5
+        s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5  # the quintic profile
+        want = (math.sin((1 - s) * omega) * a + math.sin(s * omega) * b) / math.sin(omega)
+        got = chain.fk_pose(q)
+        np.testing.assert_allclose(got[:3, 3], (1 - s) * T0[:3, 3] + s * T1[:3, 3], atol=1e-9)
+        g = quat(got[:3, :3])
+        assert min(np.abs(g - want).max(), np.abs(g + want).max()) < 1e-9
+    np.testing.assert_allclose(tr.q[0], qa, atol=1e-6)
+    assert np.abs(np.diff(tr.q, axis=0)).max() <= 0.1 + 1e-12
+    with pytest.raises(ValueError, match="leave pitch out"):
+        rprkin.cartesian_trajectory(chain, T0, T1, pitch=(0.0, 0.0))
+    with pytest.raises(ValueError, match="sample 0"):
+        rprkin.cartesian_trajectory(rprkin.Rpr(), np.eye(4), np.eye(4))
