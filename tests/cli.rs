@@ -667,3 +667,69 @@ fn gcode_programs_animate_and_bad_ones_name_their_line() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no tool pitch"));
 }
+
+#[test]
+fn gcode_under_joint_limits_slows_down_and_says_where() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path();
+    let star = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("examples/gcode/star.nc")
+        .display()
+        .to_string();
+    let args = |extra: &[&'static str]| -> Vec<String> {
+        ["animate", "--arm", "arm4", "--no-render", "--gcode", &star]
+            .iter()
+            .chain(extra)
+            .map(|s| s.to_string())
+            .collect()
+    };
+    let run = |a: Vec<String>| rprkin(&a.iter().map(String::as_str).collect::<Vec<_>>(), p);
+    let json = |a: Vec<String>| -> serde_json::Value {
+        let out = run(a);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let free = json(args(&["--json"]));
+    let limited = json(args(&[
+        "--max-velocity",
+        "10,10,10,10",
+        "--max-acceleration",
+        "20,20,20,20",
+        "--json",
+    ]));
+    let (g0, g) = (&free["gcode"], &limited["gcode"]);
+    assert_eq!(g0["slowdowns"].as_array().unwrap().len(), 0);
+    assert_eq!(g0["duration_s"], g0["programmed_duration_s"]);
+    let slowed = g["slowdowns"].as_array().unwrap();
+    assert!(!slowed.is_empty());
+    assert!(g["duration_s"].as_f64().unwrap() > g["programmed_duration_s"].as_f64().unwrap());
+    for s in slowed {
+        assert!(s["actual_s"].as_f64().unwrap() > s["programmed_s"].as_f64().unwrap());
+        assert!(
+            ["t1", "t2", "t3", "t4"].contains(&s["joint"].as_str().unwrap()),
+            "{s}"
+        );
+        assert!(
+            ["velocity", "acceleration"].contains(&s["limit"].as_str().unwrap()),
+            "{s}"
+        );
+    }
+    assert!(g["slowest"]["line"].as_u64().is_some());
+    // The plain summary says so too; limits are one a joint, in degrees.
+    let out = run(args(&["--max-velocity", "10,10,10,10"]));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("the joints' limits slowed"), "{text}");
+    assert!(text.contains("slowest move: line"), "{text}");
+    let out = run(args(&["--max-velocity", "10,10"]));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--max-velocity has 2 values"));
+}

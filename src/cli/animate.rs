@@ -124,16 +124,35 @@ fn run_gcode(
     let p = &run.program;
     if json {
         let mut v = serde_json::to_value(&report).map_err(|e| CliError::Usage(e.to_string()))?;
+        let slowdowns: Vec<serde_json::Value> = run
+            .slowdowns
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "line": s.block.line,
+                    "block": s.block.text,
+                    "programmed_s": s.programmed,
+                    "actual_s": s.actual,
+                    "joint": s.joint,
+                    "limit": s.limit,
+                })
+            })
+            .collect();
         v["gcode"] = serde_json::json!({
             "file": name,
             "blocks": p.block_count,
             "moves": p.moves.len(),
             "length_m": p.length(),
-            "duration_s": p.duration(),
+            "programmed_duration_s": p.duration(),
+            "duration_s": run.duration,
             "samples_solved": run.samples,
             "origin_m": opts.origin,
             "plane": opts.plane.name(),
             "tolerance_m": opts.tolerance,
+            "slowdowns": slowdowns,
+            "slowest": run.slowest.as_ref().map(|(b, v)| serde_json::json!({
+                "line": b.line, "block": b.text, "speed_m_s": v,
+            })),
         });
         emit_json(&v)
     } else {
@@ -142,7 +161,7 @@ fn run_gcode(
             p.block_count,
             p.moves.len(),
             p.length(),
-            p.duration(),
+            run.duration,
             run.samples,
             opts.tolerance,
             opts.origin[0],
@@ -150,9 +169,46 @@ fn run_gcode(
             opts.origin[2],
             opts.plane
         );
+        s.push_str(&gcode_timing(&run, p.duration()));
         s.push_str(&summary(robot.model(), &report));
         emit(&s)
     }
+}
+
+/// The slowest move, and where the joints' limits slowed the program (at most a few lines).
+fn gcode_timing(run: &rprkin_app::GcodeRun, programmed: f64) -> String {
+    let mut s = String::new();
+    if let Some((b, v)) = &run.slowest {
+        s.push_str(&format!(
+            "slowest move: line {} `{}` at {:.4} m/s\n",
+            b.line, b.text, v
+        ));
+    }
+    if run.slowdowns.is_empty() {
+        return s;
+    }
+    s.push_str(&format!(
+        "the joints' limits slowed {} moves: {:.3} s programmed, {:.3} s within the limits\n",
+        run.slowdowns.len(),
+        programmed,
+        run.duration
+    ));
+    const LISTED: usize = 5;
+    let mut worst: Vec<&rprkin_app::gcode::Slowdown> = run.slowdowns.iter().collect();
+    worst.sort_by(|a, b| (b.actual / b.programmed).total_cmp(&(a.actual / a.programmed)));
+    for w in worst.iter().take(LISTED) {
+        s.push_str(&format!(
+            "  line {} `{}`: {:.3} s instead of {:.3} s ({} limit of joint \"{}\")\n",
+            w.block.line, w.block.text, w.actual, w.programmed, w.limit, w.joint
+        ));
+    }
+    if worst.len() > LISTED {
+        s.push_str(&format!(
+            "  and {} more (--json lists them all)\n",
+            worst.len() - LISTED
+        ));
+    }
+    s
 }
 
 /// Each warning on standard error (also with `--json`, whose report lists them too).

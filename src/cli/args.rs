@@ -135,10 +135,12 @@ pub(super) struct MotionArgs {
     /// Time profile.
     #[arg(long, value_parser = choice::<ProfileKind>(&ProfileKind::NAMES), default_value = "quintic")]
     pub profile: ProfileKind,
-    /// Trapezoidal profile: velocity limit per joint (deg/s or m/s), comma-separated.
+    /// Trapezoidal profile: velocity limit per joint (deg/s or m/s), comma-separated;
+    /// with --gcode, the tool slows down where a joint would exceed it.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub max_velocity: Option<Vec<f64>>,
-    /// Trapezoidal profile: acceleration limit per joint (deg/s² or m/s²).
+    /// Trapezoidal profile: acceleration limit per joint (deg/s² or m/s²); with --gcode,
+    /// speed changes (and the start and stop) are stretched to keep within it.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub max_acceleration: Option<Vec<f64>>,
     /// Frames (samples, start and end included); default 60, or with --profile trapezoidal
@@ -201,7 +203,7 @@ pub(super) struct AnimateArgs {
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub start_time: Option<f64>,
     /// Follow a G-code program with the tool point (G0/G1/G2/G3, G17-G19, G20/G21, G90/G91, G92, G4, F, M2/M30).
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["from_joints", "to_joints", "from_point", "to_point", "from_pitch", "to_pitch", "path", "profile", "max_velocity", "max_acceleration", "frames", "duration"])]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["from_joints", "to_joints", "from_point", "to_point", "from_pitch", "to_pitch", "path", "profile", "frames", "duration"])]
     pub gcode: Option<PathBuf>,
     /// G-code: where the program's zero is, X,Y,Z metres in the arm's base frame
     /// (default: the built-in arms' demo start point, else the tool point at the middle of the limits).
@@ -513,6 +515,19 @@ impl AnimateArgs {
         o.tolerance = self.tolerance;
         o.rapid_speed = self.rapid_speed;
         o.fps = self.motion.fps;
+        let arm = robot.model();
+        o.max_velocity = self
+            .motion
+            .max_velocity
+            .as_ref()
+            .map(|v| self.arm.joints_si(arm, v, "--max-velocity"))
+            .transpose()?;
+        o.max_acceleration = self
+            .motion
+            .max_acceleration
+            .as_ref()
+            .map(|v| self.arm.joints_si(arm, v, "--max-acceleration"))
+            .transpose()?;
         Ok(o)
     }
 

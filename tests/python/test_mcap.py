@@ -163,3 +163,29 @@ def test_the_scene_carries_meshes_cylinders_spheres_and_boxes(rprkin_bin, tmp_pa
         assert 0.2 < max(xs) < 0.6  # metres, as the mesh files have them
     # Colours come from the URDF materials.
     assert abs(by_link["upper_arm"].triangles[0].color.b - 0.80) < 1e-6
+
+
+def test_a_gcode_recording_draws_the_programmed_path(rprkin_bin, tmp_path):
+    """`animate --gcode` puts the program's path on /scene as a line in the world
+    frame (entity `program_path`): the 40 mm square's corners from the program's
+    zero at the RPR arm's demo start point (1.5, 0, 1.5) m, its G1 feed corners
+    included even where no frame falls on them."""
+    path = record(
+        rprkin_bin, tmp_path, "--arm", "rpr", "--gcode", str(ROOT / "examples/gcode/square.nc"),
+        "--max-velocity", "20,0.05,20", "--max-acceleration", "40,0.2,40",
+    )
+    messages, _, _ = read_all(path)
+    (scene,) = [m for t, _, m in messages if t == "/scene"]
+    (program,) = [e for e in scene.entities if e.id == "program_path"]
+    assert program.frame_id == "world"
+    (line,) = program.lines
+    pts = np.array([[p.x, p.y, p.z] for p in line.points])
+    pts = pts[np.r_[True, np.abs(np.diff(pts, axis=0)).max(axis=1) > 0]]  # `G0 X0 Y0` moves nowhere
+    corners = np.array([[0, 0, 0], [0.04, 0, 0], [0.04, 0.04, 0], [0, 0.04, 0], [0, 0, 0]]) + [1.5, 0, 1.5]
+    np.testing.assert_allclose(pts, corners, atol=1e-12)
+    # The arm follows it: every /tool_pose within the 0.1 mm tolerance of the square.
+    for t, _, m in messages:
+        if t == "/tool_pose":
+            p = np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z]) - [1.5, 0, 1.5]
+            edge = min(abs(p[0]), abs(p[0] - 0.04), abs(p[1]), abs(p[1] - 0.04))
+            assert edge <= 1e-4 + 1e-9 and abs(p[2]) < 1e-9

@@ -21,7 +21,8 @@
 //! [`GcodeOptions::origin`] in the arm's base frame, its axes mapped by
 //! [`Plane`]. Arcs are split into chords no farther than
 //! [`GcodeOptions::tolerance`] from the circle; timing follows the feed
-//! rates (constant speed along each move, no acceleration). Every sample and
+//! rates (constant speed along each move), slowed where per-joint velocity
+//! or acceleration limits are given and the joints cannot follow. Every sample and
 //! every animation frame is solved with IK, each reached continuously from
 //! the previous one, before anything is written.
 
@@ -104,6 +105,14 @@ pub struct GcodeOptions {
     pub pitch: Option<f64>,
     /// Animation frames per second.
     pub fps: f64,
+    /// Per-joint velocity limits, rad/s or m/s: where the feed asks more of a
+    /// joint, the tool slows down there. `None`: the feed alone.
+    pub max_velocity: Option<Vec<f64>>,
+    /// Per-joint acceleration limits, rad/s² or m/s²: where joint rates change
+    /// (and from rest at the start, to rest at the end) the motion is
+    /// stretched until no joint's rate changes faster. `None`: the feed alone
+    /// (speed changes at once).
+    pub max_acceleration: Option<Vec<f64>>,
 }
 
 impl GcodeOptions {
@@ -117,6 +126,8 @@ impl GcodeOptions {
             rapid_speed: DEFAULT_RAPID_SPEED,
             pitch: robot.model().has_tool_pitch().then_some(0.0),
             fps: crate::plan::DEFAULT_FPS,
+            max_velocity: None,
+            max_acceleration: None,
         }
     }
 
@@ -730,95 +741,343 @@ pub struct GcodeRun {
     pub program: Program,
     /// Path samples solved (the moves' points and the frames together).
     pub samples: usize,
+    /// The programmed path in the arm's base frame (every move's points, arcs as chords), metres.
+    pub path: Vec<Point3<f64>>,
+    /// How long the motion takes, seconds: the program's time, or longer where the joints' limits slowed it.
+    pub duration: f64,
+    /// The moves slowed by the joints' limits, in program order.
+    pub slowdowns: Vec<Slowdown>,
+    /// The move with the lowest mean tool speed (dwells left out), and that speed in m/s.
+    pub slowest: Option<(BlockRef, f64)>,
+}
+
+/// A move the joints could not follow at its programmed speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Slowdown {
+    /// The move's block.
+    pub block: BlockRef,
+    /// Its time at the programmed feed, seconds.
+    pub programmed: f64,
+    /// Its time within the limits, seconds.
+    pub actual: f64,
+    /// The joint whose limit slowed it most.
+    pub joint: String,
+    /// Which of its limits: `velocity` or `acceleration`.
+    pub limit: &'static str,
+}
+
+/// The tool's path as solved: points (base frame) with their times and blocks.
+struct Dense {
+    t: Vec<f64>,
+    p: Vec<Point3<f64>>,
+    /// Index into [`Program::blocks`] of the move each point ends.
+    b: Vec<usize>,
+}
+
+/// Every move's points in the base frame, timed at the programmed speeds.
+fn dense_path(program: &Program, opts: &GcodeOptions) -> Dense {
+    let origin = Vector3::from(opts.origin);
+    let world = |p: &Point3<f64>| Point3::from(origin + opts.plane.to_world(p.coords));
+    let first_move = &program.moves[0];
+    let mut d = Dense {
+        t: vec![0.0],
+        p: vec![world(&first_move.points[0])],
+        b: vec![first_move.block],
+    };
+    let mut clock = 0.0;
+    for m in &program.moves {
+        let n = m.points.len() - 1;
+        for (k, p) in m.points.iter().enumerate().skip(1) {
+            d.t.push(clock + m.duration * k as f64 / n as f64);
+            d.p.push(world(p));
+            d.b.push(m.block);
+        }
+        clock += m.duration;
+    }
+    if let Some(last) = d.t.last_mut() {
+        *last = program.duration();
+    }
+    d
+}
+
+/// The path with every piece at most `step` metres long (times and points
+/// linear along each piece), for joint rates measured piece by piece.
+fn refined(d: &Dense, step: f64) -> Dense {
+    let mut out = Dense {
+        t: vec![d.t[0]],
+        p: vec![d.p[0]],
+        b: vec![d.b[0]],
+    };
+    for k in 1..d.t.len() {
+        let (p0, p1) = (d.p[k - 1], d.p[k]);
+        let n = (((p1 - p0).norm() / step).ceil() as usize).max(1);
+        for i in 1..=n {
+            let f = i as f64 / n as f64;
+            out.t.push(if i == n {
+                d.t[k]
+            } else {
+                d.t[k - 1] + f * (d.t[k] - d.t[k - 1])
+            });
+            out.p.push(if i == n { p1 } else { p0 + (p1 - p0) * f });
+            out.b.push(d.b[k]);
+        }
+    }
+    out
+}
+
+/// Longest piece of the path whose joint rates are measured when limits are given, metres.
+pub const LIMIT_STEP: f64 = 1e-3;
+/// Most pieces the path is cut into for the limits (the step grows past [`LIMIT_STEP`] beyond it).
+const MAX_LIMIT_PIECES: usize = 200_000;
+
+/// What held a node's speed down: a joint and its limit (`None`: the feed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cause {
+    joint: usize,
+    acceleration: bool,
+}
+
+/// The timing of the path within the joints' limits.
+struct LimitedTiming {
+    /// Each piece's duration, seconds.
+    d: Vec<f64>,
+    /// The tool's speed at each node, m/s, when the speed ramps within the
+    /// pieces (acceleration limits); `None`: constant speed along each piece.
+    u: Option<Vec<f64>>,
+    /// What held each piece below its programmed speed (`None`: nothing did).
+    cause: Vec<Option<Cause>>,
+}
+
+/// The fastest timing of the path within the feed and the joints' limits
+/// (a time-optimal profile on the pieces, as TOPP computes it on a path).
+///
+/// Each piece k (nodes k to k + 1, length `L`, programmed time `dt`) moves
+/// joint j by `c_j · L` (`c = Δq / L`, the chord's joint rate per metre).
+/// * Velocity: along a piece at tool speed `u`, `|c_j| u ≤ v_j`.
+/// * Without acceleration limits each piece runs at constant speed, the
+///   feed or the fastest the velocity limits allow.
+/// * With them the speed ramps within each piece at constant tool
+///   acceleration `s̈` (so `u²` changes by `2 L s̈`), from rest at the start,
+///   to rest at the end and around dwells:
+///   * the joint acceleration within a piece is `c_j s̈ + κ_j u²`, with the
+///     change of joint rate per metre `κ_j` at its nodes (`Δc_j / L̄`, the
+///     path's curvature in joint space), and must stay within `a_j`;
+///   * at a node the joint rate turns by `Δc_j u` at once: kept within `a_j`
+///     times a frame (`frame`, so the frames' differences stay within it).
+///
+/// A forward pass takes the largest acceleration each piece allows from
+/// its start, a backward pass the largest deceleration into its end, each
+/// node's speed the smaller, below each node's bound.
+fn limited_timing(
+    q: &[Vec<f64>],
+    p: &[Point3<f64>],
+    dt: &[f64],
+    (vmax, amax): (Option<&[f64]>, Option<&[f64]>),
+    frame: f64,
+) -> LimitedTiming {
+    let n = dt.len();
+    let dof = q.first().map_or(0, Vec::len);
+    let len: Vec<f64> = (0..n).map(|k| (p[k + 1] - p[k]).norm()).collect();
+    let moving = |k: usize| len[k] > 0.0;
+    // Joint rate per metre of each piece.
+    let c: Vec<Vec<f64>> = (0..n)
+        .map(|k| {
+            (0..dof)
+                .map(|j| {
+                    if moving(k) {
+                        (q[k + 1][j] - q[k][j]) / len[k]
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let feed: Vec<f64> = (0..n)
+        .map(|k| if moving(k) { len[k] / dt[k] } else { 0.0 })
+        .collect();
+    // The fastest speed along each piece: the feed, and each joint's velocity limit.
+    let mut cause: Vec<Option<Cause>> = vec![None; n];
+    let mut top = feed.clone();
+    if let Some(v) = vmax {
+        for k in (0..n).filter(|k| moving(*k)) {
+            for (j, vj) in v.iter().enumerate() {
+                let cap = vj / c[k][j].abs();
+                if cap < top[k] {
+                    top[k] = cap;
+                    cause[k] = Some(Cause {
+                        joint: j,
+                        acceleration: false,
+                    });
+                }
+            }
+        }
+    }
+    let Some(a) = amax else {
+        let d = (0..n)
+            .map(|k| if moving(k) { len[k] / top[k] } else { dt[k] })
+            .collect();
+        return LimitedTiming { d, u: None, cause };
+    };
+    // Node bounds on u² (nodes 0..=n): rest at the ends and around dwells; the
+    // pieces' top speeds; the turn of the joint rates at the node.
+    let mut x_max = vec![f64::INFINITY; n + 1];
+    let mut node_cause: Vec<Option<Cause>> = vec![None; n + 1];
+    // κ_j at each node (0 where a side does not move).
+    let mut kappa = vec![vec![0.0; dof]; n + 1];
+    for b in 0..=n {
+        let left = b.checked_sub(1).filter(|k| moving(*k));
+        let right = Some(b).filter(|k| *k < n && moving(*k));
+        let (Some(l), Some(r)) = (left, right) else {
+            x_max[b] = 0.0;
+            continue;
+        };
+        x_max[b] = top[l].min(top[r]).powi(2);
+        let mean = 0.5 * (len[l] + len[r]);
+        for j in 0..dof {
+            let turn = (c[r][j] - c[l][j]).abs();
+            if turn == 0.0 {
+                continue;
+            }
+            kappa[b][j] = turn / mean;
+            let bound = (a[j] / kappa[b][j]).min((a[j] * frame / turn).powi(2));
+            if bound < x_max[b] {
+                x_max[b] = bound;
+                node_cause[b] = Some(Cause {
+                    joint: j,
+                    acceleration: true,
+                });
+            }
+        }
+    }
+    // The largest u² at the far end of piece k from u² = x at its near end:
+    // for each joint, |c| s̈ + κ x' ≤ a with x' = x + 2 L s̈ (κ the larger of the
+    // piece's two nodes), solved for x'; and the joint that binds.
+    let reach = |k: usize, x: f64| -> (f64, Option<usize>) {
+        let (mut best, mut joint) = (f64::INFINITY, None);
+        for j in 0..dof {
+            let cj = c[k][j].abs();
+            let kj = kappa[k][j].max(kappa[k + 1][j]);
+            if cj == 0.0 {
+                continue;
+            }
+            let x1 = (x + 2.0 * len[k] * a[j] / cj) / (1.0 + 2.0 * len[k] * kj / cj);
+            if x1 < best {
+                (best, joint) = (x1, Some(j));
+            }
+        }
+        (best, joint)
+    };
+    let mut x = x_max.clone();
+    let mut ramp: Vec<Option<usize>> = vec![None; n + 1];
+    for k in 0..n {
+        if !moving(k) {
+            continue;
+        }
+        let (x1, j) = reach(k, x[k]);
+        if x1 < x[k + 1] {
+            x[k + 1] = x1;
+            ramp[k + 1] = j;
+        }
+    }
+    for k in (0..n).rev() {
+        if !moving(k) {
+            continue;
+        }
+        let (x0, j) = reach(k, x[k + 1]);
+        if x0 < x[k] {
+            x[k] = x0;
+            ramp[k] = j;
+        }
+    }
+    let u: Vec<f64> = x.iter().map(|v| v.max(0.0).sqrt()).collect();
+    let mut d = Vec::with_capacity(n);
+    for k in 0..n {
+        if !moving(k) {
+            d.push(dt[k]);
+            continue;
+        }
+        let dk = 2.0 * len[k] / (u[k] + u[k + 1]);
+        if dk > dt[k] * (1.0 + 1e-9) && cause[k].is_none() {
+            // The slower end of the piece says what held it.
+            let b = if u[k] <= u[k + 1] { k } else { k + 1 };
+            cause[k] = ramp[b]
+                .map(|joint| Cause {
+                    joint,
+                    acceleration: true,
+                })
+                .or(node_cause[b]);
+        }
+        d.push(dk);
+    }
+    LimitedTiming {
+        d,
+        u: Some(u),
+        cause,
+    }
+}
+
+/// Checks per-joint limits: one a joint, each finite and > 0.
+fn check_limits(limits: Option<&[f64]>, dof: usize, option: &'static str) -> Result<()> {
+    let Some(l) = limits else { return Ok(()) };
+    if l.len() != dof {
+        return Err(AppError::option(
+            option,
+            l.len(),
+            format!("needs one value a joint ({dof})"),
+        ));
+    }
+    if let Some(v) = l.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+        return Err(AppError::option(
+            option,
+            v,
+            "each must be a finite number > 0",
+        ));
+    }
+    Ok(())
 }
 
 /// Interprets `src` and follows it with `robot`'s tool: every move's points
 /// (arcs within the tolerance) and every animation frame are solved with IK,
 /// each reached continuously from the previous one, from the solution nearest
-/// the middle of the limits.
+/// the middle of the limits. With joint limits
+/// ([`GcodeOptions::max_velocity`], [`GcodeOptions::max_acceleration`]) the
+/// path is cut into pieces of at most [`LIMIT_STEP`], solved, and each piece
+/// slowed until every joint keeps within them ([`GcodeRun::slowdowns`] says
+/// where); the frames then fall on the slowed timing.
 ///
 /// # Errors
 /// The errors of [`interpret`]; [`AppError::Gcode`] naming the block whose
 /// point cannot be reached (the distance outside the workspace, the joint,
 /// value and bound, or a jump a joint cannot make); [`AppError::Request`]
-/// for a program that does not move or runs too long for [`MAX_SAMPLES`] frames.
+/// for a program that does not move or runs too long for [`MAX_SAMPLES`]
+/// frames; [`AppError::InvalidOption`] for limits that are not one
+/// positive number a joint.
 pub fn follow(robot: &Robot, src: &str, file: &str, opts: &GcodeOptions) -> Result<GcodeRun> {
     let program = interpret(src, file, opts)?;
-    let duration = program.duration();
-    if program.moves.is_empty() || duration <= 0.0 {
+    let arm = robot.model();
+    let (vmax, amax) = (
+        opts.max_velocity.as_deref(),
+        opts.max_acceleration.as_deref(),
+    );
+    check_limits(vmax, arm.dof(), "max velocity")?;
+    check_limits(amax, arm.dof(), "max acceleration")?;
+    if program.moves.is_empty() || program.duration() <= 0.0 {
         return Err(AppError::Request(format!(
             "{file}: the program does not move the tool (no G0, G1, G2 or G3 with coordinates)"
         )));
     }
-    let frames = (duration * opts.fps).round() as usize + 1;
-    if frames > MAX_SAMPLES {
-        return Err(AppError::Request(format!(
-            "{file}: the program runs {duration:.1} s, {frames} frames at {} frames/s, more than {MAX_SAMPLES}: lower the fps",
-            opts.fps
-        )));
-    }
-    let frames = frames.max(2);
-    // Every move's points with their times.
-    let origin = Vector3::from(opts.origin);
-    let world = |p: &Point3<f64>| Point3::from(origin + opts.plane.to_world(p.coords));
-    let first_move = &program.moves[0];
-    let mut dense_t = vec![0.0];
-    let mut dense_p = vec![world(&first_move.points[0])];
-    let mut dense_b = vec![first_move.block];
-    let mut clock = 0.0;
-    for m in &program.moves {
-        let n = m.points.len() - 1;
-        for (k, p) in m.points.iter().enumerate().skip(1) {
-            dense_t.push(clock + m.duration * k as f64 / n as f64);
-            dense_p.push(world(p));
-            dense_b.push(m.block);
-        }
-        clock += m.duration;
-    }
-    if let Some(last) = dense_t.last_mut() {
-        *last = duration;
-    }
-    // The frames merged in, each on the chord it falls on.
-    let frame_time = |k: usize| duration * k as f64 / (frames - 1) as f64;
-    let (mut t, mut pts, mut block_of) = (Vec::new(), Vec::new(), Vec::new());
-    let mut frame_at = Vec::with_capacity(frames);
-    let mut d = 0;
-    for f in 0..frames {
-        let tf = frame_time(f);
-        while d < dense_t.len() && dense_t[d] <= tf {
-            t.push(dense_t[d]);
-            pts.push(dense_p[d]);
-            block_of.push(dense_b[d]);
-            d += 1;
-        }
-        if t.last() == Some(&tf) || d == dense_t.len() {
-            frame_at.push(t.len() - 1);
-            continue;
-        }
-        let (t0, t1) = (dense_t[d - 1], dense_t[d]);
-        let s = (tf - t0) / (t1 - t0);
-        t.push(tf);
-        pts.push(dense_p[d - 1] + (dense_p[d] - dense_p[d - 1]) * s);
-        block_of.push(dense_b[d]);
-        frame_at.push(t.len() - 1);
-    }
-    for k in d..dense_t.len() {
-        t.push(dense_t[k]);
-        pts.push(dense_p[k]);
-        block_of.push(dense_b[k]);
-    }
-    let arm = robot.model();
     let pitch = if arm.has_tool_pitch() {
         Some(opts.pitch.unwrap_or(0.0))
     } else {
         None
     };
-    let samples = t.len();
-    let traj =
-        path_trajectory(arm, t, &pts, pitch, &arm.mid_configuration()).map_err(|e| match e {
+    let start = arm.mid_configuration();
+    let solve = |t: Vec<f64>, d: &Dense| {
+        path_trajectory(arm, t, &d.p, pitch, &start).map_err(|e| match e {
             KinError::Trajectory { index, source, .. } => {
-                let b = program.blocks[block_of[index]].clone();
-                let p = pts[index];
+                let b = program.blocks[d.b[index]].clone();
+                let p = d.p[index];
                 gcode_error(
                     file,
                     b,
@@ -827,13 +1086,89 @@ pub fn follow(robot: &Robot, src: &str, file: &str, opts: &GcodeOptions) -> Resu
                 )
             }
             other => AppError::Kin(other),
-        })?;
+        })
+    };
+    let mut dense = dense_path(&program, opts);
+    let path = dense.p.clone();
+    let mut slowdowns = Vec::new();
+    // With acceleration limits the tool's speed at each node (it ramps within the pieces).
+    let mut speeds: Option<Vec<f64>> = None;
+    if vmax.is_some() || amax.is_some() {
+        let step = LIMIT_STEP.max(program.length() / MAX_LIMIT_PIECES as f64);
+        dense = refined(&dense, step);
+        let solved = solve(dense.t.clone(), &dense)?;
+        let dt: Vec<f64> = dense.t.windows(2).map(|w| w[1] - w[0]).collect();
+        let timing = limited_timing(&solved.q, &dense.p, &dt, (vmax, amax), 1.0 / opts.fps);
+        let mut clock = 0.0;
+        for (k, dk) in timing.d.iter().enumerate() {
+            clock += dk;
+            dense.t[k + 1] = clock;
+        }
+        slowdowns = slowed_moves(&program, &dense, &dt, &timing, arm.joints());
+        speeds = timing.u;
+    }
+    let duration = dense.t[dense.t.len() - 1];
+    let frames = (duration * opts.fps).round() as usize + 1;
+    if frames > MAX_SAMPLES {
+        return Err(AppError::Request(format!(
+            "{file}: the program runs {duration:.1} s, {frames} frames at {} frames/s, more than {MAX_SAMPLES}: lower the fps",
+            opts.fps
+        )));
+    }
+    let frames = frames.max(2);
+    // The frames merged in, each on the piece it falls on.
+    let frame_time = |k: usize| duration * k as f64 / (frames - 1) as f64;
+    let mut all = Dense {
+        t: Vec::new(),
+        p: Vec::new(),
+        b: Vec::new(),
+    };
+    let mut frame_at = Vec::with_capacity(frames);
+    let mut d = 0;
+    for f in 0..frames {
+        let tf = frame_time(f);
+        while d < dense.t.len() && dense.t[d] <= tf {
+            all.t.push(dense.t[d]);
+            all.p.push(dense.p[d]);
+            all.b.push(dense.b[d]);
+            d += 1;
+        }
+        if all.t.last() == Some(&tf) || d == dense.t.len() {
+            frame_at.push(all.t.len() - 1);
+            continue;
+        }
+        let (t0, t1) = (dense.t[d - 1], dense.t[d]);
+        let s = match &speeds {
+            // The tool ramps from u0 to u1 at constant acceleration over the piece.
+            Some(u) => {
+                let (u0, u1, tau, span) = (u[d - 1], u[d], tf - t0, t1 - t0);
+                let length = (dense.p[d] - dense.p[d - 1]).norm();
+                if length > 0.0 {
+                    ((u0 * tau + 0.5 * (u1 - u0) / span * tau * tau) / length).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }
+            None => (tf - t0) / (t1 - t0),
+        };
+        all.t.push(tf);
+        all.p
+            .push(dense.p[d - 1] + (dense.p[d] - dense.p[d - 1]) * s);
+        all.b.push(dense.b[d]);
+        frame_at.push(all.t.len() - 1);
+    }
+    for k in d..dense.t.len() {
+        all.t.push(dense.t[k]);
+        all.p.push(dense.p[k]);
+        all.b.push(dense.b[k]);
+    }
+    let samples = all.t.len();
+    let traj = solve(all.t.clone(), &all)?;
     let q: Vec<Vec<f64>> = frame_at.iter().map(|&i| traj.q[i].clone()).collect();
     let times: Vec<f64> = (0..frames).map(frame_time).collect();
     let fps = (frames - 1) as f64 / duration;
-    let first = pts[0];
-    let last = pts[pts.len() - 1];
-    let plan = Plan::from_trajectory(
+    let (first, last) = (all.p[0], all.p[all.p.len() - 1]);
+    let mut plan = Plan::from_trajectory(
         robot,
         rprkin_kin::Trajectory { t: times, q },
         Motion::inverse(
@@ -845,11 +1180,84 @@ pub fn follow(robot: &Robot, src: &str, file: &str, opts: &GcodeOptions) -> Resu
         Profile::Linear,
         fps.clamp(MIN_FPS, MAX_FPS),
     )?;
+    plan.program_path.clone_from(&path);
+    let slowest = slowest_move(&program, &dense);
     Ok(GcodeRun {
         plan,
         program,
         samples,
+        path,
+        duration,
+        slowdowns,
+        slowest,
     })
+}
+
+/// Each move's programmed and slowed time (by block), and the joint and
+/// limit that slowed its most-slowed piece; the moves not slowed left out.
+fn slowed_moves(
+    program: &Program,
+    dense: &Dense,
+    programmed: &[f64],
+    timing: &LimitedTiming,
+    joints: &[rprkin_kin::Joint],
+) -> Vec<Slowdown> {
+    // Per block: programmed and actual time, and the cause of its most-slowed piece.
+    let mut out: Vec<(usize, f64, f64, Option<Cause>)> = Vec::new();
+    let mut worst = 1.0;
+    for (k, (&wanted, &took)) in programmed.iter().zip(&timing.d).enumerate() {
+        let b = dense.b[k + 1];
+        if out.last().is_none_or(|o| o.0 != b) {
+            out.push((b, 0.0, 0.0, None));
+            worst = 1.0;
+        }
+        let Some(o) = out.last_mut() else { continue };
+        o.1 += wanted;
+        o.2 += took;
+        let factor = took / wanted;
+        if let Some(c) = timing.cause[k]
+            && factor > worst
+        {
+            (o.3, worst) = (Some(c), factor);
+        }
+    }
+    out.into_iter()
+        .filter(|o| o.2 > o.1 * (1.0 + 1e-9))
+        .filter_map(|(b, programmed, actual, c)| {
+            let c = c?;
+            Some(Slowdown {
+                block: program.blocks[b].clone(),
+                programmed,
+                actual,
+                joint: joints[c.joint].name.clone(),
+                limit: if c.acceleration {
+                    "acceleration"
+                } else {
+                    "velocity"
+                },
+            })
+        })
+        .collect()
+}
+
+/// The move with the lowest mean tool speed over its (final) time, dwells left out.
+fn slowest_move(program: &Program, dense: &Dense) -> Option<(BlockRef, f64)> {
+    let mut per: Vec<(usize, f64, f64)> = Vec::new();
+    for k in 1..dense.t.len() {
+        let b = dense.b[k];
+        if per.last().is_none_or(|o| o.0 != b) {
+            per.push((b, 0.0, 0.0));
+        }
+        if let Some(o) = per.last_mut() {
+            o.1 += (dense.p[k] - dense.p[k - 1]).norm();
+            o.2 += dense.t[k] - dense.t[k - 1];
+        }
+    }
+    per.into_iter()
+        .filter(|o| o.1 > 0.0 && o.2 > 0.0)
+        .map(|(b, len, t)| (b, len / t))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(b, v)| (program.blocks[b].clone(), v))
 }
 
 #[cfg(test)]

@@ -522,7 +522,8 @@ impl Player {
 
     /// `/scene` and `/tool_path` again (for a client that just subscribed).
     fn resend(&self) {
-        self.channels.log_scene(&self.robot, now_ns());
+        // The live scene is the arm alone: a commanded move leaves any programmed path behind.
+        self.channels.log_scene(&self.robot, &[], now_ns());
         self.log_path();
     }
 

@@ -186,6 +186,10 @@ pub struct Plan {
     pub profile: Profile,
     /// Samples per second (the GIF's and the recording's rate).
     pub fps: f64,
+    /// The path the tool was programmed to follow, base frame, metres (a
+    /// G-code program's points, arcs as chords), drawn in recordings; empty
+    /// for other motions.
+    pub program_path: Vec<Point3<f64>>,
 }
 
 impl Plan {
@@ -209,6 +213,7 @@ impl Plan {
             path,
             profile,
             fps,
+            program_path: Vec::new(),
         })
     }
 
@@ -371,6 +376,7 @@ pub fn plan(robot: &Robot, req: &MotionRequest) -> Result<Plan> {
         path: req.path,
         profile: req.profile.clone(),
         fps: req.timing.fps,
+        program_path: Vec::new(),
     })
 }
 
@@ -416,6 +422,7 @@ pub fn plan_via(robot: &Robot, waypoints: &[Vec<f64>], timing: TimingRequest) ->
         path: PathKind::Joint,
         profile: Profile::Quintic,
         fps: req.timing.fps,
+        program_path: Vec::new(),
     })
 }
 
@@ -457,6 +464,7 @@ pub fn plan_samples(
         path: PathKind::Joint,
         profile: Profile::Linear,
         fps,
+        program_path: Vec::new(),
     })
 }
 
@@ -557,6 +565,10 @@ pub fn concatenate(robot: &Robot, plans: &[Plan]) -> Result<Plan> {
             sample_rate(&trajectory.t)
         },
         trajectory,
+        program_path: plans
+            .iter()
+            .flat_map(|p| p.program_path.iter().copied())
+            .collect(),
     })
 }
 
@@ -615,5 +627,6 @@ pub fn plan_pose(
         path: PathKind::Cartesian,
         profile: req.profile,
         fps: req.timing.fps,
+        program_path: Vec::new(),
     })
 }

@@ -23,8 +23,8 @@ use std::sync::{Arc, Mutex};
 
 use foxglove::messages::{
     Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, JointState,
-    JointStates, Point3, Pose, PoseInFrame, PosesInFrame, Quaternion, SceneEntity, SceneUpdate,
-    SpherePrimitive, Timestamp, TriangleListPrimitive, Vector3,
+    JointStates, LinePrimitive, Point3, Pose, PoseInFrame, PosesInFrame, Quaternion, SceneEntity,
+    SceneUpdate, SpherePrimitive, Timestamp, TriangleListPrimitive, Vector3, line_primitive,
 };
 use foxglove::{Channel, Context, McapWriterHandle};
 use rprkin_kin::Kinematics;
@@ -132,9 +132,42 @@ impl ArmChannels {
         }
     }
 
-    /// The robot's geometry on `/scene`, at `ns` (nanoseconds since the Unix epoch).
-    pub fn log_scene(&self, robot: &Robot, ns: u64) {
-        self.scene.log_with_time(&scene_update(robot, ns), ns);
+    /// The robot's geometry on `/scene`, and the programmed path (entity
+    /// `program_path`, a line in the world frame) where there is one, at
+    /// `ns` (nanoseconds since the Unix epoch).
+    pub fn log_scene(
+        &self,
+        robot: &Robot,
+        program_path: &[rprkin_kin::nalgebra::Point3<f64>],
+        ns: u64,
+    ) {
+        let mut update = scene_update(robot, ns);
+        if program_path.len() >= 2 {
+            update.entities.push(SceneEntity {
+                timestamp: Some(timestamp(ns)),
+                frame_id: WORLD_FRAME.into(),
+                id: PROGRAM_PATH_ENTITY.into(),
+                lines: vec![LinePrimitive {
+                    r#type: line_primitive::Type::LineStrip as i32,
+                    pose: Some(pose(&rprkin_kin::nalgebra::Isometry3::identity())),
+                    thickness: PROGRAM_PATH_THICKNESS,
+                    scale_invariant: true,
+                    points: program_path
+                        .iter()
+                        .map(|p| Point3 {
+                            x: p.x,
+                            y: p.y,
+                            z: p.z,
+                        })
+                        .collect(),
+                    color: Some(color(PROGRAM_PATH_COLOR)),
+                    colors: vec![],
+                    indices: vec![],
+                }],
+                ..SceneEntity::default()
+            });
+        }
+        self.scene.log_with_time(&update, ns);
     }
 
     /// The tool poses of the joint vectors `qs` on `/tool_path`, at `ns`.
@@ -281,6 +314,11 @@ fn fox_err(e: foxglove::FoxgloveError) -> AppError {
 
 /// The colour of the bars drawn for links without a visual.
 const BAR_COLOR: [f32; 4] = [0.55, 0.58, 0.64, 1.0];
+/// The `/scene` entity that draws a G-code program's path.
+pub const PROGRAM_PATH_ENTITY: &str = "program_path";
+/// Its colour (magenta, apart from the arm's) and width in pixels.
+const PROGRAM_PATH_COLOR: [f32; 4] = [0.85, 0.1, 0.6, 1.0];
+const PROGRAM_PATH_THICKNESS: f64 = 2.0;
 
 fn color(c: [f32; 4]) -> Color {
     Color {
@@ -431,7 +469,7 @@ pub fn write_mcap(path: &Path, robot: &Robot, plan: &Plan, start_ns: u64) -> Res
     let arm = robot.model();
     let traj = &plan.trajectory;
     let t0 = nanos(start_ns, traj.t.first().copied().unwrap_or(0.0));
-    channels.log_scene(robot, t0);
+    channels.log_scene(robot, &plan.program_path, t0);
     channels.log_path(arm, &traj.q, t0);
     for (t, q) in traj.t.iter().zip(&traj.q) {
         channels.log_sample(arm, q, nanos(start_ns, *t));

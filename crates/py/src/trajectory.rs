@@ -141,6 +141,10 @@ impl PyTrajectory {
             p.path.name(),
             (p.profile.name(), vmax, amax),
             p.fps,
+            p.program_path
+                .iter()
+                .map(|v| [v.x, v.y, v.z])
+                .collect::<Vec<_>>(),
         );
         Ok((
             slf.get_type().getattr("_from_state")?,
@@ -151,7 +155,8 @@ impl PyTrajectory {
     /// Rebuilds a pickled trajectory (see `__reduce__`).
     #[staticmethod]
     fn _from_state(state: TrajectoryState) -> Result<PyTrajectory> {
-        let (t, q, points, (mode, from, to, pitch), path, (profile, vmax, amax), fps) = state;
+        let (t, q, points, (mode, from, to, pitch), path, (profile, vmax, amax), fps, program) =
+            state;
         let motion = match mode.as_str() {
             "forward" => Motion::Forward { from, to },
             _ => {
@@ -169,6 +174,10 @@ impl PyTrajectory {
                 path: path.parse::<PathKind>()?,
                 profile: self::profile(&profile, vmax, amax)?,
                 fps,
+                program_path: program
+                    .iter()
+                    .map(|v| rprkin_kin::nalgebra::Point3::from(*v))
+                    .collect(),
             },
             points,
         })
@@ -192,6 +201,7 @@ type TrajectoryState = (
     String,
     (String, Option<Vec<f64>>, Option<Vec<f64>>),
     f64,
+    Vec<[f64; 3]>,
 );
 
 /// Plans `req` on `arm` without the GIL.
@@ -217,10 +227,12 @@ fn with_points(arm: &PyArm, plan: Plan) -> PyTrajectory {
 /// M2/M30; see the README). `origin` (m) places the program's zero, `plane`
 /// ("xy", "xz", "yz") maps its axes, `pitch` (rad) is held by arms with a
 /// tool pitch, arcs are split within `tolerance` (m), G0 runs at
-/// `rapid_speed` (m/s). Every point is solved before the trajectory is
+/// `rapid_speed` (m/s). With `max_velocity` (rad/s or m/s a joint) and
+/// `max_acceleration` (rad/s² or m/s²) the tool slows down where the joints
+/// cannot follow the feed. Every point is solved before the trajectory is
 /// returned, at `fps` frames a second.
 #[pyfunction]
-#[pyo3(signature = (arm, program, *, origin=None, plane="xy", pitch=None, tolerance=0.0001, rapid_speed=0.1, fps=30.0))]
+#[pyo3(signature = (arm, program, *, origin=None, plane="xy", pitch=None, tolerance=0.0001, rapid_speed=0.1, fps=30.0, max_velocity=None, max_acceleration=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn gcode_trajectory(
     py: Python<'_>,
@@ -232,6 +244,8 @@ pub(crate) fn gcode_trajectory(
     tolerance: f64,
     rapid_speed: f64,
     fps: f64,
+    max_velocity: Option<Vec<f64>>,
+    max_acceleration: Option<Vec<f64>>,
 ) -> Result<PyTrajectory> {
     // The signature's defaults are the library's (literals there, for the stub).
     const _: () = assert!(
@@ -257,6 +271,8 @@ pub(crate) fn gcode_trajectory(
     opts.tolerance = tolerance;
     opts.rapid_speed = rapid_speed;
     opts.fps = fps;
+    opts.max_velocity = max_velocity;
+    opts.max_acceleration = max_acceleration;
     let text = program.to_string_lossy().into_owned();
     let (src, name) = if !text.contains('\n') && program.is_file() {
         let src = std::fs::read_to_string(&program)

@@ -54,3 +54,19 @@ def test_errors_name_the_line_and_subclass_value_error():
         rprkin.gcode_trajectory(rprkin.Rpr(), "G1 X1 F60\n", pitch=0.1)
     with pytest.raises(ValueError, match="plane"):
         rprkin.gcode_trajectory(rprkin.Rpr(), "G1 X1 F60\n", plane="zz")
+
+
+def test_joint_limits_slow_the_program_and_the_samples_keep_within_them():
+    arm = rprkin.Arm4()
+    star = EXAMPLES / "star.nc"
+    free = rprkin.gcode_trajectory(arm, star)
+    v = 0.5 * np.abs(free.qd).max(axis=0)  # rad/s: half of what the feed asks
+    a = np.radians([30.0] * 4)  # rad/s²
+    slow = rprkin.gcode_trajectory(arm, star, max_velocity=v, max_acceleration=a)
+    assert slow.t[-1] > free.t[-1]
+    assert (np.abs(slow.qd) <= v * 1.01).all() and (np.abs(slow.qd) / v).max() > 0.9
+    assert (np.abs(slow.qdd) <= a * 1.01).all()
+    # Same path: the start and the end stay where the program puts them.
+    np.testing.assert_allclose(slow.points[[0, -1]], free.points[[0, -1]], atol=1e-12)
+    with pytest.raises(ValueError, match="max velocity"):
+        rprkin.gcode_trajectory(arm, star, max_velocity=[1.0, 1.0])

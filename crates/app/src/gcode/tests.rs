@@ -242,6 +242,107 @@ fn an_unreachable_block_is_named() {
     assert!(e.contains("G1 X2000"), "{e}");
 }
 
+/// How far the frames' finite differences may pass a limit: the joints move
+/// along each 1 mm piece's chord, not exactly along the programmed line.
+const FRAME_SLACK: f64 = 0.01;
+
+/// The largest |rate| / limit over every frame and joint.
+fn worst(rates: &[Vec<f64>], limit: &[f64]) -> f64 {
+    rates
+        .iter()
+        .flat_map(|r| r.iter().zip(limit).map(|(v, l)| v.abs() / l))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn joint_limits_slow_the_tool_and_the_frames_keep_within_them() {
+    let robot = Robot::builtin(BuiltinArm::Arm4);
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/gcode/star.nc"
+    ))
+    .expect("the star example");
+    for fps in [30.0, 100.0] {
+        let base = GcodeOptions {
+            fps,
+            ..GcodeOptions::for_robot(&robot)
+        };
+        let free = follow(&robot, &src, "star.nc", &base).expect("the star");
+        assert!(free.slowdowns.is_empty());
+        // Limits below what the feed asks: half the velocities, a fifth of the accelerations.
+        let fv = free.plan.trajectory.velocities();
+        let fa = free.plan.trajectory.accelerations();
+        let peak = |r: &[Vec<f64>], j: usize| r.iter().map(|x| x[j].abs()).fold(0.0, f64::max);
+        let v: Vec<f64> = (0..4).map(|j| 0.5 * peak(&fv, j) + 1e-3).collect();
+        let a: Vec<f64> = (0..4).map(|j| 0.2 * peak(&fa, j) + 1e-3).collect();
+        for (vmax, amax) in [
+            (Some(v.clone()), None),
+            (None, Some(a.clone())),
+            (Some(v.clone()), Some(a.clone())),
+        ] {
+            let opts = GcodeOptions {
+                max_velocity: vmax.clone(),
+                max_acceleration: amax.clone(),
+                ..base.clone()
+            };
+            let run = follow(&robot, &src, "star.nc", &opts).expect("the star, slowed");
+            let traj = &run.plan.trajectory;
+            assert!(run.duration > free.duration, "slower than the feed");
+            assert!(!run.slowdowns.is_empty());
+            assert!(run.slowdowns.iter().all(|s| s.actual > s.programmed));
+            if let Some(v) = &vmax {
+                let r = worst(&traj.velocities(), v);
+                assert!(
+                    r <= 1.0 + FRAME_SLACK,
+                    "fps {fps}: velocity {r} of the limit"
+                );
+                // Not needlessly slow: some joint runs at its limit.
+                assert!(r > 0.95, "fps {fps}: velocity only {r} of the limit");
+            }
+            if let Some(a) = &amax {
+                let r = worst(&traj.accelerations(), a);
+                assert!(
+                    r <= 1.0 + FRAME_SLACK,
+                    "fps {fps}: acceleration {r} of the limit"
+                );
+                assert!(r > 0.9, "fps {fps}: acceleration only {r} of the limit");
+            }
+            // Still on the programmed path: every frame within the tolerance of a piece.
+            let arm = robot.model();
+            for q in &traj.q {
+                let p = arm.fk_point_unchecked(q);
+                let d = run
+                    .path
+                    .windows(2)
+                    .map(|w| segment_distance(&p, &w[0], &w[1]))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(d <= opts.tolerance + 1e-9, "{d} m off the path");
+            }
+            // The programmed path goes to the recording.
+            assert_eq!(run.plan.program_path, run.path);
+        }
+    }
+}
+
+#[test]
+fn limits_must_be_one_positive_number_a_joint() {
+    let robot = Robot::builtin(BuiltinArm::Rpr);
+    for (v, want) in [
+        (vec![1.0, 1.0], "one value a joint (3)"),
+        (vec![1.0, 0.0, 1.0], "> 0"),
+        (vec![1.0, f64::NAN, 1.0], "> 0"),
+    ] {
+        let opts = GcodeOptions {
+            max_acceleration: Some(v),
+            ..GcodeOptions::for_robot(&robot)
+        };
+        let e = follow(&robot, "G1 X10 F600\n", "t.nc", &opts)
+            .expect_err("bad limits")
+            .to_string();
+        assert!(e.contains("max acceleration") && e.contains(want), "{e}");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 

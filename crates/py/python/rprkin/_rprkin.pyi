@@ -250,6 +250,8 @@ def gcode_trajectory(
     tolerance: float = 0.0001,
     rapid_speed: float = 0.1,
     fps: float = 30.0,
+    max_velocity: Optional[Sequence[float]] = None,
+    max_acceleration: Optional[Sequence[float]] = None,
 ) -> Trajectory: ...
 def render(
     arm: _Arm,
