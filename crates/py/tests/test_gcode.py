@@ -70,3 +70,38 @@ def test_joint_limits_slow_the_program_and_the_samples_keep_within_them():
     np.testing.assert_allclose(slow.points[[0, -1]], free.points[[0, -1]], atol=1e-12)
     with pytest.raises(ValueError, match="max velocity"):
         rprkin.gcode_trajectory(arm, star, max_velocity=[1.0, 1.0])
+
+
+ARMS = {
+    "rpr": (rprkin.Rpr, {}),
+    "arm4": (rprkin.Arm4, {}),
+    "mesh_arm": (
+        lambda: rprkin.SerialChain.from_urdf(
+            EXAMPLES.parents[1] / "assets/mesh_arm/urdf/mesh_arm.urdf"
+        ),
+        {"origin": (-0.8, 0.0, 0.6), "plane": "xz"},
+    ),
+}
+
+
+@pytest.mark.parametrize("example", ["square.nc", "circle.nc", "star.nc"])
+@pytest.mark.parametrize("name", list(ARMS))
+def test_every_example_runs_on_every_arm_with_and_without_limits(name, example):
+    make, kw = ARMS[name]
+    arm = make()
+    free = rprkin.gcode_trajectory(arm, EXAMPLES / example, **kw)
+    assert len(free) >= 2
+    np.testing.assert_allclose(free.points, arm.fk_batch(free.q), atol=1e-12)
+    v = 0.5 * np.abs(free.qd).max(axis=0) + 1e-3
+    a = 0.2 * np.abs(free.qdd).max(axis=0) + 1e-3
+    slow = rprkin.gcode_trajectory(arm, EXAMPLES / example, max_velocity=v, max_acceleration=a, **kw)
+    assert slow.t[-1] > free.t[-1]
+    assert (np.abs(slow.qd) <= v * 1.01).all() and (np.abs(slow.qdd) <= a * 1.01).all()
+    # The same path: the slowed frames lie on the free run's polyline within the tolerance
+    # (both sample the programmed path within 0.1 mm).
+    seg_a, seg_b = free.points[:-1], free.points[1:]
+    for p in slow.points[:: max(1, len(slow) // 200)]:
+        ab = seg_b - seg_a
+        t = np.clip(((p - seg_a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-30), 0, 1)
+        d = np.linalg.norm(seg_a + t[:, None] * ab - p, axis=1).min()
+        assert d <= 2e-4 + 1e-9, d
