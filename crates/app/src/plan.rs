@@ -451,9 +451,9 @@ pub fn plan_samples(
     q: Vec<Vec<f64>>,
     fps: Option<f64>,
 ) -> Result<Plan> {
-    let fps = fps.unwrap_or_else(|| sample_rate(&t));
-    check_fps(fps)?;
     let trajectory = Trajectory::from_samples(robot.model(), t, q)?;
+    let fps = fps.unwrap_or_else(|| sample_rate(&trajectory.t));
+    check_fps(fps)?;
     let motion = Motion::Forward {
         from: trajectory.q[0].clone(),
         to: trajectory.q[trajectory.len() - 1].clone(),

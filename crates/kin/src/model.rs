@@ -151,8 +151,8 @@ pub trait Kinematics {
     /// When `q.len()` differs from [`dof`](Kinematics::dof).
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64>;
 
-    /// Where each movable joint sits among the link frames, in joint-vector
-    /// order of the joints that drive them: what
+    /// Where each movable joint sits among the link frames, base to tip (a
+    /// mimic joint too, with the entry that drives it): what
     /// [`frame_jacobian`](crate::frame_jacobian) needs to give the Jacobian
     /// of any frame. Empty (the default) when the arm does not say; then only
     /// the tool Jacobian is available.

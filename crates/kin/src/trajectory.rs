@@ -794,32 +794,7 @@ pub fn cartesian_trajectory(
     profile: &Profile,
     timing: Timing,
 ) -> Result<Trajectory> {
-    if let Profile::Trapezoidal { .. } = profile {
-        return Err(KinError::parameter(
-            "profile",
-            f64::NAN,
-            "the trapezoidal profile is for joint-space motion only",
-        ));
-    }
-    let timing = timing.validated()?;
-    let t = timing.times();
-    let line = Line::Point { p0, p1, pitch };
-    let mut q = Vec::with_capacity(t.len());
-    let mut current = start.to_vec();
-    let mut s_prev = 0.0;
-    for (k, &ti) in t.iter().enumerate() {
-        let s = profile.fraction(ti / timing.duration);
-        let qk = if k == 0 {
-            arm.ik_nearest(&line.at(s), &current)
-        } else {
-            line.track(arm, (s_prev, &current), s, CONTINUITY_DEPTH)
-        }
-        .map_err(|e| at_sample(k, ti, e))?;
-        current.clone_from(&qk);
-        s_prev = s;
-        q.push(qk);
-    }
-    Ok(Trajectory { t, q })
+    follow_line(arm, &Line::Point { p0, p1, pitch }, start, profile, timing)
 }
 
 /// The pose at fraction `s` of the way from `t0` to `t1`: the position on
@@ -855,6 +830,18 @@ pub fn pose_trajectory(
     profile: &Profile,
     timing: Timing,
 ) -> Result<Trajectory> {
+    follow_line(arm, &Line::Pose { t0, t1 }, start, profile, timing)
+}
+
+/// `line` sampled under `profile` and `timing`, IK at every sample: the
+/// first nearest `start`, each next reached continuously from the one before.
+fn follow_line(
+    arm: &(impl Kinematics + ?Sized),
+    line: &Line<'_>,
+    start: &[f64],
+    profile: &Profile,
+    timing: Timing,
+) -> Result<Trajectory> {
     if let Profile::Trapezoidal { .. } = profile {
         return Err(KinError::parameter(
             "profile",
@@ -864,7 +851,6 @@ pub fn pose_trajectory(
     }
     let timing = timing.validated()?;
     let t = timing.times();
-    let line = Line::Pose { t0, t1 };
     let mut q = Vec::with_capacity(t.len());
     let mut current = start.to_vec();
     let mut s_prev = 0.0;
