@@ -1,12 +1,17 @@
 """Measures `rprkin serve` on localhost: latency from a command to the first streamed
 message that shows it (a joint parameter set; a /tool_target), median and p99, and how
 many clients subscribed at 30 Hz each still receive >= 95 % of the messages in order.
+The parameter latency is measured twice more, on Linux: with the client's ACKs
+delayed as usual, and with TCP_QUICKACK set on the client's socket every millisecond
+(ACKs at once). The difference is the time the server's small sends wait on the
+client's delayed ACK under Nagle's algorithm (the SDK's server leaves TCP_NODELAY off).
 
     python tests/python/bench_live.py [path/to/rprkin]   (default target/release/rprkin)
 """
 
 import asyncio
 import signal
+import socket
 import statistics
 import sys
 import time
@@ -47,6 +52,36 @@ async def latencies(url, n=200):
     return param, tool
 
 
+async def parameter_latency(url, quickack, n=100):
+    """Parameter set -> first /joint_states showing it, with the client's ACKs at once or not."""
+    c = await FoxgloveClient.connect(url)
+    sock = c.ws.transport.get_extra_info("socket")
+    done = asyncio.Event()
+
+    async def ack_at_once():
+        while not done.is_set():
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_QUICKACK, 1)
+            await asyncio.sleep(0.001)
+
+    acker = asyncio.create_task(ack_at_once()) if quickack else None
+    await c.subscribe("/joint_states")
+    await c.next_message("/joint_states")
+    out = []
+    for i in range(n):
+        v = 0.5 * quickack + 0.001 * (i + 1)
+        sent = time.monotonic()
+        await c.set_parameters({"joint.theta_a": v}, f"q{i}")
+        _, _, got = await c.next_message(
+            "/joint_states", where=lambda m: abs(joint_positions(m)["theta_a"] - v) < 1e-12
+        )
+        out.append(got - sent)
+    done.set()
+    if acker:
+        await acker
+    await c.close()
+    return out
+
+
 async def held(url, clients, seconds=5.0):
     cs = [await FoxgloveClient.connect(url) for _ in range(clients)]
     for c in cs:
@@ -73,6 +108,11 @@ def main():
         ms = lambda xs: f"median {statistics.median(xs) * 1e3:.2f} ms, p99 {pct(xs, 99) * 1e3:.2f} ms"
         print(f"parameter set -> first /joint_states showing it ({len(param)}): {ms(param)}")
         print(f"/tool_target -> first /tool_pose of the move ({len(tool)}): {ms(tool)}")
+        if hasattr(socket, "TCP_QUICKACK"):
+            for quick in (False, True):
+                xs = asyncio.run(parameter_latency(url, quick))
+                how = "at once (TCP_QUICKACK)" if quick else "delayed (the default)"
+                print(f"parameter set, the client's ACKs {how} ({len(xs)}): {ms(xs)}")
         for n in (20, 50, 100, 200):
             frac = asyncio.run(held(url, n))
             print(f"{n} clients at 30 Hz for 5 s: the worst received {frac * 100:.1f} % of the messages")
