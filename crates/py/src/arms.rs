@@ -234,17 +234,19 @@ impl PyArm {
             .into_pyarray(py))
     }
 
-    /// Tool Jacobians of a batch: Q of shape (N, dof) gives (N, 6, dof) in `reference` (as
-    /// `jacobian`). Every row is validated; runs without the GIL, on all cores.
-    #[pyo3(signature = (qs, reference="local_world_aligned"))]
+    /// Jacobians of a batch: Q of shape (N, dof) gives (N, 6, dof) of the tool, or of `frame`, in
+    /// `reference` (as `jacobian`). Every row is validated; runs without the GIL, on all cores.
+    #[pyo3(signature = (qs, frame=None, reference="local_world_aligned"))]
     fn jacobian_batch<'py>(
         &self,
         py: Python<'py>,
         qs: Input<'py>,
+        frame: Option<&str>,
         reference: &str,
     ) -> Result<Bound<'py, PyArray3<f64>>> {
         let arm = self.robot.model();
         let reference = reference.parse::<rprkin_kin::Reference>()?;
+        let frame = frame.map(|name| self.frame_index(name)).transpose()?;
         let n = arm.dof();
         let (flat, rows) = mat2(&qs, n, "Q")?;
         if n == 0 {
@@ -255,9 +257,18 @@ impl PyArm {
                 batch(&flat, rows, n, 6 * n, |qs, out| {
                     arm.validate_rows(qs)?;
                     let mut j = rprkin_kin::nalgebra::Matrix6xX::zeros(n);
-                    for (q, o) in qs.chunks_exact(n).zip(out.chunks_exact_mut(6 * n)) {
-                        let pose = arm.jacobian_into(q, &mut j);
-                        rprkin_kin::reframe(&mut j, &pose, reference);
+                    for (r, (q, o)) in qs
+                        .chunks_exact(n)
+                        .zip(out.chunks_exact_mut(6 * n))
+                        .enumerate()
+                    {
+                        if let Some(f) = frame {
+                            j = rprkin_kin::frame_jacobian(arm, q, f, reference)
+                                .map_err(|e| (r, e))?;
+                        } else {
+                            let pose = arm.jacobian_into(q, &mut j);
+                            rprkin_kin::reframe(&mut j, &pose, reference);
+                        }
                         // Row-major (6, n): j is column-major.
                         for (k, v) in o.iter_mut().enumerate() {
                             *v = j[(k / n, k % n)];

@@ -116,6 +116,13 @@ def test_pose_and_jacobian_batches_equal_the_per_row_calls(arm):
         assert jacs.shape == (3000, 6, arm.dof)
         for k in range(0, 3000, 97):
             np.testing.assert_array_equal(jacs[k], arm.jacobian(qs[k], reference=reference))
+        # Any frame, as the per-row call gives it.
+        name = arm.link_names[len(arm.link_names) // 2]
+        jf = arm.jacobian_batch(qs, frame=name, reference=reference)
+        for k in range(0, 3000, 97):
+            np.testing.assert_array_equal(jf[k], arm.jacobian(qs[k], frame=name, reference=reference))
+    with pytest.raises(ValueError, match='frame "hand"'):
+        arm.jacobian_batch(qs, frame="hand")
     for k in range(0, 3000, 97):
         np.testing.assert_array_equal(poses[k], arm.fk_pose(qs[k]))
     bad = qs.copy()
