@@ -703,6 +703,13 @@ fn arc(
     } else {
         (2.0 * (1.0 - opts.tolerance / r).acos()).min(std::f64::consts::FRAC_PI_2)
     };
+    // Under joint limits, chords no longer than the pieces the timing is measured on, so
+    // that the arc's turn is spread along it rather than gathered at a few corners.
+    let step = if opts.max_velocity.is_some() || opts.max_acceleration.is_some() {
+        step.min(2.0 * (0.5 * LIMIT_STEP / r).min(1.0).asin())
+    } else {
+        step
+    };
     let count = ((sweep.abs() / step).ceil() as usize).max(1);
     if count > MAX_SAMPLES {
         return Err(err(format!(
