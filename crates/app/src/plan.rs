@@ -340,6 +340,16 @@ fn resolve_timing(robot: &Robot, req: &MotionRequest, ends: &Ends) -> Result<Tim
     })
 }
 
+/// The rate pictures play a plan's samples at: the requested fps, or where
+/// frames and duration both were given (and so set the spacing), the
+/// samples' own rate, within [`MIN_FPS`]…[`MAX_FPS`].
+fn playback_rate(req: &TimingRequest, timing: Timing) -> f64 {
+    match (req.frames, req.duration) {
+        (Some(_), Some(d)) => ((timing.samples.max(2) - 1) as f64 / d).clamp(MIN_FPS, MAX_FPS),
+        _ => req.fps,
+    }
+}
+
 /// Plans a request: both ends solved (inverse mode) and validated, the timing
 /// resolved, the trajectory sampled and every sample validated.
 ///
@@ -375,7 +385,7 @@ pub fn plan(robot: &Robot, req: &MotionRequest) -> Result<Plan> {
         motion: req.motion.clone(),
         path: req.path,
         profile: req.profile.clone(),
-        fps: req.timing.fps,
+        fps: playback_rate(&req.timing, timing),
         program_path: Vec::new(),
     })
 }
@@ -421,7 +431,7 @@ pub fn plan_via(robot: &Robot, waypoints: &[Vec<f64>], timing: TimingRequest) ->
         motion: req.motion,
         path: PathKind::Joint,
         profile: Profile::Quintic,
-        fps: req.timing.fps,
+        fps: playback_rate(&req.timing, timing),
         program_path: Vec::new(),
     })
 }
@@ -626,7 +636,45 @@ pub fn plan_pose(
         motion: req.motion,
         path: PathKind::Cartesian,
         profile: req.profile,
-        fps: req.timing.fps,
+        fps: playback_rate(&req.timing, timing),
         program_path: Vec::new(),
     })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::robot::BuiltinArm;
+
+    #[test]
+    fn frames_and_duration_set_the_playback_rate() {
+        let robot = Robot::builtin(BuiltinArm::Rpr);
+        let motion = Motion::Forward {
+            from: vec![0.0, 1.0, 0.0],
+            to: vec![1.0, 2.0, 0.5],
+        };
+        let with = |frames, duration| {
+            plan(
+                &robot,
+                &MotionRequest {
+                    timing: TimingRequest {
+                        frames,
+                        duration,
+                        fps: 30.0,
+                    },
+                    ..MotionRequest::new(motion.clone())
+                },
+            )
+            .unwrap()
+        };
+        // 11 samples over 1 s play at 10 frames/s, in real time.
+        let p = with(Some(11), Some(1.0));
+        assert_eq!(p.fps, 10.0);
+        // One of the two leaves the rate as asked.
+        assert_eq!(with(Some(11), None).fps, 30.0);
+        assert_eq!(with(None, Some(1.0)).fps, 30.0);
+        // A rate a GIF cannot play is held at the most it can.
+        assert_eq!(with(Some(1001), Some(1.0)).fps, MAX_FPS);
+    }
 }
