@@ -38,6 +38,9 @@ pub(crate) fn require_png(path: &Path, option: &'static str, what: &str) -> Resu
 /// Size of the joint plot, pixels.
 pub const PLOT_SIZE: (u32, u32) = (960, 720);
 
+/// The plot is drawn this many times larger in each direction and averaged down.
+const SUPERSAMPLE: u32 = 2;
+
 const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -95,9 +98,13 @@ pub fn joint_plot(arm: &(impl Kinematics + ?Sized), traj: &Trajectory) -> Result
             [p, v, a]
         })
         .collect();
-    let mut buf = vec![255u8; (w * h * 3) as usize];
+    // Drawn at SUPERSAMPLE times the size and averaged down: plotters draws
+    // lines without anti-aliasing and places each glyph on whole pixels.
+    let (sw, sh) = (w * SUPERSAMPLE, h * SUPERSAMPLE);
+    let px = |n: u32| n * SUPERSAMPLE;
+    let mut buf = vec![255u8; (sw * sh * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut buf, (sw, sh)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         let areas = root.split_evenly((3, groups.len()));
         for (row, quantity) in ["position", "velocity", "acceleration"].iter().enumerate() {
@@ -124,17 +131,21 @@ pub fn joint_plot(arm: &(impl Kinematics + ?Sized), traj: &Trajectory) -> Result
                 let pad = ((hi - lo) * 0.08).max(1e-6 * hi.abs().max(1.0)).max(1e-9);
                 let (lo, hi) = (lo - pad, hi + pad);
                 let mut chart = ChartBuilder::on(area)
-                    .caption(format!("{quantity} ({unit})"), ("sans-serif", 15))
-                    .margin(6)
-                    .x_label_area_size(26)
-                    .y_label_area_size(58)
+                    .caption(format!("{quantity} ({unit})"), ("sans-serif", px(15)))
+                    .margin(px(6))
+                    .x_label_area_size(px(if row == 2 { 38 } else { 26 }))
+                    .y_label_area_size(px(58))
                     .build_cartesian_2d(0.0..t_end, lo..hi)
                     .map_err(plot_err)?;
                 chart
                     .configure_mesh()
                     .x_desc(if row == 2 { "t (s)" } else { "" })
-                    .label_style(("sans-serif", 11))
-                    .light_line_style(RGBColor(238, 238, 238))
+                    .label_style(("sans-serif", px(11)))
+                    .y_label_formatter(&|v| tick_label(*v, hi - lo))
+                    .bold_line_style(BLACK.mix(0.2).stroke_width(px(1)))
+                    .light_line_style(RGBColor(238, 238, 238).stroke_width(px(1)))
+                    .axis_style(BLACK.stroke_width(px(1)))
+                    .set_all_tick_mark_size(px(5))
                     .max_light_lines(2)
                     .draw()
                     .map_err(plot_err)?;
@@ -159,13 +170,16 @@ pub fn joint_plot(arm: &(impl Kinematics + ?Sized), traj: &Trajectory) -> Result
                     let line = chart
                         .draw_series(LineSeries::new(
                             t.iter().copied().zip(series[i][row].iter().copied()),
-                            color.stroke_width(2),
+                            color.stroke_width(px(2)),
                         ))
                         .map_err(plot_err)?;
                     if row == 0 {
                         line.label(joints[i].display_name().to_owned())
                             .legend(move |(x, y)| {
-                                PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2))
+                                PathElement::new(
+                                    [(x, y), (x + px(16) as i32, y)],
+                                    color.stroke_width(px(2)),
+                                )
                             });
                     }
                 }
@@ -173,8 +187,10 @@ pub fn joint_plot(arm: &(impl Kinematics + ?Sized), traj: &Trajectory) -> Result
                     chart
                         .configure_series_labels()
                         .background_style(WHITE.mix(0.85))
-                        .border_style(RGBColor(200, 200, 200))
-                        .label_font(("sans-serif", 11))
+                        .border_style(RGBColor(200, 200, 200).stroke_width(px(1)))
+                        .margin(px(10))
+                        .legend_area_size(px(30))
+                        .label_font(("sans-serif", px(11)))
                         .position(SeriesLabelPosition::UpperRight)
                         .draw()
                         .map_err(plot_err)?;
@@ -183,15 +199,48 @@ pub fn joint_plot(arm: &(impl Kinematics + ?Sized), traj: &Trajectory) -> Result
         }
         root.present().map_err(plot_err)?;
     }
-    let rgba = buf
-        .chunks_exact(3)
-        .flat_map(|c| [c[0], c[1], c[2], 255])
-        .collect();
+    let rgba = downsample(&buf, w, h);
     Ok(Image {
         width: w,
         height: h,
         rgba,
     })
+}
+
+/// A tick label as plotters writes it, with a tick that is zero up to
+/// rounding (the sum of steps from `lo`, over an axis `span` long) written
+/// `0.0` rather than `-0.0`.
+fn tick_label(v: f64, span: f64) -> String {
+    use plotters::coord::ranged1d::ValueFormatter;
+    use plotters::coord::types::RangedCoordf64;
+    let v = if v.abs() <= 1e-9 * span { 0.0 } else { v };
+    RangedCoordf64::format(&v)
+}
+
+/// The RGBA image of `w` × `h` pixels whose each pixel is the mean of a
+/// [`SUPERSAMPLE`]-wide square of the RGB buffer `rgb`.
+fn downsample(rgb: &[u8], w: u32, h: u32) -> Vec<u8> {
+    let (s, w, h) = (SUPERSAMPLE as usize, w as usize, h as usize);
+    let row = w * s * 3;
+    let n = (s * s) as u32;
+    let mut out = Vec::with_capacity(w * h * 4);
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = [0u32; 3];
+            for dy in 0..s {
+                let start = (y * s + dy) * row + x * s * 3;
+                for px in rgb[start..start + 3 * s].chunks_exact(3) {
+                    for k in 0..3 {
+                        sum[k] += u32::from(px[k]);
+                    }
+                }
+            }
+            // Rounded to nearest: a uniform square keeps its exact colour.
+            out.extend(sum.map(|v| ((v + n / 2) / n) as u8));
+            out.push(255);
+        }
+    }
+    out
 }
 
 /// Writes [`joint_plot`] of `traj` to `path` as a PNG (as given: write into
@@ -207,4 +256,60 @@ pub fn write_joint_plot(
     joint_plot(arm, traj)?
         .save_png(path, PngCompression::Fast)
         .map_err(AppError::Render)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use rprkin_kin::{Profile, Rpr, Timing, joint_trajectory};
+
+    #[test]
+    fn the_plot_is_drawn_whole_and_smooth() {
+        let arm = Rpr::default();
+        let timing = Timing {
+            samples: 60,
+            duration: 2.0,
+        };
+        let traj = joint_trajectory(
+            &arm,
+            &[0.0, 1.0, 0.0],
+            &[1.0, 1.6, 0.6],
+            &Profile::Quintic,
+            timing,
+        )
+        .unwrap();
+        let img = joint_plot(&arm, &traj).unwrap();
+        assert_eq!((img.width, img.height), PLOT_SIZE);
+        let px: Vec<[u8; 3]> = img
+            .rgba
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let white = px.iter().filter(|p| **p == [255; 3]).count();
+        // Mostly white paper, but not blank.
+        assert!(
+            white > px.len() / 2 && white < px.len() * 19 / 20,
+            "{white}"
+        );
+        // Each rotational joint's line is drawn in its own colour (the
+        // centre of a 4-pixel stroke drawn at twice the size keeps it exactly).
+        for c in [COLORS[0], COLORS[2]] {
+            assert!(px.contains(&[c.0, c.1, c.2]), "{c:?} missing");
+        }
+        // Averaged down: the lines' edges are blends, not a few flat colours.
+        let mut colours: Vec<[u8; 3]> = px.clone();
+        colours.sort_unstable();
+        colours.dedup();
+        // (2802 colours drawn this way, 748 drawn at the final size.)
+        assert!(colours.len() > 1500, "{} colours", colours.len());
+    }
+
+    #[test]
+    fn a_tick_at_zero_up_to_rounding_reads_zero() {
+        assert_eq!(tick_label(-1.1e-16, 2.0), "0.0");
+        assert_eq!(tick_label(-0.2, 2.0), "-0.2");
+        assert_eq!(tick_label(90.0, 100.0), "90.0");
+    }
 }

@@ -83,7 +83,7 @@ fn the_camera_fits_the_motion_and_the_arm_fills_the_frame() {
             "iiwa README",
             iiwa,
             Some(Motion::Forward {
-                from: deg(&[0.0, 10.0, 0.0, -30.0, 0.0, 20.0, 0.0]),
+                from: deg(&[0.0, 20.0, 0.0, -90.0, 0.0, 60.0, 0.0]),
                 to: deg(&[40.0, 40.0, 10.0, -70.0, 5.0, 60.0, -20.0]),
             }),
         ),
@@ -98,27 +98,21 @@ fn the_camera_fits_the_motion_and_the_arm_fills_the_frame() {
     ];
     for (name, robot, motion) in cases {
         let motion = motion.unwrap_or_else(|| robot.default_motion().unwrap().clone());
-        let mut best: f64 = 0.0;
-        for (x0, y0, x1, y1) in arm_boxes(&robot, motion) {
+        for (frame, (x0, y0, x1, y1)) in ["first", "middle", "last"]
+            .iter()
+            .zip(arm_boxes(&robot, motion))
+        {
             let (w, h) = (f64::from(x1 - x0 + 1), f64::from(y1 - y0 + 1));
             let fill = (w / 640.0).max(h / 480.0);
-            // A motion that sweeps wide cannot fill the frame at both of its ends:
-            // every frame at least 40 %, the best of the three at least half.
             assert!(
-                fill >= 0.40,
-                "{name}: the arm spans only {w} × {h} px of 640 × 480"
+                fill >= 0.5,
+                "{name}, {frame} frame: the arm spans only {w} × {h} px of 640 × 480"
             );
-            best = best.max(fill);
             assert!(
                 x0 > 0 && y0 > 0 && x1 < 639 && y1 < 479,
-                "{name}: the arm touches the edge"
+                "{name}, {frame} frame: the arm touches the edge"
             );
         }
-        assert!(
-            best >= 0.5,
-            "{name}: at most {:.0} % of the frame",
-            100.0 * best
-        );
     }
 }
 
