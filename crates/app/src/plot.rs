@@ -230,8 +230,8 @@ fn downsample(rgb: &[u8], w: u32, h: u32) -> Vec<u8> {
             for dy in 0..s {
                 let start = (y * s + dy) * row + x * s * 3;
                 for px in rgb[start..start + 3 * s].chunks_exact(3) {
-                    for k in 0..3 {
-                        sum[k] += u32::from(px[k]);
+                    for (acc, v) in sum.iter_mut().zip(px) {
+                        *acc += u32::from(*v);
                     }
                 }
             }

@@ -1,5 +1,7 @@
 //! Golden images: the RPR arm at two poses, the four-joint arm and the mesh
-//! arm of `assets/mesh_arm` (STL, OBJ, cylinders, a sphere, a box, a bare link), rendered on the
+//! arm of `assets/mesh_arm` (STL, OBJ, cylinders, a sphere, a box, a bare link),
+//! and a frame of an animation of each (camera fitted to the motion, tool path,
+//! markers; triads on two of them), rendered on the
 //! machine's adapter (Mesa's llvmpipe in CI) and compared with references made
 //! on llvmpipe, with a per-channel tolerance and a maximum fraction of differing
 //! pixels. On failure `target/golden/NAME-actual.png` and `NAME-diff.png` are
@@ -11,7 +13,7 @@
 use std::path::{Path, PathBuf};
 
 use rprkin_app::scene::{Decorations, View, ViewAngles, animation_scenes, arm_scene};
-use rprkin_app::{BuiltinArm, MotionRequest, Robot, plan};
+use rprkin_app::{BuiltinArm, Motion, MotionRequest, Robot, plan};
 use rprkin_render::{Image, PngCompression, RenderOptions, Renderer};
 
 /// A channel may differ by this much (of 255) before the pixel counts as different.
@@ -149,12 +151,37 @@ fn golden_images() {
     }
     // Animation frames: the camera fitted to the motion, the tool path (travelled
     // part bright), the start and target markers labelled Ps and Pf, the grid
-    // label; and the four-joint arm from the front with link triads.
-    for (name, robot, angles, triads, k) in [
-        ("rpr_motion", &rpr, ViewAngles::ISO, false, 30),
-        ("arm4_front_triads", &arm4, ViewAngles::FRONT, true, 45),
+    // label; the four-joint arm from the front with link triads; and the mesh
+    // arm through the README's motion, with triads, seen from 30° azimuth.
+    let deg = |v: [f64; 4]| v.iter().map(|d| d.to_radians()).collect::<Vec<_>>();
+    let mesh_motion = Motion::Forward {
+        from: deg([0.0, 20.0, 30.0, 0.0]),
+        to: deg([120.0, 60.0, -60.0, 40.0]),
+    };
+    let side: ViewAngles = "30,25".parse().unwrap();
+    for (name, robot, motion, angles, triads, k) in [
+        ("rpr_motion", &rpr, None, ViewAngles::ISO, false, 30),
+        (
+            "arm4_front_triads",
+            &arm4,
+            None,
+            ViewAngles::FRONT,
+            true,
+            45,
+        ),
+        (
+            "mesh_arm_motion",
+            &mesh_arm,
+            Some(mesh_motion),
+            side,
+            true,
+            40,
+        ),
     ] {
-        let request = MotionRequest::default_for(robot).unwrap();
+        let request = match motion {
+            Some(m) => MotionRequest::new(m),
+            None => MotionRequest::default_for(robot).unwrap(),
+        };
         let p = plan(robot, &request).unwrap();
         let q = &p.trajectory.q;
         let view = View::around_motion(robot, q).looking(angles, 1.0).unwrap();

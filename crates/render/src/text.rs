@@ -97,3 +97,42 @@ impl Text {
         }
     }
 }
+
+impl Image {
+    /// Writes `s` in the bundled DejaVu Sans Mono at `px` pixels with its
+    /// top-left corner at (`x`, `y`) in `color` (sRGB bytes), anti-aliased
+    /// over what is there (captions for contact sheets and tools); glyphs
+    /// outside the image are clipped. Returns the text's width in pixels, or
+    /// `None` (drawing nothing) if the bundled font failed to load.
+    pub fn draw_text(&mut self, x: f32, y: f32, s: &str, px: f32, color: [u8; 3]) -> Option<f32> {
+        let text = Text::shared()?;
+        text.draw(self, x, y, s, px, color);
+        Some(text.width(s, px))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_is_drawn_inside_its_box_and_clipped_at_the_edges() {
+        let mut img = Image {
+            width: 60,
+            height: 20,
+            rgba: [255u8; 4].repeat(60 * 20),
+        };
+        let w = img.draw_text(2.0, 2.0, "Ps 1.0", 11.0, [0, 0, 0]);
+        // Mono text: six advances of 0.6 em.
+        assert!(w.is_some_and(|w| (w - 6.0 * 0.602 * 11.0).abs() < 0.5), "{w:?}");
+        let dark: Vec<(u32, u32)> = (0..20)
+            .flat_map(|y| (0..60).map(move |x| (x, y)))
+            .filter(|&(x, y)| img.pixel(x, y)[0] < 128)
+            .collect();
+        assert!(dark.len() > 30, "{}", dark.len());
+        assert!(dark.iter().all(|&(x, y)| (2..44).contains(&x) && (2..16).contains(&y)));
+        // Partly or wholly outside: no panic, only what is inside is drawn.
+        img.draw_text(50.0, -5.0, "clipped", 11.0, [0, 0, 0]);
+        img.draw_text(-1e6, 1e6, "far", 11.0, [0, 0, 0]);
+    }
+}
