@@ -106,9 +106,11 @@ class FoxgloveClient:
             subs.append({"id": sid, "channelId": self.channels[t]["id"]})
         await self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
 
-    async def advertise(self, *topics: str):
+    async def advertise(self, *topics: str, schema_names: dict | None = None, encoding: str = "json"):
+        """Advertises client channels on `topics` (schema name: `schema_names[topic]`, or the topic)."""
+        names = schema_names or {}
         chans = [
-            {"id": i + 1, "topic": t, "encoding": "json", "schemaName": t.strip("/")}
+            {"id": i + 1, "topic": t, "encoding": encoding, "schemaName": names.get(t, t.strip("/"))}
             for i, t in enumerate(topics)
         ]
         self.client_channels = {t: i + 1 for i, t in enumerate(topics)}

@@ -270,3 +270,62 @@ def test_the_readme_serve_commands_run_and_the_layout_names_what_the_server_has(
         return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
 
     assert sorted(leaves(layout["layout"])) == sorted(layout["configById"])
+
+
+# What Foxglove Studio does with the layout's panels, from its source (foxglove/studio,
+# MPL-2.0, the last public version; not run here): the Publish panel registers a
+# publisher only when its config names a datatype (hooks/usePublisher: `topic &&
+# schemaName`), advertises it with the first of the server's supportedEncodings it
+# knows (FoxgloveWebSocketPlayer: json, ros1, cdr), refuses a message that is not a
+# JSON object, and sends JSON.stringify of the parsed text.
+STUDIO_PUBLICATION_ENCODINGS = ["json", "ros1", "cdr"]
+
+
+def test_the_layouts_panels_work_as_foxglove_studio_drives_them(rprkin_bin):
+    import json
+
+    from conftest import ROOT
+
+    layout = json.loads((ROOT / "docs/foxglove-live-layout.json").read_text())
+    panels = layout["configById"]
+    publish = {c["topicName"]: c for k, c in panels.items() if k.startswith("Publish!")}
+    proc, url = start_server(rprkin_bin, "--arm", "rpr")
+
+    async def run():
+        c = await FoxgloveClient.connect(url)
+        encoding = next(e for e in c.info["supportedEncodings"] if e in STUDIO_PUBLICATION_ENCODINGS)
+        for topic, config in publish.items():
+            assert config["datatype"], f"{topic}: Studio advertises nothing without a datatype"
+            assert isinstance(json.loads(config["value"]), dict), f"{topic}: Studio sends only objects"
+        await c.advertise(*publish, schema_names={t: p["datatype"] for t, p in publish.items()}, encoding=encoding)
+        await c.subscribe("/tool_pose", "/joint_states")
+        await c.next_message("/joint_states")
+
+        # The tool panel's message: the tool point arrives there.
+        msg = json.loads(publish["/tool_target"]["value"])
+        await c.publish("/tool_target", json.dumps(msg).encode())
+        target = np.array([msg["x"], msg["y"], msg["z"]])
+        await c.next_message(
+            "/tool_pose", timeout=5, where=lambda m: np.linalg.norm(position(m.pose.position) - target) < TOL
+        )
+        # The joints panel's message: the joints arrive there.
+        msg = json.loads(publish["/joint_target"]["value"])
+        await c.publish("/joint_target", json.dumps(msg).encode())
+        _, js, _ = await c.next_message(
+            "/joint_states", timeout=5, where=lambda m: list(joint_positions(m).values()) == msg["joints"]
+        )
+        assert c.statuses.empty(), c.statuses.get_nowait()
+
+        # The plot's message paths name fields of /joint_states' schema, one series per joint index.
+        fields = {f.name: f for f in PUBLISHED["/joint_states"].DESCRIPTOR.fields}
+        series = [p["value"] for p in panels["Plot!rprkin-live"]["paths"]]
+        for k, path in enumerate(series):
+            assert path == f"/joint_states.joints[{k}].position", path
+        assert "position" in {f.name for f in fields["joints"].message_type.fields}
+        assert all(len(js.joints) > k for k in range(3))
+        await c.close()
+
+    try:
+        asyncio.run(run())
+    finally:
+        stop(proc)
