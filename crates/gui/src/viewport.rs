@@ -1,6 +1,13 @@
 //! The 3-D view: `rprkin-render` draws the scene on the window's own wgpu
-//! device into a texture that egui shows (no copy through the CPU), with an
-//! orbit camera driven by the mouse and egui writing the labels.
+//! device into a texture, which a paint callback copies into egui's own
+//! render pass texel for texel (no copy through the CPU), with an orbit
+//! camera driven by the mouse and egui writing the labels.
+//!
+//! Why a callback and not `painter.image`: egui's textured-quad shader
+//! (sampler, vertex colour, blending) costs a CPU adapter about 25 ns a
+//! pixel, some 17 ms a frame for the view at 1280 × 720 on llvmpipe, more
+//! than drawing the scene itself; a `textureLoad` into an unblended
+//! pipeline costs a fraction of that (README, Benchmarks: the window).
 
 use eframe::egui;
 use eframe::egui_wgpu;
@@ -79,9 +86,9 @@ impl Orbit {
     }
 }
 
-/// The view's renderer, its texture as egui knows it, and the camera.
+/// The view's renderer (its texture is what [`Blit`] copies) and the camera.
 pub struct Viewport {
-    gpu: Option<(TextureRenderer, egui::TextureId)>,
+    gpu: Option<TextureRenderer>,
     /// The camera.
     pub orbit: Option<Orbit>,
     /// The preset last chosen (Fit keeps it).
@@ -107,7 +114,7 @@ impl Default for Viewport {
 impl Viewport {
     /// The adapter drawing the view, once it draws.
     pub fn adapter(&self) -> Option<String> {
-        self.gpu.as_ref().map(|(r, _)| {
+        self.gpu.as_ref().map(|r| {
             let a = r.adapter();
             format!("{} ({})", a.name, a.backend)
         })
@@ -154,14 +161,9 @@ impl Viewport {
             }
         };
         match self.draw(render_state, &scene, &camera, (w, h)) {
-            Ok(id) => {
+            Ok(()) => {
                 self.error = None;
-                painter.image(
-                    id,
-                    rect,
-                    egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                    egui::Color32::WHITE,
-                );
+                painter.add(egui_wgpu::Callback::new_paint_callback(rect, Blit));
                 label(&painter, rect, &scene, &camera, (w, h), ppp);
             }
             Err(e) => {
@@ -188,14 +190,15 @@ impl Viewport {
         }
     }
 
-    /// Renders `scene` into the texture (made or resized to `size`) and returns egui's id of it.
+    /// Renders `scene` into the texture (made or resized to `size`) and
+    /// points the [`Blit`] at it.
     fn draw(
         &mut self,
         render_state: Option<&egui_wgpu::RenderState>,
         scene: &Scene,
         camera: &Camera,
         (w, h): (u32, u32),
-    ) -> Result<egui::TextureId, String> {
+    ) -> Result<(), String> {
         let rs = render_state.ok_or_else(|| {
             "no 3-D view: the window has no wgpu device (run on the wgpu backend)".to_owned()
         })?;
@@ -207,30 +210,173 @@ impl Viewport {
             };
             let renderer = TextureRenderer::new(&rs.adapter, &rs.device, &rs.queue, opts)
                 .map_err(|e| e.to_string())?;
-            // The texture is drawn pixel for pixel: nearest sampling gives the
-            // same image as linear and costs a CPU adapter less.
-            let id = rs.renderer.write().register_native_texture(
-                &rs.device,
-                renderer.view(),
-                wgpu::FilterMode::Nearest,
-            );
-            self.gpu = Some((renderer, id));
+            let blit = BlitResources::new(&rs.device, rs.target_format, renderer.view());
+            rs.renderer.write().callback_resources.insert(blit);
+            self.gpu = Some(renderer);
         }
-        let Some((renderer, id)) = &mut self.gpu else {
+        let Some(renderer) = &mut self.gpu else {
             return Err("the view's renderer is missing".into());
         };
         if renderer.size() != (w, h) {
             renderer.resize(w, h).map_err(|e| e.to_string())?;
-            rs.renderer.write().update_egui_texture_from_wgpu_texture(
-                &rs.device,
-                renderer.view(),
-                wgpu::FilterMode::Nearest,
-                *id,
-            );
+            let mut egui_renderer = rs.renderer.write();
+            if let Some(blit) = egui_renderer.callback_resources.get_mut::<BlitResources>() {
+                blit.bind(&rs.device, renderer.view());
+            }
         }
         renderer.render(scene, camera).map_err(|e| e.to_string())?;
         self.drawn += 1;
-        Ok(*id)
+        Ok(())
+    }
+}
+
+/// The pipeline that copies the view's texture into egui's render pass, and
+/// its binding of the texture (kept in egui's callback resources).
+struct BlitResources {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    bind_group: wgpu::BindGroup,
+}
+
+/// A triangle over the callback's viewport; each fragment loads the texel
+/// under it. The texture holds sRGB-encoded bytes (`Rgba8Unorm`): written as
+/// they are to egui's usual non-sRGB target, decoded first for an sRGB one.
+const BLIT_WGSL: &str = r"
+@group(0) @binding(0) var view_texture: texture_2d<f32>;
+
+struct Out {
+    @builtin(position) position: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+};
+
+@vertex
+fn vs_main(@builtin(vertex_index) i: u32) -> Out {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    var out: Out;
+    out.position = vec4<f32>(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y, 0.0, 1.0);
+    out.uv = uv;
+    return out;
+}
+
+fn texel(uv: vec2<f32>) -> vec4<f32> {
+    let size = vec2<f32>(textureDimensions(view_texture));
+    let at = vec2<i32>(clamp(uv * size, vec2<f32>(0.0), size - vec2<f32>(1.0)));
+    return vec4<f32>(textureLoad(view_texture, at, 0).rgb, 1.0);
+}
+
+@fragment
+fn fs_gamma(in: Out) -> @location(0) vec4<f32> {
+    return texel(in.uv);
+}
+
+@fragment
+fn fs_linear(in: Out) -> @location(0) vec4<f32> {
+    let c = texel(in.uv).rgb;
+    let lower = c / 12.92;
+    let higher = pow((c + 0.055) / 1.055, vec3<f32>(2.4));
+    return vec4<f32>(select(higher, lower, c < vec3<f32>(0.04045)), 1.0);
+}
+";
+
+impl BlitResources {
+    /// The pipeline for egui's pass on `target` (one sample, no depth: eframe's
+    /// defaults, which the window keeps), bound to `view`.
+    fn new(device: &wgpu::Device, target: wgpu::TextureFormat, view: &wgpu::TextureView) -> Self {
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("rprkin view blit"),
+            source: wgpu::ShaderSource::Wgsl(BLIT_WGSL.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("rprkin view blit"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("rprkin view blit"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("rprkin view blit"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some(if target.is_srgb() {
+                    "fs_linear"
+                } else {
+                    "fs_gamma"
+                }),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: target,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        let bind_group = Self::bind_group(device, &layout, view);
+        BlitResources {
+            pipeline,
+            layout,
+            bind_group,
+        }
+    }
+
+    fn bind_group(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        view: &wgpu::TextureView,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("rprkin view blit"),
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(view),
+            }],
+        })
+    }
+
+    /// Binds the (resized) texture behind `view`.
+    fn bind(&mut self, device: &wgpu::Device, view: &wgpu::TextureView) {
+        self.bind_group = Self::bind_group(device, &self.layout, view);
+    }
+}
+
+/// The paint callback that draws the view: [`BlitResources`] into the rect egui gives it.
+struct Blit;
+
+impl egui_wgpu::CallbackTrait for Blit {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        render_pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
+        if let Some(blit) = resources.get::<BlitResources>() {
+            render_pass.set_pipeline(&blit.pipeline);
+            render_pass.set_bind_group(0, &blit.bind_group, &[]);
+            render_pass.draw(0..3, 0..1);
+        }
     }
 }
 

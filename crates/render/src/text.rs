@@ -124,13 +124,19 @@ mod tests {
         };
         let w = img.draw_text(2.0, 2.0, "Ps 1.0", 11.0, [0, 0, 0]);
         // Mono text: six advances of 0.6 em.
-        assert!(w.is_some_and(|w| (w - 6.0 * 0.602 * 11.0).abs() < 0.5), "{w:?}");
+        assert!(
+            w.is_some_and(|w| (w - 6.0 * 0.602 * 11.0).abs() < 0.5),
+            "{w:?}"
+        );
         let dark: Vec<(u32, u32)> = (0..20)
             .flat_map(|y| (0..60).map(move |x| (x, y)))
             .filter(|&(x, y)| img.pixel(x, y)[0] < 128)
             .collect();
         assert!(dark.len() > 30, "{}", dark.len());
-        assert!(dark.iter().all(|&(x, y)| (2..44).contains(&x) && (2..16).contains(&y)));
+        assert!(
+            dark.iter()
+                .all(|&(x, y)| (2..44).contains(&x) && (2..16).contains(&y))
+        );
         // Partly or wholly outside: no panic, only what is inside is drawn.
         img.draw_text(50.0, -5.0, "clipped", 11.0, [0, 0, 0]);
         img.draw_text(-1e6, 1e6, "far", 11.0, [0, 0, 0]);
