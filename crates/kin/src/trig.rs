@@ -121,14 +121,35 @@ pub(crate) fn atan2_n<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
         let (ax, ay) = (x[i].abs(), y[i].abs());
         let swap = ay > ax;
         let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
-        let t = if den == 0.0 { 0.0 } else { num / den };
-        // Reduce t ∈ [0, 1] around 0, 1/2 or 1.
-        let (u, hi, lo) = if t < 0.4375 {
-            (t, 0.0, 0.0)
-        } else if t < 0.6875 {
-            ((2.0 * t - 1.0) / (2.0 + t), ATAN_HALF_HI, ATAN_HALF_LO)
+        // t = num / den ∈ [0, 1], reduced around 0, 1/2 or 1 as fdlibm does
+        // (u = t, (2t − 1)/(2 + t) or (t − 1)/(t + 1)), but in one division
+        // from num and den and without branches, so that the lanes vectorise:
+        // u = (a·num − b·den) / (c·num + d·den). The thresholds 7/16 and 11/16
+        // scale den exactly, and within each band the numerator is exact
+        // (Sterbenz), so u carries at most the denominator's rounding and the
+        // division's.
+        // (Both zero is t = 0: atan2(±0, ±0) is 0 or π with y's sign.)
+        let mid = den > 0.0 && num >= 0.4375 * den;
+        let high = den > 0.0 && num >= 0.6875 * den;
+        let (a, b, c, d) = if high {
+            (1.0, 1.0, 1.0, 1.0)
+        } else if mid {
+            (2.0, 1.0, 1.0, 2.0)
         } else {
-            ((t - 1.0) / (t + 1.0), ATAN_ONE_HI, ATAN_ONE_LO)
+            (1.0, 0.0, 0.0, 1.0)
+        };
+        let (hi, lo) = if high {
+            (ATAN_ONE_HI, ATAN_ONE_LO)
+        } else if mid {
+            (ATAN_HALF_HI, ATAN_HALF_LO)
+        } else {
+            (0.0, 0.0)
+        };
+        let de = c * num + d * den;
+        let u = if den == 0.0 {
+            0.0
+        } else {
+            (a * num - b * den) / de
         };
         let z = u * u;
         let w = z * z;
@@ -250,6 +271,32 @@ mod tests {
                 "atan2({y}, {x}) = {got}, std {want}"
             );
         }
+    }
+
+    /// Random points and points at the reduction's two thresholds: within one
+    /// ulp of `f64::atan2` (the two-division form before it reached 1.096).
+    #[test]
+    fn atan2_is_within_an_ulp_of_std() {
+        let mut worst: f64 = 0.0;
+        let mut state = 0x9e3779b97f4a7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2_000_000 {
+            let (y, x) = (4.0 * next() - 2.0, 4.0 * next() - 2.0);
+            let got = atan2_n([y], [x])[0];
+            worst = worst.max(ulps(got, y.atan2(x)));
+        }
+        // Near the reduction's thresholds.
+        for k in 0..200_000 {
+            let t = [0.4375, 0.6875][k % 2] * (1.0 + (next() - 0.5) * 1e-12);
+            let got = atan2_n([t], [1.0])[0];
+            worst = worst.max(ulps(got, t.atan2(1.0)));
+        }
+        assert!(worst <= 1.0, "worst {worst} ulps");
     }
 
     #[test]
