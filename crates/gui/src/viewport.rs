@@ -86,7 +86,7 @@ impl Orbit {
     }
 }
 
-/// The view's renderer (its texture is what [`Blit`] copies) and the camera.
+/// The view's renderer (its texture is what the paint callback copies) and the camera.
 pub struct Viewport {
     gpu: Option<TextureRenderer>,
     /// The camera.
