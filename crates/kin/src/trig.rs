@@ -131,19 +131,13 @@ pub(crate) fn atan2_n<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
         // (Both zero is t = 0: atan2(±0, ±0) is 0 or π with y's sign.)
         let mid = den > 0.0 && num >= 0.4375 * den;
         let high = den > 0.0 && num >= 0.6875 * den;
-        let (a, b, c, d) = if high {
-            (1.0, 1.0, 1.0, 1.0)
+        // Coefficients a, b, c, d and atan of the band's centre (hi + lo).
+        let (a, b, c, d, hi, lo) = if high {
+            (1.0, 1.0, 1.0, 1.0, ATAN_ONE_HI, ATAN_ONE_LO)
         } else if mid {
-            (2.0, 1.0, 1.0, 2.0)
+            (2.0, 1.0, 1.0, 2.0, ATAN_HALF_HI, ATAN_HALF_LO)
         } else {
-            (1.0, 0.0, 0.0, 1.0)
-        };
-        let (hi, lo) = if high {
-            (ATAN_ONE_HI, ATAN_ONE_LO)
-        } else if mid {
-            (ATAN_HALF_HI, ATAN_HALF_LO)
-        } else {
-            (0.0, 0.0)
+            (1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
         };
         let de = c * num + d * den;
         let u = if den == 0.0 {
