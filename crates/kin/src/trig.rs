@@ -7,10 +7,19 @@
 //! minimax polynomials on [−π/4, π/4]. Within 1e-5 of zero… 1e5 rad the result
 //! is within a couple of ulps of the correctly rounded value (tested below
 //! against `f64::sin_cos`); outside that range, and for NaN or infinity, it
-//! defers to `f64::sin_cos`.
+//! defers to `f64::sin_cos`. `atan2` is fdlibm's `atan` kernel likewise.
+//!
+//! The lanes run four at a time in [`wide::f64x4`] values (two SSE2
+//! registers on the baseline x86-64 target, one AVX register where the build
+//! targets it), with selects instead of branches; every lane does the same
+//! IEEE operations in the same order as a scalar loop would, so the results
+//! do not depend on the lane count or the target (no fused multiply-adds).
 
 // The constants are fdlibm's, digit for digit.
 #![allow(clippy::excessive_precision)]
+
+use wide::bytemuck::cast;
+use wide::{f64x4, u64x4};
 
 /// Largest |x| reduced here; beyond it the three-part reduction loses digits.
 const REDUCE_LIMIT: f64 = 1e5;
@@ -42,43 +51,137 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     (s[0], c[0])
 }
 
-/// `(sin x, cos x)` of every lane, in straight-line code the compiler vectorises.
+/// `(sin x, cos x)` of every lane, four lanes at a time in SIMD registers.
 #[inline(always)]
 pub(crate) fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
-    if !x.iter().all(|v| v.abs() < REDUCE_LIMIT) {
-        let mut s = [0.0; N];
-        let mut c = [0.0; N];
-        for i in 0..N {
-            (s[i], c[i]) = x[i].sin_cos();
-        }
-        return (s, c);
-    }
     let mut sin = [0.0; N];
     let mut cos = [0.0; N];
-    for i in 0..N {
-        let x = x[i];
-        // Round to nearest by the 1.5·2⁵² trick (`f64::round` is a libm call on
-        // baseline x86-64); the quadrant is then in the low bits of `t`.
-        let t = x * FRAC_2_PI + ROUNDER;
-        let quadrant = t.to_bits() & 3;
-        let k = t - ROUNDER;
-        let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
-        let z = r * r;
-        // Estrin's scheme: the same polynomials with a shorter dependency chain than Horner's.
-        let z2 = z * z;
-        let z4 = z2 * z2;
-        let ps = (S1 + z * S2) + z2 * (S3 + z * S4) + z4 * (S5 + z * S6);
-        let pc = (C1 + z * C2) + z2 * (C3 + z * C4) + z4 * (C5 + z * C6);
-        let s = r + r * z * ps;
-        let hz = 0.5 * z;
-        let w = 1.0 - hz;
-        let c = w + (((1.0 - w) - hz) + z2 * pc);
-        let swap = quadrant & 1 == 1;
-        let (s0, c0) = if swap { (c, s) } else { (s, c) };
-        sin[i] = if quadrant & 2 == 2 { -s0 } else { s0 };
-        cos[i] = if (quadrant + 1) & 2 == 2 { -c0 } else { c0 };
+    if !x.iter().all(|v| v.abs() < REDUCE_LIMIT) {
+        for i in 0..N {
+            (sin[i], cos[i]) = x[i].sin_cos();
+        }
+        return (sin, cos);
+    }
+    for at in (0..N).step_by(LANES) {
+        let (s, c) = sin_cos_x4(lanes(&x, at));
+        store(&mut sin, at, s);
+        store(&mut cos, at, c);
     }
     (sin, cos)
+}
+
+/// `atan2(y[i], x[i])` of every lane, four lanes at a time in SIMD registers.
+///
+/// fdlibm's `atan` polynomial and reduction on [0, 1] (after swapping so that
+/// the ratio is at most 1), then the octant fix-up; NaN and infinite inputs
+/// go to `f64::atan2`.
+#[inline(always)]
+pub(crate) fn atan2_n<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
+    let mut out = [0.0; N];
+    if !(y.iter().chain(x.iter()).all(|v| v.is_finite())) {
+        for i in 0..N {
+            out[i] = y[i].atan2(x[i]);
+        }
+        return out;
+    }
+    for at in (0..N).step_by(LANES) {
+        store(&mut out, at, atan2_x4(lanes(&y, at), lanes(&x, at)));
+    }
+    out
+}
+
+/// Lanes per SIMD value: [`f64x4`] is one AVX register, or two SSE2 ones on
+/// the baseline x86-64 target.
+const LANES: usize = 4;
+
+/// Lanes `at..at + 4` of `v`, zero past its end.
+#[inline(always)]
+fn lanes<const N: usize>(v: &[f64; N], at: usize) -> f64x4 {
+    let mut l = [0.0; LANES];
+    let n = LANES.min(N - at);
+    l[..n].copy_from_slice(&v[at..at + n]);
+    f64x4::new(l)
+}
+
+/// Writes the lanes of `v` that fall inside `out`, from `at`.
+#[inline(always)]
+fn store<const N: usize>(out: &mut [f64; N], at: usize, v: f64x4) {
+    let n = LANES.min(N - at);
+    out[at..at + n].copy_from_slice(&v.to_array()[..n]);
+}
+
+/// Lanes whose `bits & mask == want`, as a mask.
+#[inline(always)]
+fn bits_are(v: f64x4, mask: u64, want: u64) -> f64x4 {
+    let b: u64x4 = cast(v);
+    cast((b & u64x4::splat(mask)).simd_eq(u64x4::splat(want)))
+}
+
+/// `(sin x, cos x)` of four lanes with |x| < [`REDUCE_LIMIT`].
+#[inline(always)]
+fn sin_cos_x4(x: f64x4) -> (f64x4, f64x4) {
+    let sp = f64x4::splat;
+    // Round to nearest by the 1.5·2⁵² trick (no rounding instruction on
+    // baseline x86-64); the quadrant is then in the low bits of `t`.
+    let t = x * sp(FRAC_2_PI) + sp(ROUNDER);
+    let k = t - sp(ROUNDER);
+    let r = ((x - k * sp(PIO2_1)) - k * sp(PIO2_2)) - k * sp(PIO2_3);
+    let z = r * r;
+    // Estrin's scheme: the same polynomials with a shorter dependency chain than Horner's.
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let ps = (sp(S1) + z * sp(S2)) + z2 * (sp(S3) + z * sp(S4)) + z4 * (sp(S5) + z * sp(S6));
+    let pc = (sp(C1) + z * sp(C2)) + z2 * (sp(C3) + z * sp(C4)) + z4 * (sp(C5) + z * sp(C6));
+    let s = r + r * z * ps;
+    let hz = sp(0.5) * z;
+    let w = sp(1.0) - hz;
+    let c = w + (((sp(1.0) - w) - hz) + z2 * pc);
+    // Quadrant 1 or 3: swap; 2 or 3: sine negated; 1 or 2: cosine negated.
+    let swap = bits_are(t, 1, 1);
+    let (s0, c0) = (swap.select(c, s), swap.select(s, c));
+    let sin = bits_are(t, 2, 2).select(-s0, s0);
+    let cos = (bits_are(t, 3, 1) | bits_are(t, 3, 2)).select(-c0, c0);
+    (sin, cos)
+}
+
+/// `atan2(y, x)` of four lanes of finite values.
+#[inline(always)]
+fn atan2_x4(y: f64x4, x: f64x4) -> f64x4 {
+    let sp = f64x4::splat;
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ay.simd_gt(ax);
+    let (num, den) = (swap.select(ax, ay), swap.select(ay, ax));
+    // t = num / den ∈ [0, 1], reduced around 0, 1/2 or 1 as fdlibm does
+    // (u = t, (2t − 1)/(2 + t) or (t − 1)/(t + 1)), but in one division
+    // from num and den and without branches:
+    // u = (a·num − b·den) / (c·num + d·den). The thresholds 7/16 and 11/16
+    // scale den exactly, and within each band the numerator is exact
+    // (Sterbenz), so u carries at most the denominator's rounding and the
+    // division's.
+    // (Both zero is t = 0: atan2(±0, ±0) is 0 or π with y's sign.)
+    let some = den.simd_gt(sp(0.0));
+    let mid = some & num.simd_ge(sp(0.4375) * den);
+    let high = some & num.simd_ge(sp(0.6875) * den);
+    // Coefficients a, b, c, d and atan of the band's centre (hi + lo).
+    let pick = |h: f64, m: f64, l: f64| high.select(sp(h), mid.select(sp(m), sp(l)));
+    let (a, b) = (pick(1.0, 2.0, 1.0), pick(1.0, 1.0, 0.0));
+    let (c, d) = (pick(1.0, 1.0, 0.0), pick(1.0, 2.0, 1.0));
+    let (hi, lo) = (
+        pick(ATAN_ONE_HI, ATAN_HALF_HI, 0.0),
+        pick(ATAN_ONE_LO, ATAN_HALF_LO, 0.0),
+    );
+    let de = c * num + d * den;
+    let u = some.select((a * num - b * den) / de, sp(0.0));
+    let z = u * u;
+    let w = z * z;
+    let at = |i: usize| sp(AT[i]);
+    let s1 = z * (at(0) + w * (at(2) + w * (at(4) + w * (at(6) + w * (at(8) + w * at(10))))));
+    let s2 = w * (at(1) + w * (at(3) + w * (at(5) + w * (at(7) + w * at(9)))));
+    let atan_t = hi - ((u * (s1 + s2) - lo) - u);
+    let r = swap.select(sp(PIO2_HI) - (atan_t - sp(PIO2_LO)), atan_t);
+    let r = x.is_sign_negative().select(sp(PI_HI) - (r - sp(PI_LO)), r);
+    // r ≥ 0 (its sign bit clear): y's sign bit, or'ed in, is copysign.
+    r | (y & sp(-0.0))
 }
 
 const AT: [f64; 11] = [
@@ -102,68 +205,6 @@ const PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
 const PIO2_LO: f64 = 6.123_233_995_736_766_035_87e-17;
 const PI_HI: f64 = std::f64::consts::PI;
 const PI_LO: f64 = 1.224_646_799_147_353_177_2e-16;
-
-/// `atan2(y[i], x[i])` of every lane, in straight-line code the compiler vectorises.
-///
-/// fdlibm's `atan` polynomial and reduction on [0, 1] (after swapping so that
-/// the ratio is at most 1), then the octant fix-up; NaN and infinite inputs
-/// go to `f64::atan2`.
-#[inline(always)]
-pub(crate) fn atan2_n<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
-    let mut out = [0.0; N];
-    if !(y.iter().chain(x.iter()).all(|v| v.is_finite())) {
-        for i in 0..N {
-            out[i] = y[i].atan2(x[i]);
-        }
-        return out;
-    }
-    for i in 0..N {
-        let (ax, ay) = (x[i].abs(), y[i].abs());
-        let swap = ay > ax;
-        let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
-        // t = num / den ∈ [0, 1], reduced around 0, 1/2 or 1 as fdlibm does
-        // (u = t, (2t − 1)/(2 + t) or (t − 1)/(t + 1)), but in one division
-        // from num and den and without branches, so that the lanes vectorise:
-        // u = (a·num − b·den) / (c·num + d·den). The thresholds 7/16 and 11/16
-        // scale den exactly, and within each band the numerator is exact
-        // (Sterbenz), so u carries at most the denominator's rounding and the
-        // division's.
-        // (Both zero is t = 0: atan2(±0, ±0) is 0 or π with y's sign.)
-        let mid = den > 0.0 && num >= 0.4375 * den;
-        let high = den > 0.0 && num >= 0.6875 * den;
-        // Coefficients a, b, c, d and atan of the band's centre (hi + lo).
-        let (a, b, c, d, hi, lo) = if high {
-            (1.0, 1.0, 1.0, 1.0, ATAN_ONE_HI, ATAN_ONE_LO)
-        } else if mid {
-            (2.0, 1.0, 1.0, 2.0, ATAN_HALF_HI, ATAN_HALF_LO)
-        } else {
-            (1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
-        };
-        let de = c * num + d * den;
-        let u = if den == 0.0 {
-            0.0
-        } else {
-            (a * num - b * den) / de
-        };
-        let z = u * u;
-        let w = z * z;
-        let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
-        let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
-        let atan_t = hi - ((u * (s1 + s2) - lo) - u);
-        let a = if swap {
-            PIO2_HI - (atan_t - PIO2_LO)
-        } else {
-            atan_t
-        };
-        let a = if x[i].is_sign_negative() {
-            PI_HI - (a - PI_LO)
-        } else {
-            a
-        };
-        out[i] = a.copysign(y[i]);
-    }
-    out
-}
 
 #[cfg(test)]
 mod tests {
@@ -291,6 +332,33 @@ mod tests {
             worst = worst.max(ulps(got, t.atan2(1.0)));
         }
         assert!(worst <= 1.0, "worst {worst} ulps");
+    }
+
+    /// Every lane count gives each lane the bits it gets alone: the padding
+    /// of the last group of four and the lane order change nothing.
+    #[test]
+    fn atan2_lanes_agree_with_one_at_a_time() {
+        let y = [0.3, -1.0, 0.0, -0.0, 2.0, 1e-300, -0.7, 5.0];
+        let x = [1.0, -0.5, -1.0, 0.0, 2.0, -3.0, 0.0, -1e-3];
+        let eight = atan2_n(y, x);
+        let six = atan2_n(
+            [y[0], y[1], y[2], y[3], y[4], y[5]],
+            [x[0], x[1], x[2], x[3], x[4], x[5]],
+        );
+        for i in 0..8 {
+            let one = atan2_n([y[i]], [x[i]])[0];
+            assert_eq!(eight[i].to_bits(), one.to_bits(), "lane {i}");
+            let want = y[i].atan2(x[i]);
+            assert_eq!(
+                one.is_sign_negative(),
+                want.is_sign_negative(),
+                "lane {i} sign"
+            );
+            assert!((one - want).abs() <= f64::EPSILON * want.abs(), "lane {i}");
+            if i < 6 {
+                assert_eq!(six[i].to_bits(), one.to_bits(), "lane {i} of six");
+            }
+        }
     }
 
     #[test]
