@@ -158,7 +158,11 @@ pub(crate) struct Gpu {
     readback: Option<wgpu::Buffer>,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+    /// Lit solids, both faces drawn (mesh files).
     box_pipeline: wgpu::RenderPipeline,
+    /// Lit solids, back faces culled (the built-in shapes: closed, convex and
+    /// wound outwards, so what is culled was hidden behind their front faces).
+    culled_box_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
     /// The unit cube, cylinder and sphere (see `mesh::Geometry::Builtin`).
     builtin: Vec<(wgpu::Buffer, u32)>,
@@ -418,37 +422,49 @@ fn globals_binding(device: &wgpu::Device) -> (wgpu::Buffer, wgpu::BindGroup, wgp
     (globals, bind_group, pipeline_layout)
 }
 
-/// The lit-box pipeline (cube vertices and per-box instances) and the line pipeline (grid, axes).
-fn pipelines(base: &PipelineBase<'_>) -> (wgpu::RenderPipeline, wgpu::RenderPipeline) {
+/// The lit-solid pipelines (shape vertices and per-solid instances; both
+/// faces drawn, then back faces culled) and the line pipeline (grid, axes).
+fn pipelines(
+    base: &PipelineBase<'_>,
+) -> (
+    wgpu::RenderPipeline,
+    wgpu::RenderPipeline,
+    wgpu::RenderPipeline,
+) {
     let cube_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
     let inst_attrs = wgpu::vertex_attr_array![
         2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32
     ];
     let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
-    let boxes = base.build(&PipelineSpec {
-        label: "boxes",
-        vertex_entry: "vs_box",
-        fragment_entry: "fs_box",
-        buffers: &[
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &cube_attrs,
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Instance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &inst_attrs,
-            }),
-        ],
-        primitive: wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            front_face: wgpu::FrontFace::Ccw,
-            // Not culled: mesh files do not all wind their triangles alike.
-            cull_mode: None,
-            ..Default::default()
-        },
-    });
+    let solid_buffers = [
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &cube_attrs,
+        }),
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Instance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &inst_attrs,
+        }),
+    ];
+    let solids = |label, cull_mode| {
+        base.build(&PipelineSpec {
+            label,
+            vertex_entry: "vs_box",
+            fragment_entry: "fs_box",
+            buffers: &solid_buffers,
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode,
+                ..Default::default()
+            },
+        })
+    };
+    // Mesh files do not all wind their triangles alike: both faces drawn.
+    let boxes = solids("solids", None);
+    let culled = solids("built-in solids", Some(wgpu::Face::Back));
     let lines = base.build(&PipelineSpec {
         label: "lines",
         vertex_entry: "vs_line",
@@ -463,7 +479,7 @@ fn pipelines(base: &PipelineBase<'_>) -> (wgpu::RenderPipeline, wgpu::RenderPipe
             ..Default::default()
         },
     });
-    (boxes, lines)
+    (boxes, culled, lines)
 }
 
 impl Gpu {
@@ -535,7 +551,7 @@ impl Gpu {
             samples,
             color_format: if readback { COLOR_FORMAT } else { SHOWN_FORMAT },
         };
-        let (box_pipeline, line_pipeline) = pipelines(&base);
+        let (box_pipeline, culled_box_pipeline, line_pipeline) = pipelines(&base);
         let builtin = [
             ("cube", cube()),
             ("cylinder", cylinder()),
@@ -570,6 +586,7 @@ impl Gpu {
             globals,
             bind_group,
             box_pipeline,
+            culled_box_pipeline,
             line_pipeline,
             builtin,
             meshes: Vec::new(),
@@ -755,12 +772,19 @@ impl Gpu {
             pass.set_vertex_buffer(0, self.lines.slice(..));
             pass.draw(0..lines as u32, 0..1);
         }
-        if !draws.is_empty() {
-            pass.set_pipeline(&self.box_pipeline);
-        }
         let size = std::mem::size_of::<Instance>() as u64;
+        let mut culled = None;
         for (buffer, count, range) in draws {
-            let vertices = if *buffer < self.builtin.len() {
+            let builtin = *buffer < self.builtin.len();
+            if culled != Some(builtin) {
+                pass.set_pipeline(if builtin {
+                    &self.culled_box_pipeline
+                } else {
+                    &self.box_pipeline
+                });
+                culled = Some(builtin);
+            }
+            let vertices = if builtin {
                 &self.builtin[*buffer].0
             } else {
                 &self.meshes[*buffer - self.builtin.len()].1

@@ -337,9 +337,15 @@ pub(crate) fn grid_lines(g: &Grid) -> Vec<LineVertex> {
 mod tests {
     use super::*;
 
+    /// The built-in shapes are drawn with back faces culled: each of their
+    /// triangles must wind counter-clockwise seen from outside.
     #[test]
-    fn cylinder_and_sphere_triangles_face_outwards() {
-        for (name, v) in [("cylinder", cylinder()), ("sphere", sphere())] {
+    fn built_in_triangles_face_outwards() {
+        for (name, v) in [
+            ("cube", cube()),
+            ("cylinder", cylinder()),
+            ("sphere", sphere()),
+        ] {
             for tri in v.chunks(3) {
                 let p: Vec<Vector3<f32>> = tri.iter().map(|v| Vector3::from(v.pos)).collect();
                 let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
