@@ -37,6 +37,31 @@ fn closed_form(c: &mut Criterion) {
     c.bench_function("arm4/ik_all", |b| {
         b.iter(|| arm4.ik_all(black_box(&p4), black_box(phi)))
     });
+    // The batch path: the solutions' Vec reused, no allocation per call.
+    let mut reused = rprkin_kin::IkSolutions::default();
+    c.bench_function("arm4/ik_all_into (reused)", |b| {
+        b.iter(|| arm4.ik_all_into(black_box(&p4), black_box(phi), 0.0, &mut reused))
+    });
+    // The batch path (`fk_batch` in Python): check the rows, then FK row by row.
+    for (name, arm) in [
+        ("rpr", &rpr as &dyn Kinematics),
+        ("arm4", &arm4 as &dyn Kinematics),
+    ] {
+        let mut rng = SmallRng::seed_from_u64(7);
+        let rows = 10_000;
+        let qs: Vec<f64> = (0..rows)
+            .flat_map(|_| {
+                arm.joints()
+                    .iter()
+                    .map(|j| rng.random_range(j.limits.lower.max(-3.0)..=j.limits.upper.min(3.0)))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let mut out = vec![0.0; 3 * rows];
+        c.bench_function(&format!("{name}/fk_points_into, 10000 rows"), |b| {
+            b.iter(|| arm.fk_points_into(black_box(&qs), &mut out))
+        });
+    }
     c.bench_function("arm4/jacobian_fixed", |b| {
         b.iter(|| arm4.jacobian_fixed(black_box(&q4)))
     });
