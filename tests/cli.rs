@@ -529,6 +529,10 @@ fn bad_views_and_zooms_are_input_errors() {
             vec!["animate", "--zoom", "0"],
             "--zoom 0 must lie in [0.1, 10]",
         ),
+        (
+            vec!["animate", "--msaa", "2"],
+            "invalid value '2' for '--msaa <MSAA>'",
+        ),
     ] {
         let out = rprkin(&args, dir.path());
         assert_eq!(out.status.code(), Some(2), "{args:?}");

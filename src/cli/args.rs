@@ -196,6 +196,10 @@ pub(super) struct AnimateArgs {
     /// Do not draw the tool path and the start and target markers.
     #[arg(long)]
     pub no_path: bool,
+    /// Samples per pixel: 4 (anti-aliased) or 1 (jagged edges, about three
+    /// times faster on a software adapter such as llvmpipe).
+    #[arg(long, default_value_t = 4, value_parser = PossibleValuesParser::new(["1", "4"]).try_map(|s| s.parse::<u32>()))]
+    pub msaa: u32,
     /// Draw every link frame's x, y, z axes (red, green, blue).
     #[arg(long)]
     pub triads: bool,
@@ -563,6 +567,7 @@ impl AnimateArgs {
             start_time_ns: self.start_time.map(epoch_ns).transpose()?,
             angles: self.view.parse::<ViewAngles>()?,
             zoom: self.zoom,
+            msaa: self.msaa,
             decorations: Decorations {
                 path: !self.no_path,
                 markers: !self.no_path,

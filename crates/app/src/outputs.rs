@@ -113,6 +113,9 @@ pub struct OutputRequest {
     pub zoom: f64,
     /// What the frames show besides the arm. Default tool path, markers and grid label.
     pub decorations: Decorations,
+    /// Samples per pixel: 4 (default, anti-aliased edges) or 1 (jagged
+    /// edges, about three times faster on a software adapter such as llvmpipe).
+    pub msaa: u32,
 }
 
 impl OutputRequest {
@@ -133,6 +136,7 @@ impl OutputRequest {
             angles: ViewAngles::ISO,
             zoom: 1.0,
             decorations: Decorations::default(),
+            msaa: 4,
         }
     }
 }
@@ -169,6 +173,13 @@ pub fn write_outputs(
         plot,
         video,
     } = req.outputs;
+    if ![1, 4].contains(&req.msaa) {
+        return Err(AppError::option(
+            "msaa",
+            req.msaa,
+            "1 or 4 samples per pixel",
+        ));
+    }
     if video.is_some() {
         // Before anything is written: without ffmpeg the run writes nothing.
         rprkin_render::check_ffmpeg()?;
@@ -201,31 +212,55 @@ pub fn write_outputs(
     let plot_path = plot
         .then(|| writer.stage(&format!("{stem}_joints.png"), OutputKind::File))
         .transpose()?;
-    if let Some(path) = plot_path {
-        crate::plot::write_joint_plot(robot.model(), &plan.trajectory, &path)?;
-    }
-    if let Some(path) = mcap_path {
-        let start = req.start_time_ns.unwrap_or_else(crate::record::now_ns);
-        crate::record::write_mcap(&path, robot, plan, start)?;
-    }
-    req.cancel.check()?;
-    let mut adapter = None;
-    if let Some(dir) = frames_dir {
-        let mut progress = |done, total| {
-            progress(done, total);
-            match req.cancel.requested() {
-                Some(_) => ControlFlow::Break(()),
-                None => ControlFlow::Continue(()),
+    // The plot and the recording are written on a thread of their own while
+    // the renderer starts (finding the adapter and compiling the shaders are
+    // single-threaded) and draws; both must succeed before anything commits.
+    let start = mcap_path
+        .is_some()
+        .then(|| req.start_time_ns.unwrap_or_else(crate::record::now_ns));
+    let records = || -> Result<()> {
+        if let Some(path) = &plot_path {
+            crate::plot::write_joint_plot(robot.model(), &plan.trajectory, path)?;
+        }
+        if let (Some(path), Some(start)) = (&mcap_path, start) {
+            crate::record::write_mcap(path, robot, plan, start)?;
+        }
+        Ok(())
+    };
+    let adapter = std::thread::scope(|s| -> Result<Option<String>> {
+        let recorded = frames_dir.is_some().then(|| s.spawn(records));
+        let adapter = match frames_dir {
+            None => {
+                records()?;
+                None
+            }
+            Some(dir) => {
+                req.cancel.check()?;
+                let mut progress = |done, total| {
+                    progress(done, total);
+                    match req.cancel.requested() {
+                        Some(_) => ControlFlow::Break(()),
+                        None => ControlFlow::Continue(()),
+                    }
+                };
+                let rendered =
+                    render_frames(robot, plan, req, dir, gif_path, video_path, &mut progress);
+                Some(rendered.map_err(|e| match req.cancel.requested() {
+                    Some(signal) => AppError::Interrupted { signal },
+                    None => e,
+                }))
             }
         };
-        let rendered = render_frames(robot, plan, req, dir, gif_path, video_path, &mut progress);
-        adapter = Some(rendered.map_err(|e| match req.cancel.requested() {
-            Some(signal) => AppError::Interrupted { signal },
-            None => e,
-        })?);
-        if !frames {
-            writer.discard(&frames_name);
+        // The recording's own error first: it was asked for before the frames.
+        if let Some(handle) = recorded {
+            handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
         }
+        adapter.transpose()
+    })?;
+    if adapter.is_some() && !frames {
+        writer.discard(&frames_name);
     }
     req.cancel.check()?;
     Ok(Written {
@@ -257,6 +292,7 @@ fn render_frames(
     let mut renderer = Renderer::new(RenderOptions {
         width,
         height,
+        msaa: req.msaa,
         ..RenderOptions::default()
     })?;
     let camera = view.motion_camera(

@@ -32,9 +32,10 @@ fn plan_for(arm: &PyArm, trajectory: &PyTrajectory, fps: Option<f64>) -> Result<
 /// The camera fits the whole motion, seen from `view` ("iso", "front", "side", "top" or "AZ,EL" in degrees)
 /// with `zoom`; `path` draws the tool path and start/target markers, `triads` every link frame's axes;
 /// `plot` also writes the joint plot out_dir/NAME_joints.png, `video` ("mp4" or "webm") a video through
-/// ffmpeg (on the PATH; a RenderError saying how to get it when missing).
+/// ffmpeg (on the PATH; a RenderError saying how to get it when missing); `msaa` is the samples per
+/// pixel, 4 (anti-aliased) or 1 (jagged edges, about three times faster on a software adapter).
 #[pyfunction]
-#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true, video=None))]
+#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true, video=None, msaa=Count(4)))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn render(
     py: Python<'_>,
@@ -50,6 +51,7 @@ pub(crate) fn render(
     triads: bool,
     plot: bool,
     video: Option<&str>,
+    msaa: Count,
 ) -> Result<Vec<String>> {
     let video = match video {
         None => None,
@@ -88,6 +90,8 @@ pub(crate) fn render(
             triads,
             grid_label: true,
         },
+        // Too large a count saturates; the renderer then names the value and the choices.
+        msaa: u32::try_from(msaa.0).unwrap_or(u32::MAX),
     };
     let written = py.detach(|| write_outputs(&a.robot, &plan, &req, |_, _| {}))?;
     let mut paths = Vec::new();

@@ -195,6 +195,14 @@ def test_render_and_record(tmp_path):
     assert (tmp_path / "rpr.mcap").stat().st_size > 1000
     with pytest.raises(ValueError, match="image size 0"):
         rprkin.render(arm, tr, tmp_path / "bad", size=(0, 10))
+    # One sample a pixel: the same files, drawn without anti-aliasing.
+    hard = rprkin.render(arm, tr, tmp_path / "hard", size=(160, 120), gif=False, plot=False, msaa=1)
+    assert len(hard) == 4 and Path(hard[0]).read_bytes() != Path(written[0]).read_bytes()
+    with pytest.raises(ValueError, match="msaa = 2 is invalid: 1 or 4 samples per pixel"):
+        rprkin.render(arm, tr, tmp_path / "msaa", msaa=2)
+    with pytest.raises(ValueError):
+        rprkin.render(arm, tr, tmp_path / "msaa", msaa=-1)
+    assert not (tmp_path / "msaa").exists()
 
 
 def test_threads_share_arms():

@@ -301,3 +301,36 @@ fn spheres_cylinders_and_meshes_are_drawn_as_themselves() {
     // A mesh with a bad index is refused when it is made.
     assert!(TriMesh::new(&[[0.0; 3]], None, &[[0, 1, 2]], None).is_err());
 }
+
+/// One sample a pixel draws a slanted edge in the box's and the background's
+/// colours only; four samples blend the pixels the edge crosses.
+#[test]
+fn one_sample_has_hard_edges_and_four_blend_them() {
+    let cam = Camera::look_at(Point3::new(0.0, -10.0, 0.0), Point3::origin());
+    let scene = Scene {
+        solids: vec![Solid::cuboid(
+            Isometry3::rotation(nalgebra::Vector3::y() * 0.3),
+            [2.0, 0.1, 2.0],
+            [1.0, 0.0, 0.0, 1.0],
+        )],
+        ..Scene::default()
+    };
+    let colours = |msaa: u32| {
+        let mut r = Renderer::new(RenderOptions {
+            width: 96,
+            height: 96,
+            msaa,
+            ..RenderOptions::default()
+        })
+        .unwrap_or_else(|e| panic!("no renderer on this machine: {e}"));
+        assert_eq!(r.samples(), msaa, "the adapter lacks {msaa}× MSAA");
+        let img = r.render(&scene, &cam).unwrap();
+        let mut seen: Vec<[u8; 4]> = (0..96 * 96).map(|i| img.pixel(i % 96, i / 96)).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        seen.len()
+    };
+    // The box's face (lit evenly: one colour) and the background.
+    assert_eq!(colours(1), 2);
+    assert!(colours(4) > 2);
+}

@@ -267,6 +267,7 @@ def render(
     triads: bool = False,
     plot: bool = True,
     video: Optional[str] = None,
+    msaa: int = 4,
 ) -> list[str]: ...
 def plot_joints(
     arm: _Arm,
