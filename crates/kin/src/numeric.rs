@@ -434,6 +434,9 @@ impl SerialChain {
 /// Scratch space of one numeric IK solve, reused across attempts.
 struct Scratch {
     jac: Matrix6xX<f64>,
+    /// The Jacobian at the trial iterate: computed with its pose (one pass
+    /// over the chain for both) and kept when the step is accepted.
+    trial_jac: Matrix6xX<f64>,
     dq: Vec<f64>,
     trial: Vec<f64>,
     active: Vec<bool>,
@@ -547,13 +550,16 @@ fn descend(
         {
             *t = joint.limits.clamp(qi + d);
         }
-        let (te, tpe, toe) = error(target, &arm.fk_pose_unchecked(&s.trial), &root_w);
+        // The trial's pose and Jacobian in one pass: most steps are accepted,
+        // and an accepted step would need its Jacobian next anyway.
+        let trial_pose = arm.jacobian_into(&s.trial, &mut s.trial_jac);
+        let (te, tpe, toe) = error(target, &trial_pose, &root_w);
         let tcost = te.norm_squared();
         if tcost < cost {
             std::mem::swap(q, &mut s.trial);
+            std::mem::swap(&mut s.jac, &mut s.trial_jac);
             (e, pe, oe, cost) = (te, tpe, toe, tcost);
             boost = (boost * 0.1).max(1.0);
-            arm.jacobian_into(q, &mut s.jac);
             weigh_rows(&mut s.jac, &root_w, unit);
         } else {
             boost *= 10.0;
@@ -638,6 +644,7 @@ pub fn solve_numeric<K: Kinematics + ?Sized>(
     let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
     let mut scratch = Scratch {
         jac: Matrix6xX::zeros(n),
+        trial_jac: Matrix6xX::zeros(n),
         dq: vec![0.0; n],
         trial: vec![0.0; n],
         active: vec![true; n],
