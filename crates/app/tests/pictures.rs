@@ -134,22 +134,42 @@ fn the_gif_shows_the_frames_colours_and_the_exact_background() {
     let mut opts = gif::DecodeOptions::new();
     opts.set_color_output(gif::ColorOutput::RGBA);
     let mut dec = opts.read_info(file).unwrap();
+    let (w, h) = (usize::from(dec.width()), usize::from(dec.height()));
+    assert_eq!((w, h), (640, 480));
+    // What a viewer shows: each frame drawn over the ones before (frames
+    // after the first hold only what changed, the rest transparent).
+    let mut screen = vec![0u8; 4 * w * h];
     let mut k = 0;
     let mut worst: f64 = 0.0;
+    let mut partial = 0;
     while let Some(frame) = dec.read_next_frame().unwrap() {
+        let (left, top) = (usize::from(frame.left), usize::from(frame.top));
+        let fw = usize::from(frame.width);
+        if k == 0 {
+            assert_eq!((fw, usize::from(frame.height)), (w, h));
+        }
+        partial += usize::from(fw * usize::from(frame.height) < w * h);
+        for (i, px) in frame.buffer.chunks_exact(4).enumerate() {
+            if px[3] != 0 {
+                let at = 4 * ((top + i / fw) * w + left + i % fw);
+                screen[at..at + 4].copy_from_slice(px);
+            }
+        }
         let png = Image::load_png(dir.path().join(format!("rpr_frames/frame_{k:04}.png"))).unwrap();
-        assert_eq!(frame.buffer.len(), png.rgba.len());
+        assert_eq!(screen.len(), png.rgba.len());
         let mut err = 0u64;
-        for (g, p) in frame.buffer.chunks_exact(4).zip(png.rgba.chunks_exact(4)) {
+        for (g, p) in screen.chunks_exact(4).zip(png.rgba.chunks_exact(4)) {
             err += (0..3).map(|i| u64::from(g[i].abs_diff(p[i]))).sum::<u64>();
         }
         worst = worst.max(err as f64 / (3.0 * (png.rgba.len() / 4) as f64));
         // The top-right corner is background in every frame, and stays it exactly.
         let i = 4 * (png.width as usize - 1);
-        assert_eq!(frame.buffer[i..i + 3], png.rgba[i..i + 3]);
+        assert_eq!(screen[i..i + 3], png.rgba[i..i + 3]);
         k += 1;
     }
     assert_eq!(k, 60);
+    // Frames after the first are the part that changed.
+    assert!(partial >= 50, "{partial} of 59 frames were partial");
     assert!(
         worst <= 3.0,
         "mean channel error {worst:.2} in the worst frame"

@@ -53,10 +53,10 @@ pub struct SequenceOutput {
     pub gif: Option<PathBuf>,
 }
 
-/// A GIF's global palette, trained on frames of the animation: 255 colours
-/// from NeuQuant (the `color_quant` crate, the quantiser of the `gif` crate)
-/// plus the exact background as the last entry, so the background stays
-/// exactly the background.
+/// A GIF's global palette, trained on frames of the animation: 254 colours
+/// from NeuQuant (the `color_quant` crate, the quantiser of the `gif` crate),
+/// then the index frames use for "unchanged" (transparent), then the exact
+/// background as the last entry, so the background stays exactly the background.
 #[derive(Debug, Clone)]
 pub(crate) struct GifPalette {
     /// 256 RGB triples.
@@ -71,6 +71,11 @@ const UNSET: u16 = u16::MAX;
 impl GifPalette {
     /// Index of the exact background.
     const BACKGROUND: u8 = 255;
+    /// Index that marks a pixel unchanged from the frame before (the GIF's
+    /// transparent index); no pixel is mapped to it.
+    const UNCHANGED: u8 = 254;
+    /// Trained colours, indices `0..TRAINED`.
+    const TRAINED: usize = 254;
 
     /// Trains the palette on `images` (all their pixels) with `background` kept exact.
     pub(crate) fn train(images: &[&Image], background: [u8; 3]) -> Self {
@@ -85,9 +90,11 @@ impl GifPalette {
         if pixels.len() < 4 * 256 {
             pixels.resize(4 * 256, 0);
         }
-        let nq = color_quant::NeuQuant::new(20, 255, &pixels);
+        let nq = color_quant::NeuQuant::new(20, Self::TRAINED, &pixels);
         let mut rgb = nq.color_map_rgb();
-        rgb.resize(255 * 3, 0);
+        rgb.resize(Self::TRAINED * 3, 0);
+        // The unchanged slot is never shown: give it the background's colour.
+        rgb.extend_from_slice(&background);
         rgb.extend_from_slice(&background);
         GifPalette { rgb, background }
     }
@@ -98,7 +105,7 @@ impl GifPalette {
             return Self::BACKGROUND;
         }
         let mut best = (u32::MAX, 0u8);
-        for (k, p) in self.rgb.chunks_exact(3).enumerate() {
+        for (k, p) in self.rgb.chunks_exact(3).take(Self::TRAINED).enumerate() {
             let d: u32 = (0..3)
                 .map(|i| {
                     let e = i32::from(p[i]) - i32::from(c[i]);
@@ -162,8 +169,13 @@ pub(crate) fn gif_delay(index: usize, fps: f64) -> u16 {
     (at(index + 1) - at(index)).clamp(2.0, 65_535.0) as u16
 }
 
-/// One encoded GIF frame, ready for the writer.
-type GifFrame = gif::Frame<'static>;
+/// One frame for the GIF: its palette indices, whole, and its delay
+/// (hundredths of a second). The writer, which takes the frames in order,
+/// compares each with the one before.
+struct GifFrame {
+    indices: Vec<u8>,
+    delay: u16,
+}
 
 struct Job {
     index: usize,
@@ -442,17 +454,9 @@ impl FrameEncoder<'_> {
         let file = std::fs::File::create(&path).map_err(|e| RenderError::io(&path, e))?;
         job.image
             .write_png(std::io::BufWriter::new(file), self.png)?;
-        let gif = self.gif.map(|(fps, palette)| {
-            let delay = gif_delay(job.index, fps);
-            let mut frame = gif::Frame {
-                width: job.image.width as u16,
-                height: job.image.height as u16,
-                buffer: Cow::Owned(palette.indices(&job.image, cache)),
-                delay,
-                ..gif::Frame::default()
-            };
-            frame.make_lzw_pre_encoded();
-            frame
+        let gif = self.gif.map(|(fps, palette)| GifFrame {
+            indices: palette.indices(&job.image, cache),
+            delay: gif_delay(job.index, fps),
         });
         let image = self.video.then_some(job.image);
         Ok((job.index, gif, image))
@@ -479,7 +483,7 @@ fn collect(
                     if first_error.is_none() {
                         let step = || -> Result<()> {
                             if let (Some(g), Some(f)) = (gif.as_deref_mut(), f) {
-                                g.write(&f)?;
+                                g.write(f)?;
                             }
                             if let (Some(v), Some(img)) = (video.as_deref_mut(), img) {
                                 v.write(&img)?;
@@ -509,6 +513,10 @@ fn collect(
 struct GifWriter {
     enc: gif::Encoder<std::io::BufWriter<std::fs::File>>,
     path: PathBuf,
+    width: usize,
+    height: usize,
+    /// The indices on screen after the frames written so far.
+    shown: Option<Vec<u8>>,
 }
 
 fn gif_err(e: gif::EncodingError) -> RenderError {
@@ -538,17 +546,91 @@ impl GifWriter {
         Ok(GifWriter {
             enc,
             path: path.to_path_buf(),
+            width: width as usize,
+            height: height as usize,
+            shown: None,
         })
     }
 
-    fn write(&mut self, frame: &GifFrame) -> Result<()> {
-        self.enc.write_lzw_pre_encoded_frame(frame).map_err(gif_err)
+    /// Writes `frame` as the part of it that differs from what is on screen
+    /// (see [`changed_part`]), each frame kept on screen under the next.
+    fn write(&mut self, frame: GifFrame) -> Result<()> {
+        let mut out = match &self.shown {
+            None => gif::Frame {
+                width: self.width as u16,
+                height: self.height as u16,
+                buffer: Cow::Borrowed(&frame.indices),
+                ..gif::Frame::default()
+            },
+            Some(shown) => changed_part(shown, &frame.indices, self.width, self.height),
+        };
+        out.delay = frame.delay;
+        out.dispose = gif::DisposalMethod::Keep;
+        self.enc.write_frame(&out).map_err(gif_err)?;
+        drop(out);
+        self.shown = Some(frame.indices);
+        Ok(())
     }
 
     fn finish(self) -> Result<()> {
         let path = self.path;
         let mut w = self.enc.into_inner().map_err(gif_err)?;
         std::io::Write::flush(&mut w).map_err(|e| RenderError::io(&path, e))
+    }
+}
+
+/// The smallest rectangle holding every pixel where `next` differs from
+/// `shown` (both `width` × `height` palette indices), with the pixels inside
+/// it that do not differ marked [`GifPalette::UNCHANGED`], the frame's
+/// transparent index: drawn over `shown`, it shows exactly `next`. A frame
+/// that changes nothing is one transparent pixel. Long runs of the one index
+/// compress well, and only the rectangle is encoded.
+fn changed_part<'a>(shown: &[u8], next: &[u8], width: usize, height: usize) -> gif::Frame<'a> {
+    let differs = |y: usize| {
+        let row = y * width..(y + 1) * width;
+        shown[row.clone()] != next[row]
+    };
+    let top = (0..height).find(|&y| differs(y));
+    let Some(top) = top else {
+        return gif::Frame {
+            width: 1,
+            height: 1,
+            buffer: Cow::Owned(vec![GifPalette::UNCHANGED]),
+            transparent: Some(GifPalette::UNCHANGED),
+            ..gif::Frame::default()
+        };
+    };
+    let bottom = (top..height).rev().find(|&y| differs(y)).unwrap_or(top);
+    let (mut left, mut right) = (width, 0);
+    for y in top..=bottom {
+        let row = y * width;
+        let same = |x: &usize| shown[row + x] == next[row + x];
+        if let Some(l) = (0..left).find(|x| !same(x)) {
+            left = l;
+        }
+        if let Some(r) = (right..width).rev().find(|x| !same(x)) {
+            right = r;
+        }
+    }
+    let (w, h) = (right.max(left) + 1 - left, bottom + 1 - top);
+    let mut buffer = Vec::with_capacity(w * h);
+    for y in top..=bottom {
+        let at = y * width + left..y * width + left + w;
+        buffer.extend(
+            shown[at.clone()]
+                .iter()
+                .zip(&next[at])
+                .map(|(s, n)| if s == n { GifPalette::UNCHANGED } else { *n }),
+        );
+    }
+    gif::Frame {
+        left: left as u16,
+        top: top as u16,
+        width: w as u16,
+        height: h as u16,
+        buffer: Cow::Owned(buffer),
+        transparent: Some(GifPalette::UNCHANGED),
+        ..gif::Frame::default()
     }
 }
 
@@ -591,6 +673,56 @@ mod tests {
         }
         let mean = err as f64 / (3.0 * f64::from(w * h));
         assert!(mean < 1.5, "mean channel error {mean}");
+    }
+
+    /// Drawn over the frame before, the changed part shows the next frame
+    /// exactly, whatever changed: nothing, one pixel, a corner, everything.
+    #[test]
+    fn a_changed_part_over_the_frame_before_shows_the_next() {
+        let (w, h) = (13usize, 7usize);
+        let shown: Vec<u8> = (0..w * h).map(|i| (i * 7 % 250) as u8).collect();
+        let mut cases = vec![shown.clone()];
+        for changed in [
+            vec![0],
+            vec![w * h - 1],
+            vec![3 * w + 5],
+            vec![w + 2, 5 * w + 9],
+        ] {
+            let mut next = shown.clone();
+            for i in changed {
+                next[i] = 253 - next[i] % 100;
+            }
+            cases.push(next);
+        }
+        cases.push(shown.iter().map(|v| 250 - v).collect());
+        for next in cases {
+            let part = changed_part(&shown, &next, w, h);
+            assert_eq!(part.transparent, Some(GifPalette::UNCHANGED));
+            let (l, t) = (usize::from(part.left), usize::from(part.top));
+            let (pw, ph) = (usize::from(part.width), usize::from(part.height));
+            assert!(l + pw <= w && t + ph <= h && part.buffer.len() == pw * ph);
+            let mut screen = shown.clone();
+            for (i, &v) in part.buffer.iter().enumerate() {
+                if v != GifPalette::UNCHANGED {
+                    screen[(t + i / pw) * w + l + i % pw] = v;
+                }
+            }
+            assert_eq!(screen, next);
+            if next == shown {
+                assert_eq!((pw, ph), (1, 1));
+            } else {
+                // The rectangle is the tightest: each edge row and column holds a change.
+                let changes = |x: usize, y: usize| shown[y * w + x] != next[y * w + x];
+                assert!(
+                    (l..l + pw).any(|x| changes(x, t))
+                        && (l..l + pw).any(|x| changes(x, t + ph - 1))
+                );
+                assert!(
+                    (t..t + ph).any(|y| changes(l, y))
+                        && (t..t + ph).any(|y| changes(l + pw - 1, y))
+                );
+            }
+        }
     }
 
     #[test]

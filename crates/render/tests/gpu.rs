@@ -181,13 +181,24 @@ fn sequences_are_written_whole_with_a_gif() {
         .collect();
     names.sort();
     assert_eq!(names, vec!["anim.gif", "frames"]);
-    // The GIF has five frames of the right size and delay.
+    // The GIF has five frames of the right size and delay: the first whole,
+    // the others the part that changed, inside the screen.
     let mut decoder = gif::DecodeOptions::new()
         .read_info(std::fs::File::open(&gif).unwrap())
         .unwrap();
+    assert_eq!((decoder.width(), decoder.height()), (96, 64));
     let mut count = 0;
     while let Some(frame) = decoder.read_next_frame().unwrap() {
-        assert_eq!((frame.width, frame.height, frame.delay), (96, 64, 10));
+        assert_eq!(frame.delay, 10);
+        if count == 0 {
+            assert_eq!(
+                (frame.left, frame.top, frame.width, frame.height),
+                (0, 0, 96, 64)
+            );
+        } else {
+            assert_eq!(frame.dispose, gif::DisposalMethod::Keep);
+            assert!(frame.left + frame.width <= 96 && frame.top + frame.height <= 64);
+        }
         count += 1;
     }
     assert_eq!(count, 5);
