@@ -19,8 +19,8 @@
 //! iterations an attempt gave the lowest median time at the same success rate.
 
 use nalgebra::{
-    Isometry3, Matrix3, Matrix4, Matrix6, Matrix6xX, Point3, Rotation3, Translation3,
-    UnitQuaternion, Vector3, Vector6,
+    Isometry3, Matrix3, Matrix4, Matrix6xX, Point3, Rotation3, Translation3, UnitQuaternion,
+    Vector3, Vector6,
 };
 use rand::SeedableRng as _;
 use rand::rngs::SmallRng;
@@ -330,7 +330,7 @@ fn raw_error(target: &IkTarget, t: &Isometry3<f64>) -> Vector6<f64> {
 }
 
 /// The damped step `Jᵀ (J Jᵀ + λ I)⁻¹ e` into `dq`, over the joints marked
-/// `active` (the others get 0).
+/// `active` (the others get 0): the position rows alone (3 × 3) or all six.
 fn damped_step(
     j: &Matrix6xX<f64>,
     e: &Vector6<f64>,
@@ -339,38 +339,90 @@ fn damped_step(
     active: &[bool],
     dq: &mut [f64],
 ) -> bool {
-    let columns = j
-        .column_iter()
-        .zip(active)
-        .filter(|(_, a)| **a)
-        .map(|(c, _)| c);
     if position_only {
-        let mut a = Matrix3::identity() * lambda;
-        for c in columns {
-            let v = Vector3::new(c[0], c[1], c[2]);
-            a += v * v.transpose();
-        }
-        let Some(ch) = a.cholesky() else { return false };
-        let y = ch.solve(&Vector3::new(e[0], e[1], e[2]));
-        for ((d, c), act) in dq.iter_mut().zip(j.column_iter()).zip(active) {
-            *d = if *act {
-                c[0] * y[0] + c[1] * y[1] + c[2] * y[2]
-            } else {
-                0.0
-            };
-        }
+        damped_step_rows::<3>(j, &[e[0], e[1], e[2]], lambda, active, dq)
     } else {
-        let mut a = Matrix6::identity() * lambda;
-        for c in columns {
-            a += c * c.transpose();
-        }
-        let Some(ch) = a.cholesky() else { return false };
-        let y = ch.solve(e);
-        for ((d, c), act) in dq.iter_mut().zip(j.column_iter()).zip(active) {
-            *d = if *act { c.dot(&y) } else { 0.0 };
+        damped_step_rows::<6>(j, &(*e).into(), lambda, active, dq)
+    }
+}
+
+/// [`damped_step`] on the first `R` rows of `j`, in fixed-size arrays: the
+/// solve is most of an iteration's arithmetic, and nalgebra's general
+/// Cholesky spent several times the flops' worth on it.
+#[inline]
+fn damped_step_rows<const R: usize>(
+    j: &Matrix6xX<f64>,
+    e: &[f64; R],
+    lambda: f64,
+    active: &[bool],
+    dq: &mut [f64],
+) -> bool {
+    let column = |c: usize| -> [f64; R] { std::array::from_fn(|r| j[(r, c)]) };
+    // A = J Jᵀ + λ I over the active columns, lower triangle.
+    let mut a = [[0.0; R]; R];
+    for (r, row) in a.iter_mut().enumerate() {
+        row[r] = lambda;
+    }
+    for (c, _) in active.iter().enumerate().filter(|(_, on)| **on) {
+        let v = column(c);
+        for r in 0..R {
+            for k in 0..=r {
+                a[r][k] += v[r] * v[k];
+            }
         }
     }
+    let Some(y) = cholesky_solve(&a, e) else {
+        return false;
+    };
+    for (c, (d, on)) in dq.iter_mut().zip(active).enumerate() {
+        *d = if *on {
+            let v = column(c);
+            (0..R).map(|r| v[r] * y[r]).sum()
+        } else {
+            0.0
+        };
+    }
     true
+}
+
+/// `A⁻¹ b` for a symmetric positive-definite `A` (its lower triangle is
+/// read) by Cholesky, `A = L Lᵀ`; `None` when a pivot is not positive (or
+/// not finite), which damping `λ > 0` rules out for finite Jacobians.
+// Indices, as in the textbook formulas the loops follow.
+#[allow(clippy::needless_range_loop)]
+fn cholesky_solve<const R: usize>(a: &[[f64; R]; R], b: &[f64; R]) -> Option<[f64; R]> {
+    let mut l = [[0.0; R]; R];
+    for i in 0..R {
+        for k in 0..=i {
+            let mut v = a[i][k];
+            for m in 0..k {
+                v -= l[i][m] * l[k][m];
+            }
+            if i == k {
+                if !(v > 0.0 && v.is_finite()) {
+                    return None;
+                }
+                l[i][i] = v.sqrt();
+            } else {
+                l[i][k] = v / l[k][k];
+            }
+        }
+    }
+    // L z = b, then Lᵀ y = z.
+    let mut y = *b;
+    for i in 0..R {
+        for m in 0..i {
+            y[i] -= l[i][m] * y[m];
+        }
+        y[i] /= l[i][i];
+    }
+    for i in (0..R).rev() {
+        for m in i + 1..R {
+            y[i] -= l[m][i] * y[m];
+        }
+        y[i] /= l[i][i];
+    }
+    Some(y)
 }
 
 /// The step over the joints that can move: a joint on a limit whose step
@@ -694,4 +746,60 @@ pub fn solve_numeric<K: Kinematics + ?Sized>(
         iterations,
         attempts: opts.max_attempts,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix6, SMatrix};
+    use rand::RngExt as _;
+
+    /// The fixed-size solve against nalgebra's Cholesky on random damped
+    /// normal matrices `J Jᵀ + λ I`, from well to badly conditioned.
+    #[test]
+    fn cholesky_solve_agrees_with_nalgebra() {
+        let mut rng = SmallRng::seed_from_u64(13);
+        for k in 0..2000 {
+            let cols = 1 + k % 9;
+            let j = nalgebra::DMatrix::<f64>::from_fn(6, cols, |_, _| rng.random_range(-2.0..2.0));
+            let lambda = [1e-12, 1e-6, 1e-2, 1.0][k % 4];
+            let a6: Matrix6<f64> = Matrix6::from_fn(|r, c| (j.row(r) * j.row(c).transpose())[0])
+                + Matrix6::identity() * lambda;
+            let b = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let want = a6.cholesky().unwrap().solve(&b);
+            let rows: [[f64; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|c| a6[(r, c)]));
+            let got = cholesky_solve(&rows, &b.into()).unwrap();
+            // Relative to the solution's size and the matrix's conditioning.
+            let cond = a6.norm() * a6.try_inverse().unwrap().norm();
+            for i in 0..6 {
+                let err = (got[i] - want[i]).abs();
+                assert!(
+                    err <= 1e-13 * cond * want.norm().max(1e-300),
+                    "case {k}: {got:?} against {want:?}"
+                );
+            }
+            // The 3 × 3 form on the position rows.
+            let a3 = SMatrix::<f64, 3, 3>::from_fn(|r, c| a6[(r, c)]);
+            let b3 = nalgebra::Vector3::new(b[0], b[1], b[2]);
+            let want3 = a3.cholesky().unwrap().solve(&b3);
+            let rows3: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| a3[(r, c)]));
+            let got3 = cholesky_solve(&rows3, &[b[0], b[1], b[2]]).unwrap();
+            let cond3 = a3.norm() * a3.try_inverse().unwrap().norm();
+            for i in 0..3 {
+                assert!((got3[i] - want3[i]).abs() <= 1e-13 * cond3 * want3.norm().max(1e-300));
+            }
+        }
+    }
+
+    #[test]
+    fn cholesky_solve_refuses_what_is_not_positive_definite() {
+        let b = [1.0, 1.0];
+        assert!(cholesky_solve(&[[1.0, 0.0], [2.0, 1.0]], &b).is_none()); // indefinite
+        assert!(cholesky_solve(&[[0.0, 0.0], [0.0, 1.0]], &b).is_none()); // singular
+        assert!(cholesky_solve(&[[f64::NAN, 0.0], [0.0, 1.0]], &b).is_none());
+        assert!(cholesky_solve(&[[f64::INFINITY, 0.0], [0.0, 1.0]], &b).is_none());
+        let y = cholesky_solve(&[[4.0, 0.0], [2.0, 2.0]], &[2.0, 3.0]).unwrap();
+        // [[4, 2], [2, 2]] y = [2, 3]: y = [-0.5, 2].
+        assert!((y[0] + 0.5).abs() < 1e-15 && (y[1] - 2.0).abs() < 1e-15);
+    }
 }
