@@ -392,6 +392,8 @@ fn damped_step_rows<const R: usize>(
 #[allow(clippy::needless_range_loop)]
 fn cholesky_solve<const R: usize>(a: &[[f64; R]; R], b: &[f64; R]) -> Option<[f64; R]> {
     let mut l = [[0.0; R]; R];
+    // 1 / L[k][k]: one division a pivot, multiplications after it.
+    let mut inv = [0.0; R];
     for i in 0..R {
         for k in 0..=i {
             let mut v = a[i][k];
@@ -403,8 +405,9 @@ fn cholesky_solve<const R: usize>(a: &[[f64; R]; R], b: &[f64; R]) -> Option<[f6
                     return None;
                 }
                 l[i][i] = v.sqrt();
+                inv[i] = 1.0 / l[i][i];
             } else {
-                l[i][k] = v / l[k][k];
+                l[i][k] = v * inv[k];
             }
         }
     }
@@ -414,13 +417,13 @@ fn cholesky_solve<const R: usize>(a: &[[f64; R]; R], b: &[f64; R]) -> Option<[f6
         for m in 0..i {
             y[i] -= l[i][m] * y[m];
         }
-        y[i] /= l[i][i];
+        y[i] *= inv[i];
     }
     for i in (0..R).rev() {
         for m in i + 1..R {
             y[i] -= l[m][i] * y[m];
         }
-        y[i] /= l[i][i];
+        y[i] *= inv[i];
     }
     Some(y)
 }
@@ -769,14 +772,20 @@ mod tests {
             let want = a6.cholesky().unwrap().solve(&b);
             let rows: [[f64; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|c| a6[(r, c)]));
             let got = cholesky_solve(&rows, &b.into()).unwrap();
-            // Relative to the solution's size and the matrix's conditioning.
-            let cond = a6.norm() * a6.try_inverse().unwrap().norm();
+            // Both solves are backward stable: they may differ by a few
+            // rounding errors times the condition number (largest over
+            // smallest eigenvalue), relative to the solution's size.
+            let cond = |e: &[f64]| {
+                let (lo, hi) = e
+                    .iter()
+                    .fold((f64::INFINITY, 0.0f64), |(l, h), v| (l.min(*v), h.max(*v)));
+                hi / lo
+            };
+            let bound6 =
+                64.0 * f64::EPSILON * cond(a6.symmetric_eigenvalues().as_slice()) * want.norm();
             for i in 0..6 {
                 let err = (got[i] - want[i]).abs();
-                assert!(
-                    err <= 1e-13 * cond * want.norm().max(1e-300),
-                    "case {k}: {got:?} against {want:?}"
-                );
+                assert!(err <= bound6, "case {k}: {got:?} against {want:?}");
             }
             // The 3 × 3 form on the position rows.
             let a3 = SMatrix::<f64, 3, 3>::from_fn(|r, c| a6[(r, c)]);
@@ -784,9 +793,13 @@ mod tests {
             let want3 = a3.cholesky().unwrap().solve(&b3);
             let rows3: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| a3[(r, c)]));
             let got3 = cholesky_solve(&rows3, &[b[0], b[1], b[2]]).unwrap();
-            let cond3 = a3.norm() * a3.try_inverse().unwrap().norm();
+            let bound3 =
+                64.0 * f64::EPSILON * cond(a3.symmetric_eigenvalues().as_slice()) * want3.norm();
             for i in 0..3 {
-                assert!((got3[i] - want3[i]).abs() <= 1e-13 * cond3 * want3.norm().max(1e-300));
+                assert!(
+                    (got3[i] - want3[i]).abs() <= bound3,
+                    "case {k}: {got3:?} against {want3:?}"
+                );
             }
         }
     }
