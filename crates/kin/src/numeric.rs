@@ -544,8 +544,16 @@ const MIN_DAMPING: f64 = 1e-20;
 const NEAR_FACTOR: f64 = 1e6;
 const MAX_EXTENSIONS: usize = 3;
 
+/// An attempt counts as near only within this of the target as well
+/// (metres, radians), whatever the tolerances: at a tolerance of 1e-6,
+/// `NEAR_FACTOR` alone would call every attempt within a metre near and
+/// extend hopeless ones (measured on the iiwa, 3000 random poses at 1e-6:
+/// p90 85 iterations, against 33 with the cap; at 1e-9 nothing changes).
+const NEAR_CAP: f64 = 1e-3;
+
 fn near(pe: f64, oe: f64, opts: &NumericIkOptions) -> bool {
-    pe <= NEAR_FACTOR * opts.position_tolerance && oe <= NEAR_FACTOR * opts.orientation_tolerance
+    pe <= (NEAR_FACTOR * opts.position_tolerance).min(NEAR_CAP)
+        && oe <= (NEAR_FACTOR * opts.orientation_tolerance).min(NEAR_CAP)
 }
 
 /// One attempt: damped least-squares steps from `q` (updated in place) until
@@ -577,7 +585,7 @@ fn descend(
         }
         iterations += 1;
         if iterations == budget && extensions < MAX_EXTENSIONS && near(pe, oe, opts) {
-            // Nearly there (within NEAR_FACTOR of the tolerances): finish here
+            // Nearly there (within NEAR_FACTOR of the tolerances and NEAR_CAP): finish here
             // rather than start again from a random configuration.
             budget += opts.max_iterations;
             extensions += 1;
@@ -802,6 +810,24 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// "Near" is within a millionfold of the tolerances and a millimetre
+    /// (milliradian) of the target.
+    #[test]
+    fn an_attempt_is_near_within_a_millimetre_at_most() {
+        let at = |tol: f64| NumericIkOptions {
+            position_tolerance: tol,
+            orientation_tolerance: tol,
+            ..NumericIkOptions::default()
+        };
+        assert!(near(5e-4, 5e-4, &at(1e-9)));
+        assert!(!near(2e-3, 0.0, &at(1e-9)));
+        assert!(!near(0.5, 0.0, &at(1e-6)));
+        assert!(!near(0.0, 0.5, &at(1e-6)));
+        assert!(near(9e-4, 9e-4, &at(1e-6)));
+        assert!(!near(2e-6, 0.0, &at(1e-12)));
+        assert!(near(5e-7, 5e-7, &at(1e-12)));
     }
 
     #[test]
