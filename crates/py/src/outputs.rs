@@ -35,7 +35,11 @@ fn plan_for(arm: &PyArm, trajectory: &PyTrajectory, fps: Option<f64>) -> Result<
 /// ffmpeg (on the PATH; a RenderError saying how to get it when missing); `msaa` is the samples per
 /// pixel, 4 (anti-aliased) or 1 (jagged edges, about three times faster on a software adapter).
 #[pyfunction]
-#[pyo3(signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true, video=None, msaa=Count(4)))]
+#[pyo3(
+    signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true, video=None, msaa=Count(4)),
+    // Written out: the default of a `Count` would read `...`.
+    text_signature = "(arm, trajectory, out_dir, *, size=None, gif=True, fps=None, view='iso', zoom=1.0, path=True, triads=False, plot=True, video=None, msaa=4)"
+)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn render(
     py: Python<'_>,
