@@ -173,7 +173,7 @@ pub fn write_outputs(
         plot,
         video,
     } = req.outputs;
-    if ![1, 4].contains(&req.msaa) {
+    if !rprkin_render::MSAA_SAMPLES.contains(&req.msaa) {
         return Err(AppError::option(
             "msaa",
             req.msaa,
@@ -215,14 +215,12 @@ pub fn write_outputs(
     // The plot and the recording are written on a thread of their own while
     // the renderer starts (finding the adapter and compiling the shaders are
     // single-threaded) and draws; both must succeed before anything commits.
-    let start = mcap_path
-        .is_some()
-        .then(|| req.start_time_ns.unwrap_or_else(crate::record::now_ns));
     let records = || -> Result<()> {
         if let Some(path) = &plot_path {
             crate::plot::write_joint_plot(robot.model(), &plan.trajectory, path)?;
         }
-        if let (Some(path), Some(start)) = (&mcap_path, start) {
+        if let Some(path) = &mcap_path {
+            let start = req.start_time_ns.unwrap_or_else(crate::record::now_ns);
             crate::record::write_mcap(path, robot, plan, start)?;
         }
         Ok(())

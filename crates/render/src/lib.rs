@@ -61,6 +61,9 @@ pub const MAX_SIDE: u32 = 16_384;
 /// so larger ones are refused before anything is allocated.
 pub const MAX_PIXELS: u64 = 8192 * 4096;
 
+/// The MSAA sample counts a renderer takes ([`RenderOptions::msaa`]).
+pub const MSAA_SAMPLES: [u32; 2] = [1, 4];
+
 /// Image size, anti-aliasing and lighting.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderOptions {
@@ -112,7 +115,7 @@ impl RenderOptions {
             value,
             allowed,
         };
-        if self.msaa != 1 && self.msaa != 4 {
+        if !MSAA_SAMPLES.contains(&self.msaa) {
             return Err(bad("msaa", f64::from(self.msaa), "1 or 4"));
         }
         if !(0.0..=1.0).contains(&self.ambient) {
