@@ -8,9 +8,7 @@ use wgpu::util::DeviceExt as _;
 use crate::error::{RenderError, Result};
 use std::sync::Arc;
 
-use crate::mesh::{
-    Batches, Geometry, Instance, LineVertex, Vertex, cube, cylinder, mesh_vertices, sphere,
-};
+use crate::mesh::{Batches, Geometry, Instance, LineVertex, Vertex, builtins, mesh_vertices};
 use crate::scene::TriMesh;
 
 /// The colour format of frames read back: sRGB, so the bytes are PNG-ready.
@@ -154,8 +152,11 @@ pub(crate) struct Gpu {
     depth_view: wgpu::TextureView,
     /// [`COLOR_FORMAT`] for frames read back, [`SHOWN_FORMAT`] for a shown texture.
     color_format: wgpu::TextureFormat,
-    /// Where frames are copied to be read back (none for a renderer that only shows its texture).
-    readback: Option<wgpu::Buffer>,
+    /// Where frames are copied to be read back, [`READBACK_SLOTS`] of them
+    /// taken in turn (none for a renderer that only shows its texture).
+    readback: Vec<wgpu::Buffer>,
+    /// The slot the next frame read back is copied to.
+    next_slot: usize,
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     /// Lit solids, both faces drawn (mesh files).
@@ -263,13 +264,24 @@ impl PipelineBase<'_> {
     }
 }
 
+/// Readback buffers of a renderer that reads its frames back: one frame is
+/// drawn while the one before it is read (see [`Gpu::submit`]).
+pub(crate) const READBACK_SLOTS: usize = 2;
+
+/// A frame submitted and copied into a readback slot, not read yet.
+#[must_use = "a submitted frame is read with `Gpu::read`"]
+pub(crate) struct InFlight {
+    slot: usize,
+    submission: wgpu::SubmissionIndex,
+}
+
 /// The render targets of one image size: MSAA colour (when multisampled), resolved colour, depth, readback.
 struct Targets {
     msaa_view: Option<wgpu::TextureView>,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    readback: Option<wgpu::Buffer>,
+    readback: Vec<wgpu::Buffer>,
 }
 
 impl Targets {
@@ -306,14 +318,17 @@ impl Targets {
         let resolve_view = resolve.create_view(&Default::default());
         let depth_view =
             texture("depth", DEPTH_FORMAT, samples, attachment).create_view(&Default::default());
-        let readback = readback.then(|| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("readback"),
-                size: u64::from(padded_bytes_per_row(width)) * u64::from(height),
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
+        let slots = if readback { READBACK_SLOTS } else { 0 };
+        let readback = (0..slots)
+            .map(|_| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("readback"),
+                    size: u64::from(padded_bytes_per_row(width)) * u64::from(height),
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                })
             })
-        });
+            .collect();
         Targets {
             msaa_view,
             resolve,
@@ -552,14 +567,10 @@ impl Gpu {
             color_format: if readback { COLOR_FORMAT } else { SHOWN_FORMAT },
         };
         let (box_pipeline, culled_box_pipeline, line_pipeline) = pipelines(&base);
-        let builtin = [
-            ("cube", cube()),
-            ("cylinder", cylinder()),
-            ("sphere", sphere()),
-        ]
-        .into_iter()
-        .map(|(label, v)| (geometry_buffer(&device, label, &v), v.len() as u32))
-        .collect();
+        let builtin = builtins()
+            .into_iter()
+            .map(|(label, v)| (geometry_buffer(&device, label, &v), v.len() as u32))
+            .collect();
         let Targets {
             msaa_view,
             resolve,
@@ -583,6 +594,7 @@ impl Gpu {
             depth_view,
             color_format,
             readback,
+            next_slot: 0,
             globals,
             bind_group,
             box_pipeline,
@@ -606,13 +618,14 @@ impl Gpu {
             width,
             height,
             self.samples,
-            self.readback.is_some(),
+            !self.readback.is_empty(),
         );
         self.msaa_view = t.msaa_view;
         self.resolve = t.resolve;
         self.resolve_view = t.resolve_view;
         self.depth_view = t.depth_view;
         self.readback = t.readback;
+        self.next_slot = 0;
         self.width = width;
         self.height = height;
         Ok(())
@@ -648,22 +661,34 @@ impl Gpu {
         }
     }
 
-    /// Renders one frame and reads it back into `out` as tight sRGB RGBA rows, top row first.
-    pub fn render(
+    /// Renders one frame and submits it, copied into the next readback slot;
+    /// [`Gpu::read`] waits for it and reads it back as tight sRGB RGBA rows,
+    /// top row first. At most [`READBACK_SLOTS`] frames may be in flight: a
+    /// frame not read before as many later ones are submitted is overwritten
+    /// (the sequence writer keeps one in flight, drawing the next while it
+    /// reads it).
+    ///
+    /// # Errors
+    /// [`RenderError::Device`] on a renderer that only shows its texture.
+    pub fn submit(
         &mut self,
         globals: &Globals,
         batches: &Batches<'_>,
         lines: &[LineVertex],
         background: [f64; 4],
-        out: &mut Vec<u8>,
-    ) -> Result<()> {
-        self.render_to_texture(globals, batches, lines, background);
-        self.read_back(out)
+    ) -> Result<InFlight> {
+        if self.readback.is_empty() {
+            return Err(RenderError::Device(
+                "this renderer shows its frames and cannot read them back".into(),
+            ));
+        }
+        let slot = self.next_slot;
+        self.next_slot = (slot + 1) % self.readback.len();
+        let submission = self.encode_and_submit(globals, batches, lines, background, Some(slot));
+        Ok(InFlight { slot, submission })
     }
 
-    /// Renders one frame into the targets and submits it, copied into the
-    /// readback buffer where there is one (else the texture is shown by
-    /// whoever owns the device).
+    /// Renders one frame into the targets and submits it; the texture is shown by whoever owns the device.
     pub fn render_to_texture(
         &mut self,
         globals: &Globals,
@@ -671,6 +696,18 @@ impl Gpu {
         lines: &[LineVertex],
         background: [f64; 4],
     ) {
+        let _ = self.encode_and_submit(globals, batches, lines, background, None);
+    }
+
+    /// Uploads, draws and submits one frame, copied into readback slot `slot` when given.
+    fn encode_and_submit(
+        &mut self,
+        globals: &Globals,
+        batches: &Batches<'_>,
+        lines: &[LineVertex],
+        background: [f64; 4],
+        slot: Option<usize>,
+    ) -> wgpu::SubmissionIndex {
         self.upload(globals, &batches.instances, lines);
         let draws = self.geometries(batches);
         let mut encoder = self
@@ -679,8 +716,10 @@ impl Gpu {
                 label: Some("frame"),
             });
         self.draw(&mut encoder, &draws, lines.len(), background);
-        self.copy_to_readback(&mut encoder);
-        self.queue.submit([encoder.finish()]);
+        if let Some(slot) = slot {
+            self.copy_to_readback(&mut encoder, &self.readback[slot]);
+        }
+        self.queue.submit([encoder.finish()])
     }
 
     /// For each batch, the index of its vertex buffer (built-ins first, then
@@ -800,11 +839,8 @@ impl Gpu {
         }
     }
 
-    /// Copies the resolved colour into the readback buffer, rows padded to the copy alignment.
-    fn copy_to_readback(&self, encoder: &mut wgpu::CommandEncoder) {
-        let Some(readback) = &self.readback else {
-            return;
-        };
+    /// Copies the resolved colour into `readback`, rows padded to the copy alignment.
+    fn copy_to_readback(&self, encoder: &mut wgpu::CommandEncoder, readback: &wgpu::Buffer) {
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.resolve,
@@ -828,17 +864,19 @@ impl Gpu {
         );
     }
 
-    /// Waits for the frame, maps the readback buffer and unpads its rows into `out`.
-    fn read_back(&self, out: &mut Vec<u8>) -> Result<()> {
-        let readback = self.readback.as_ref().ok_or_else(|| {
-            RenderError::Device("this renderer shows its frames and cannot read them back".into())
-        })?;
+    /// Waits for `frame` (not for frames submitted after it), maps its
+    /// readback slot and unpads its rows into `out`.
+    pub fn read(&self, frame: InFlight, out: &mut Vec<u8>) -> Result<()> {
+        let readback = &self.readback[frame.slot];
         let (tx, rx) = mpsc::channel();
         readback.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = tx.send(r);
         });
         self.device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(frame.submission),
+                timeout: None,
+            })
             .map_err(|e| RenderError::Device(format!("waiting for the frame: {e}")))?;
         rx.recv()
             .map_err(|_| RenderError::Device("the readback callback never ran".into()))?

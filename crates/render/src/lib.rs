@@ -201,18 +201,30 @@ impl Renderer {
 
     /// Renders the 3-D part of a frame (no text).
     fn render_raw(&mut self, scene: &Scene, camera: &Camera) -> Result<Image> {
+        let frame = self.submit_raw(scene, camera)?;
+        self.read_raw(frame)
+    }
+
+    /// Checks `scene` and `camera`, then draws the 3-D part of a frame and
+    /// submits it; [`read_raw`](Renderer::read_raw) waits for it. The frame
+    /// before may still be drawing (at most [`gpu::READBACK_SLOTS`] in flight).
+    fn submit_raw(&mut self, scene: &Scene, camera: &Camera) -> Result<gpu::InFlight> {
         let (w, h) = (self.opts.width, self.opts.height);
         let frame = Frame::new(&self.opts, &self.light, scene, camera, (w, h), false)?;
-        self.gpu.render(
+        self.gpu.submit(
             &frame.globals,
             &frame.batches,
             &frame.lines,
             frame.background,
-            &mut self.scratch,
-        )?;
+        )
+    }
+
+    /// Waits for a frame from [`submit_raw`](Renderer::submit_raw) and reads it back.
+    fn read_raw(&mut self, frame: gpu::InFlight) -> Result<Image> {
+        self.gpu.read(frame, &mut self.scratch)?;
         Ok(Image {
-            width: w,
-            height: h,
+            width: self.opts.width,
+            height: self.opts.height,
             rgba: std::mem::take(&mut self.scratch),
         })
     }
@@ -267,7 +279,7 @@ impl<'a> Frame<'a> {
         ];
         Ok(Frame {
             globals,
-            batches: mesh::batches(scene),
+            batches: mesh::batches(scene, &mesh::Footprint::new(camera, h)),
             lines,
             background,
         })

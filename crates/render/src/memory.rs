@@ -43,11 +43,12 @@ fn kib_field(text: &str, key: &str) -> Option<u64> {
 
 /// Bytes a renderer of `width` × `height` with `samples` MSAA needs, about:
 /// colour and depth targets (`samples` each), the resolve target, the
-/// readback buffer, the frame read back, a copy being annotated or encoded,
-/// and one frame per encoding thread (up to four) — `(2·samples + 8)` frames
-/// of 4 bytes a pixel.
+/// readback buffers ([`READBACK_SLOTS`](crate::gpu::READBACK_SLOTS)), the
+/// frame read back, a copy being annotated or encoded, and one frame per
+/// encoding thread (up to four) — `(2·samples + 9)` frames of 4 bytes a pixel.
 pub(crate) fn renderer_bytes(width: u32, height: u32, samples: u32) -> u64 {
-    u64::from(width) * u64::from(height) * 4 * (2 * u64::from(samples) + 8)
+    let frames = 2 * u64::from(samples) + 7 + crate::gpu::READBACK_SLOTS as u64;
+    u64::from(width) * u64::from(height) * 4 * frames
 }
 
 #[cfg(test)]
@@ -60,6 +61,6 @@ mod tests {
         if cfg!(target_os = "linux") {
             assert!(a.is_some_and(|b| b > 1 << 20), "{a:?}");
         }
-        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 16);
+        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 17);
     }
 }

@@ -2,12 +2,12 @@
 //! data grouped by geometry, grid and axes lines. No GPU calls here.
 
 use bytemuck::{Pod, Zeroable};
-use nalgebra::{Isometry3, Matrix4, Vector3};
+use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 
 use std::ops::Range;
 use std::sync::Arc;
 
-use crate::scene::{Axes, Grid, Rgba, Scene, SolidShape, TriMesh};
+use crate::scene::{Axes, Camera, Grid, Rgba, Scene, Solid, SolidShape, TriMesh};
 
 /// A vertex of a lit solid: position in the solid's unit frame and its normal.
 #[repr(C)]
@@ -68,13 +68,23 @@ pub(crate) fn cube() -> Vec<Vertex> {
 }
 
 /// Sides of the unit cylinder and meridians of the unit sphere.
-const ROUND_SEGMENTS: usize = 32;
+pub(crate) const ROUND_SEGMENTS: usize = 32;
 /// Parallels of the unit sphere (pole to pole).
-const SPHERE_RINGS: usize = 16;
+pub(crate) const SPHERE_RINGS: usize = 16;
+/// Sides and meridians of the coarse cylinder and sphere, drawn for round
+/// solids under [`COARSE_BELOW_PX`] across.
+pub(crate) const COARSE_SEGMENTS: usize = 16;
+/// Parallels of the coarse sphere.
+pub(crate) const COARSE_RINGS: usize = 8;
+/// Round solids whose bounding sphere shows under this many pixels across
+/// are drawn with [`COARSE_SEGMENTS`]: the 16-gon inscribed in a circle
+/// `D` pixels across strays at most `D/2 · (1 − cos(π/16))` = 0.0096 `D`
+/// from it, under 0.25 pixel here (and a sphere's 1024 triangles, in a
+/// marker 15 pixels across, cost llvmpipe more than the arm's boxes).
+pub(crate) const COARSE_BELOW_PX: f64 = 24.0;
 
-/// The unit cylinder: radius ½ about z, z in [−½, ½], with caps.
-pub(crate) fn cylinder() -> Vec<Vertex> {
-    let n = ROUND_SEGMENTS;
+/// The unit cylinder with `n` sides: radius ½ about z, z in [−½, ½], with caps.
+pub(crate) fn cylinder(n: usize) -> Vec<Vertex> {
     let at = |k: usize| {
         let a = std::f32::consts::TAU * k as f32 / n as f32;
         (a.cos(), a.sin())
@@ -114,15 +124,15 @@ pub(crate) fn cylinder() -> Vec<Vertex> {
     v
 }
 
-/// The unit sphere: radius ½ about the origin, smooth normals.
-pub(crate) fn sphere() -> Vec<Vertex> {
+/// The unit sphere with `rings` parallels and `segments` meridians: radius ½ about the origin, smooth normals.
+pub(crate) fn sphere(rings: usize, segments: usize) -> Vec<Vertex> {
     let point = |ring: usize, k: usize| {
-        let theta = std::f32::consts::PI * ring as f32 / SPHERE_RINGS as f32;
-        let phi = std::f32::consts::TAU * k as f32 / ROUND_SEGMENTS as f32;
+        let theta = std::f32::consts::PI * ring as f32 / rings as f32;
+        let phi = std::f32::consts::TAU * k as f32 / segments as f32;
         // The poles exactly (sin π is not 0 in f32).
         let n = match ring {
             0 => [0.0, 0.0, 1.0],
-            r if r == SPHERE_RINGS => [0.0, 0.0, -1.0],
+            r if r == rings => [0.0, 0.0, -1.0],
             _ => [
                 theta.sin() * phi.cos(),
                 theta.sin() * phi.sin(),
@@ -134,14 +144,14 @@ pub(crate) fn sphere() -> Vec<Vertex> {
             normal: n,
         }
     };
-    let mut v = Vec::with_capacity(6 * SPHERE_RINGS * ROUND_SEGMENTS);
-    for ring in 0..SPHERE_RINGS {
-        for k in 0..ROUND_SEGMENTS {
+    let mut v = Vec::with_capacity(6 * rings * segments);
+    for ring in 0..rings {
+        for k in 0..segments {
             let (a, b) = (point(ring, k), point(ring, k + 1));
             let (c, d) = (point(ring + 1, k), point(ring + 1, k + 1));
             // Counter-clockwise seen from outside: down the meridian, then along
             // the parallel; the triangles that would be points at the poles are left out.
-            if ring + 1 < SPHERE_RINGS {
+            if ring + 1 < rings {
                 v.extend_from_slice(&[a, c, d]);
             }
             if ring > 0 {
@@ -167,7 +177,8 @@ pub(crate) fn mesh_vertices(mesh: &TriMesh) -> Vec<Vertex> {
 /// Which geometry an instance is drawn with.
 #[derive(Debug, Clone)]
 pub(crate) enum Geometry<'a> {
-    /// One of the built-in unit solids: 0 cube, 1 cylinder, 2 sphere.
+    /// One of the built-in unit solids: [`CUBE`], cylinder, sphere, coarse
+    /// cylinder, coarse sphere (the order of [`builtins`]).
     Builtin(usize),
     /// A scene mesh.
     Mesh(&'a Arc<TriMesh>),
@@ -188,6 +199,54 @@ impl PartialEq for Geometry<'_> {
 pub(crate) const CUBE: usize = 0;
 const CYLINDER: usize = 1;
 const SPHERE: usize = 2;
+const COARSE_CYLINDER: usize = 3;
+const COARSE_SPHERE: usize = 4;
+
+/// The built-in unit solids, labelled, in the order of [`Geometry::Builtin`]'s index.
+pub(crate) fn builtins() -> [(&'static str, Vec<Vertex>); 5] {
+    [
+        ("cube", cube()),
+        ("cylinder", cylinder(ROUND_SEGMENTS)),
+        ("sphere", sphere(SPHERE_RINGS, ROUND_SEGMENTS)),
+        ("coarse cylinder", cylinder(COARSE_SEGMENTS)),
+        ("coarse sphere", sphere(COARSE_RINGS, COARSE_SEGMENTS)),
+    ]
+}
+
+/// How large solids show in an image: enough of the camera to tell a round
+/// solid's size in pixels.
+pub(crate) struct Footprint {
+    eye: Point3<f64>,
+    forward: Vector3<f64>,
+    near: f64,
+    /// Pixels that one metre spans at a depth of one metre.
+    px_per_m: f64,
+}
+
+impl Footprint {
+    /// For `camera` (valid) and an image `height` pixels high.
+    pub(crate) fn new(camera: &Camera, height: u32) -> Self {
+        Footprint {
+            eye: camera.eye,
+            forward: (camera.target - camera.eye).normalize(),
+            near: camera.near,
+            px_per_m: f64::from(height) / (2.0 * (0.5 * camera.fov_y).tan()),
+        }
+    }
+
+    /// Whether `s` (round) shows under [`COARSE_BELOW_PX`] pixels across:
+    /// its bounding sphere, at the depth of its point nearest the camera,
+    /// spans fewer. A solid at an angle θ off the view axis shows 1/cos θ
+    /// wider along the radius (the image is flat): at the corner of the
+    /// default 40° field of view, 4:3, that is 1.18 ×, which keeps the
+    /// polygon within 0.3 pixel of the circle.
+    pub(crate) fn is_small(&self, s: &Solid) -> bool {
+        let diameter = s.size.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let centre = Point3::from(s.pose.translation.vector);
+        let depth = (centre - self.eye).dot(&self.forward) - 0.5 * diameter;
+        depth > self.near && diameter * self.px_per_m < COARSE_BELOW_PX * depth
+    }
+}
 
 /// A frame's instances, grouped so that each geometry is drawn in one call.
 #[derive(Debug, Default)]
@@ -232,15 +291,22 @@ fn instance(pose: &Isometry3<f64>, size: [f64; 3], color: Rgba, lit: bool) -> In
 }
 
 /// The instance data of every solid of the scene, axes included (as thin
-/// unlit boxes), grouped by geometry (built-ins first, then meshes in order).
-pub(crate) fn batches(scene: &Scene) -> Batches<'_> {
+/// unlit boxes), grouped by geometry (built-ins first, then meshes in
+/// order); round solids that `footprint` finds small get the coarse shapes.
+pub(crate) fn batches<'a>(scene: &'a Scene, footprint: &Footprint) -> Batches<'a> {
     let mut keyed: Vec<(usize, Geometry<'_>, Instance)> =
         Vec::with_capacity(scene.solids.len() + 3);
     let mut mesh_slot: Vec<*const TriMesh> = Vec::new();
     for s in &scene.solids {
         let (key, geometry) = match &s.shape {
             SolidShape::Box => (CUBE, Geometry::Builtin(CUBE)),
+            SolidShape::Cylinder if footprint.is_small(s) => {
+                (COARSE_CYLINDER, Geometry::Builtin(COARSE_CYLINDER))
+            }
             SolidShape::Cylinder => (CYLINDER, Geometry::Builtin(CYLINDER)),
+            SolidShape::Sphere if footprint.is_small(s) => {
+                (COARSE_SPHERE, Geometry::Builtin(COARSE_SPHERE))
+            }
             SolidShape::Sphere => (SPHERE, Geometry::Builtin(SPHERE)),
             SolidShape::Mesh(m) => {
                 if m.triangle_count() == 0 {
@@ -251,7 +317,7 @@ pub(crate) fn batches(scene: &Scene) -> Batches<'_> {
                     mesh_slot.push(ptr);
                     mesh_slot.len() - 1
                 });
-                (3 + slot, Geometry::Mesh(m))
+                (COARSE_SPHERE + 1 + slot, Geometry::Mesh(m))
             }
         };
         keyed.push((key, geometry, instance(&s.pose, s.size, s.color, true)));
@@ -341,11 +407,7 @@ mod tests {
     /// triangles must wind counter-clockwise seen from outside.
     #[test]
     fn built_in_triangles_face_outwards() {
-        for (name, v) in [
-            ("cube", cube()),
-            ("cylinder", cylinder()),
-            ("sphere", sphere()),
-        ] {
+        for (name, v) in builtins() {
             for tri in v.chunks(3) {
                 let p: Vec<Vector3<f32>> = tri.iter().map(|v| Vector3::from(v.pos)).collect();
                 let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
@@ -357,6 +419,43 @@ mod tests {
                 assert!(p.iter().all(|q| q.iter().all(|x| x.abs() <= 0.5 + 1e-6)));
             }
         }
+    }
+
+    #[test]
+    fn round_solids_get_the_coarse_shapes_only_when_small() {
+        // 40° field of view, 480 pixels high: 659 pixels a metre at a depth of one metre;
+        // near plane at 0.04 m.
+        let camera = Camera::look_at(Point3::new(4.0, 0.0, 0.0), Point3::origin());
+        let footprint = Footprint::new(&camera, 480);
+        let forward = (camera.target - camera.eye).normalize();
+        let sphere = |depth: f64, d: f64| Solid {
+            shape: SolidShape::Sphere,
+            pose: Isometry3::from(camera.eye + depth * forward),
+            size: [d; 3],
+            color: [0.5, 0.5, 0.5, 1.0],
+        };
+        let px = |depth: f64, d: f64| d * 3f64.sqrt() * 659.4 / (depth - 0.5 * d * 3f64.sqrt());
+        // About 19 pixels across at 3 m, 60 at 1 m.
+        assert!(px(3.0, 0.05) < COARSE_BELOW_PX && footprint.is_small(&sphere(3.0, 0.05)));
+        assert!(px(1.0, 0.05) > COARSE_BELOW_PX && !footprint.is_small(&sphere(1.0, 0.05)));
+        // Behind the camera, or reaching in front of the near plane: full detail.
+        assert!(!footprint.is_small(&sphere(-3.0, 0.05)));
+        assert!(!footprint.is_small(&sphere(0.03, 0.05)));
+        let scene = Scene {
+            solids: vec![sphere(3.0, 0.05), sphere(1.0, 0.05)],
+            ..Scene::default()
+        };
+        let b = batches(&scene, &footprint);
+        let kinds: Vec<_> = b.ranges.iter().map(|(g, _)| g.clone()).collect();
+        assert_eq!(
+            kinds,
+            vec![Geometry::Builtin(SPHERE), Geometry::Builtin(COARSE_SPHERE)]
+        );
+        let coarse = builtins()[COARSE_SPHERE].1.len() / 3;
+        assert!(
+            coarse * 4 < builtins()[SPHERE].1.len() / 3,
+            "{coarse} triangles"
+        );
     }
 
     #[test]
@@ -398,7 +497,13 @@ mod tests {
             ],
             ..Scene::default()
         };
-        let b = batches(&scene);
+        let b = batches(
+            &scene,
+            &Footprint::new(
+                &Camera::look_at(Point3::new(4.0, 0.0, 0.0), Point3::origin()),
+                480,
+            ),
+        );
         assert_eq!(b.instances.len(), 5);
         let ranges: Vec<_> = b.ranges.iter().map(|(_, r)| r.clone()).collect();
         assert_eq!(ranges, vec![0..2, 2..3, 3..5]);

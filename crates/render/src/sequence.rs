@@ -368,6 +368,10 @@ impl Renderer {
 
     /// Renders each scene and hands it to the encoders, calling `progress`;
     /// stops at the first render error (returned) or when an encoder failed.
+    ///
+    /// Frame `i + 1` is made and submitted before frame `i` is read back, so
+    /// the renderer's threads draw one while this thread reads the other
+    /// and makes the next scene.
     fn feed(
         &mut self,
         count: usize,
@@ -377,30 +381,46 @@ impl Renderer {
         failed: &AtomicBool,
         progress: &mut impl FnMut(usize) -> ControlFlow<()>,
     ) -> Option<RenderError> {
-        for i in 0..count {
+        let mut drawing: Option<(usize, Scene, crate::gpu::InFlight)> = None;
+        for i in 0..=count {
             if failed.load(Ordering::Relaxed) {
                 return None;
             }
-            // `render_raw` validates it.
-            let scene = match scenes(i) {
-                Ok(s) => s,
-                Err(e) => return Some(e),
+            // `submit_raw` validates the scene.
+            let next = (i < count)
+                .then(|| {
+                    scenes(i).and_then(|scene| {
+                        let frame = self.submit_raw(&scene, camera)?;
+                        Ok((i, scene, frame))
+                    })
+                })
+                .transpose();
+            // A bad next scene still lets the frame before it be written, as without the overlap.
+            let (next, error) = match next {
+                Ok(next) => (next, None),
+                Err(e) => (None, Some(e)),
             };
-            match self.render_raw(&scene, camera) {
-                Ok(image) => {
-                    let job = Job {
-                        index: i,
+            if let Some((index, scene, frame)) = std::mem::replace(&mut drawing, next) {
+                let image = match self.read_raw(frame) {
+                    Ok(image) => image,
+                    Err(e) => return Some(e),
+                };
+                if jobs
+                    .send(Job {
+                        index,
                         image,
                         scene,
-                    };
-                    if jobs.send(job).is_err() {
-                        return None;
-                    }
-                    if progress(i + 1).is_break() {
-                        return Some(RenderError::Cancelled);
-                    }
+                    })
+                    .is_err()
+                {
+                    return None;
                 }
-                Err(e) => return Some(e),
+                if progress(index + 1).is_break() {
+                    return Some(RenderError::Cancelled);
+                }
+            }
+            if error.is_some() {
+                return error;
             }
         }
         None

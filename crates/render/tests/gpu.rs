@@ -204,6 +204,83 @@ fn sequences_are_written_whole_with_a_gif() {
     assert_eq!(count, 5);
 }
 
+/// Scenes with a small cube moving across the view, each with its own overlay.
+fn moving_scenes(n: usize) -> (Vec<Scene>, Camera) {
+    let cam = Camera::look_at(Point3::new(0.0, -10.0, 0.0), Point3::origin());
+    let scenes = (0..n)
+        .map(|i| Scene {
+            solids: vec![Solid::cuboid(
+                Isometry3::translation(-2.0 + 0.8 * i as f64, 0.0, 0.0),
+                [0.6; 3],
+                [0.2, 0.4, 0.9, 1.0],
+            )],
+            overlay: Some(format!("frame {}", i + 1)),
+            ..Scene::default()
+        })
+        .collect();
+    (scenes, cam)
+}
+
+#[test]
+fn each_frame_of_a_sequence_is_its_own_scene_drawn_alone() {
+    // The sequence draws a frame while it reads the one before; each file
+    // must still hold its own scene, exactly as a lone render draws it.
+    let dir = tempfile::tempdir().unwrap();
+    let mut r = renderer(80, 60);
+    let (scenes, cam) = moving_scenes(6);
+    let out = r
+        .render_sequence(&scenes, &cam, &SequenceOptions::new(dir.path()), |_| {
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap();
+    let alone: Vec<_> = scenes.iter().map(|s| r.render(s, &cam).unwrap()).collect();
+    for (k, file) in out.frames.iter().enumerate() {
+        let written = rprkin_render::Image::load_png(file).unwrap();
+        assert!(
+            written.rgba == alone[k].rgba,
+            "frame {k} differs from its scene"
+        );
+        if k > 0 {
+            assert!(
+                alone[k].rgba != alone[k - 1].rgba,
+                "frames {k} and before are the same"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_scene_that_fails_midway_still_lets_the_frames_before_it_be_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut r = renderer(40, 30);
+    let (scenes, cam) = moving_scenes(5);
+    let e = r
+        .render_sequence_from(
+            5,
+            |k| {
+                if k == 3 {
+                    Err(RenderError::Cancelled)
+                } else {
+                    Ok(scenes[k].clone())
+                }
+            },
+            &cam,
+            &SequenceOptions::new(dir.path()),
+            |_| std::ops::ControlFlow::Continue(()),
+        )
+        .unwrap_err();
+    assert!(matches!(e, RenderError::Cancelled), "{e}");
+    let mut names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["frame_0000.png", "frame_0001.png", "frame_0002.png"]
+    );
+}
+
 #[test]
 fn a_failing_sequence_leaves_the_earlier_output_alone() {
     let dir = tempfile::tempdir().unwrap();
