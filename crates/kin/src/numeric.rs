@@ -15,8 +15,12 @@
 //! λ passes `max_damping` (stalled), or after `max_iterations`; the next
 //! attempt starts from a uniformly random in-limit configuration drawn from an
 //! RNG seeded with `rng_seed`, so results are reproducible. Short attempts
-//! with many restarts beat long ones: measured on the 7-joint iiwa, 20
-//! iterations an attempt gave the lowest median time at the same success rate.
+//! with many restarts beat long ones. Measured with `ik_stats` (1000 random
+//! full poses at 1e-9 per seed), 12 iterations an attempt against 20 solved
+//! every pose as well, and cut the 90th percentile on the 7-joint iiwa from
+//! 19.5–25.3 µs to 17.6–18.7 µs (three seeds; median 5.5–5.8 µs both) and
+//! on the UR5 from 64–65 µs to 45–46 µs (two seeds; median 7.9 → 10.1 and
+//! 12.2 → 10.3 µs); 8 or 10 were slower on the iiwa.
 
 use nalgebra::{
     Isometry3, Matrix3, Matrix4, Matrix6xX, Point3, Rotation3, Translation3, UnitQuaternion,
@@ -146,7 +150,7 @@ pub struct NumericIkOptions {
     pub position_tolerance: f64,
     /// Success when the tool orientation is within this angle, radians (pose targets). Default `1e-9`.
     pub orientation_tolerance: f64,
-    /// Iterations per attempt. Default 20.
+    /// Iterations per attempt. Default 12.
     pub max_iterations: usize,
     /// Attempts in all: the seed, then random restarts. Default 100.
     pub max_attempts: usize,
@@ -175,7 +179,7 @@ impl Default for NumericIkOptions {
         NumericIkOptions {
             position_tolerance: 1e-9,
             orientation_tolerance: 1e-9,
-            max_iterations: 20,
+            max_iterations: 12,
             max_attempts: 100,
             damping: 1e-6,
             max_damping: 1e6,

@@ -1053,8 +1053,8 @@ impl PySerialChain {
     /// where `ok` is False (no solution within the attempts); each row equals `ik` of that row, whose
     /// random restarts use `rng_seed + row`. The options are `ik`'s.
     #[pyo3(
-        signature = (targets, seeds=None, *, position_only=false, orientation_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0), weights=None, angular_margin=0.0, linear_margin=0.0),
-        text_signature = "(self, targets, seeds=None, *, position_only=False, orientation_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0, weights=None, angular_margin=0.0, linear_margin=0.0)"
+        signature = (targets, seeds=None, *, position_only=false, orientation_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(12), max_attempts=Count(100), rng_seed=Count(0), weights=None, angular_margin=0.0, linear_margin=0.0),
+        text_signature = "(self, targets, seeds=None, *, position_only=False, orientation_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=12, max_attempts=100, rng_seed=0, weights=None, angular_margin=0.0, linear_margin=0.0)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn ik_batch<'py>(
@@ -1160,8 +1160,8 @@ impl PySerialChain {
     /// their limits (iterates, restarts and the answer). `max_attempts` counts the seed's attempt and
     /// every random restart.
     #[pyo3(
-        signature = (target, *, seed=None, position_only=false, orientation_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(20), max_attempts=Count(100), rng_seed=Count(0), weights=None, angular_margin=0.0, linear_margin=0.0),
-        text_signature = "(self, target, *, seed=None, position_only=False, orientation_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=20, max_attempts=100, rng_seed=0, weights=None, angular_margin=0.0, linear_margin=0.0)"
+        signature = (target, *, seed=None, position_only=false, orientation_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(12), max_attempts=Count(100), rng_seed=Count(0), weights=None, angular_margin=0.0, linear_margin=0.0),
+        text_signature = "(self, target, *, seed=None, position_only=False, orientation_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=12, max_attempts=100, rng_seed=0, weights=None, angular_margin=0.0, linear_margin=0.0)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
