@@ -15,7 +15,7 @@ use crate::scene::TriMesh;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 /// The colour format of a texture shown by a window (egui samples
 /// `Rgba8Unorm` holding sRGB-encoded bytes): the shaders encode themselves
-/// (`Globals::ambient[1]` = 1), since re-viewing an sRGB texture as unorm
+/// (the shader's `encode_srgb` override), since re-viewing an sRGB texture as unorm
 /// needs view formats, which GL lacks.
 const SHOWN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -25,14 +25,20 @@ struct Globals {
     view_proj: mat4x4<f32>,
     // xyz: direction the light travels (world, unit); w unused.
     light_dir: vec4<f32>,
-    // x: ambient fraction; y: 1 when the target is unorm and the shaders write sRGB-encoded colour.
+    // x: ambient fraction; yzw unused.
     ambient: vec4<f32>,
 };
 @group(0) @binding(0) var<uniform> g: Globals;
 
-// 0-1 linear to 0-1 sRGB where the target does not encode (see `ambient.y`).
+// True when the target is unorm and the shaders write sRGB-encoded colour
+// (a window's texture). A pipeline constant, not a uniform, so that the
+// driver drops the encoding from the pipelines that do not need it: on
+// llvmpipe its `pow` was most of the shaders' compile time.
+override encode_srgb: bool = false;
+
+// 0-1 linear to 0-1 sRGB where the target does not encode.
 fn out_color(c: vec4<f32>) -> vec4<f32> {
-    if (g.ambient.y < 0.5) {
+    if (!encode_srgb) {
         return c;
     }
     let lo = c.rgb * 12.92;
@@ -223,6 +229,20 @@ struct PipelineBase<'a> {
 }
 
 impl PipelineBase<'_> {
+    /// The shader's `encode_srgb` for this colour format.
+    fn compilation(&self) -> wgpu::PipelineCompilationOptions<'static> {
+        const ENCODE: [(&str, f64); 1] = [("encode_srgb", 1.0)];
+        const KEEP: [(&str, f64); 1] = [("encode_srgb", 0.0)];
+        wgpu::PipelineCompilationOptions {
+            constants: if self.color_format == SHOWN_FORMAT {
+                &ENCODE
+            } else {
+                &KEEP
+            },
+            ..Default::default()
+        }
+    }
+
     fn build(&self, spec: &PipelineSpec<'_>) -> wgpu::RenderPipeline {
         let target = [Some(wgpu::ColorTargetState {
             format: self.color_format,
@@ -236,7 +256,7 @@ impl PipelineBase<'_> {
                 vertex: wgpu::VertexState {
                     module: &self.shader,
                     entry_point: Some(spec.vertex_entry),
-                    compilation_options: Default::default(),
+                    compilation_options: self.compilation(),
                     buffers: spec.buffers,
                 },
                 primitive: spec.primitive,
@@ -255,7 +275,7 @@ impl PipelineBase<'_> {
                 fragment: Some(wgpu::FragmentState {
                     module: &self.shader,
                     entry_point: Some(spec.fragment_entry),
-                    compilation_options: Default::default(),
+                    compilation_options: self.compilation(),
                     targets: &target,
                 }),
                 multiview_mask: None,

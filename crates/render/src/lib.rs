@@ -240,7 +240,8 @@ struct Frame<'a> {
 
 impl<'a> Frame<'a> {
     /// Checks the scene and camera and prepares the frame for an image of
-    /// `(w, h)` pixels; `encode`: the shaders write sRGB-encoded colour (a unorm target).
+    /// `(w, h)` pixels; `encode`: a unorm target, whose shaders write sRGB-encoded
+    /// colour (so the clear colour is given encoded too).
     fn new(
         opts: &RenderOptions,
         light: &Vector3<f64>,
@@ -261,7 +262,7 @@ impl<'a> Frame<'a> {
         let globals = gpu::Globals {
             view_proj,
             light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
-            ambient: [opts.ambient, if encode { 1.0 } else { 0.0 }, 0.0, 0.0],
+            ambient: [opts.ambient, 0.0, 0.0, 0.0],
         };
         let lines = scene
             .grid
