@@ -68,20 +68,21 @@ pub(crate) fn cube() -> Vec<Vertex> {
 }
 
 /// Sides of the unit cylinder and meridians of the unit sphere.
-pub(crate) const ROUND_SEGMENTS: usize = 32;
+const ROUND_SEGMENTS: usize = 32;
 /// Parallels of the unit sphere (pole to pole).
-pub(crate) const SPHERE_RINGS: usize = 16;
+const SPHERE_RINGS: usize = 16;
 /// Sides and meridians of the coarse cylinder and sphere, drawn for round
 /// solids under [`COARSE_BELOW_PX`] across.
-pub(crate) const COARSE_SEGMENTS: usize = 16;
+const COARSE_SEGMENTS: usize = 16;
 /// Parallels of the coarse sphere.
-pub(crate) const COARSE_RINGS: usize = 8;
+const COARSE_RINGS: usize = 8;
 /// Round solids whose bounding sphere shows under this many pixels across
 /// are drawn with [`COARSE_SEGMENTS`]: the 16-gon inscribed in a circle
 /// `D` pixels across strays at most `D/2 · (1 − cos(π/16))` = 0.0096 `D`
-/// from it, under 0.25 pixel here (and a sphere's 1024 triangles, in a
-/// marker 15 pixels across, cost llvmpipe more than the arm's boxes).
-pub(crate) const COARSE_BELOW_PX: f64 = 24.0;
+/// from it, under 0.25 pixel on the view axis (off it, see
+/// [`Footprint::is_small`]); a sphere's 1024 triangles, in a marker 15
+/// pixels across, cost llvmpipe more than the arm's boxes.
+const COARSE_BELOW_PX: f64 = 24.0;
 
 /// The unit cylinder with `n` sides: radius ½ about z, z in [−½, ½], with caps.
 pub(crate) fn cylinder(n: usize) -> Vec<Vertex> {
@@ -201,9 +202,11 @@ const CYLINDER: usize = 1;
 const SPHERE: usize = 2;
 const COARSE_CYLINDER: usize = 3;
 const COARSE_SPHERE: usize = 4;
+/// How many built-in solids there are: meshes are keyed after them.
+const BUILTINS: usize = 5;
 
 /// The built-in unit solids, labelled, in the order of [`Geometry::Builtin`]'s index.
-pub(crate) fn builtins() -> [(&'static str, Vec<Vertex>); 5] {
+pub(crate) fn builtins() -> [(&'static str, Vec<Vertex>); BUILTINS] {
     [
         ("cube", cube()),
         ("cylinder", cylinder(ROUND_SEGMENTS)),
@@ -317,7 +320,7 @@ pub(crate) fn batches<'a>(scene: &'a Scene, footprint: &Footprint) -> Batches<'a
                     mesh_slot.push(ptr);
                     mesh_slot.len() - 1
                 });
-                (COARSE_SPHERE + 1 + slot, Geometry::Mesh(m))
+                (BUILTINS + slot, Geometry::Mesh(m))
             }
         };
         keyed.push((key, geometry, instance(&s.pose, s.size, s.color, true)));
