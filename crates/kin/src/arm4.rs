@@ -374,6 +374,7 @@ impl Arm4 {
 
     /// Limit-free branches (count in the second field) and, when there are
     /// none, the distance of the target outside the workspace.
+    #[inline(always)]
     fn raw_branches(
         &self,
         p: &Point3<f64>,
@@ -387,16 +388,22 @@ impl Arm4 {
         let r = (px * px + py * py).sqrt();
         let (sphi, cphi) = sin_cos(phi);
         let ny = p.z - d1 - l4 * sphi;
-        // Both t1 branches' planar problems first, then every atan2 in one batch:
-        // t1, and per branch t3 = atan2(s3, c3), γ = atan2(ny, nx), β = atan2(l3 s3, l2 + l3 c3).
-        let mut ys = [0.0; 8];
-        let mut xs = [1.0; 8];
-        (ys[0], xs[0]) = (py, px);
+        // The wrist's planar position for t1 and for t1 + π (ρ = ±r).
+        let nx = [r - l4 * cphi, -r - l4 * cphi];
+        // t1 and each branch's γ = atan2(ny, nx) need no square root: one
+        // batch that starts while the elbows below are still being worked out.
+        let first = atan2_n([py, ny, ny, 0.0], [px, nx[0], nx[1], 1.0]);
+        // The law of cosines scaled by k = 2·l2·l3, so that no division sits
+        // on the chain: c = k·cos t3, s = k·sin t3 = √((k − c)(k + c)), and
+        // t3 = atan2(s, c), β = atan2(l3 sin t3, l2 + l3 cos t3) =
+        // atan2(s, 2·l2² + c) (both scaled by k/l3 > 0).
+        let k = 2.0 * l2 * l3;
+        let mut ys = [0.0; 4];
+        let mut xs = [1.0; 4];
         let mut reached = [false; 2];
         let mut distance = f64::INFINITY;
-        for (b, rho) in [r, -r].into_iter().enumerate() {
-            let nx = rho - l4 * cphi;
-            let d2 = nx * nx + ny * ny;
+        for b in 0..2 {
+            let d2 = nx[b] * nx[b] + ny * ny;
             let dist = d2.sqrt();
             let outside = (dist - (l2 + l3)).max((l2 - l3).abs() - dist);
             if outside > self.tol.reach {
@@ -404,23 +411,21 @@ impl Arm4 {
                 continue;
             }
             reached[b] = true;
-            let c3 = ((d2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)).clamp(-1.0, 1.0);
+            let c = (d2 - l2 * l2 - l3 * l3).clamp(-k, k);
             // Within STRAIGHT_ELBOW of a straight (or folded) elbow the two
             // elbow branches are one posture: the tool moves by about
             // l2·l3·s3²/(2(l2 + l3)) when s3 is snapped to 0 (< 1e-13 m).
-            let s3 = (1.0 - c3 * c3).sqrt();
-            let s3 = if s3 <= STRAIGHT_ELBOW { 0.0 } else { s3 };
-            let k = 1 + 3 * b;
-            (ys[k], xs[k]) = (s3, c3);
-            (ys[k + 1], xs[k + 1]) = (ny, nx);
-            (ys[k + 2], xs[k + 2]) = (l3 * s3, l2 + l3 * c3);
+            let s = ((k - c) * (k + c)).sqrt();
+            let s = if s <= STRAIGHT_ELBOW * k { 0.0 } else { s };
+            (ys[2 * b], xs[2 * b]) = (s, c);
+            (ys[2 * b + 1], xs[2 * b + 1]) = (s, 2.0 * l2 * l2 + c);
         }
-        let angles = atan2_n(ys, xs);
+        let second = atan2_n(ys, xs);
         let t1 = if r <= self.tol.axis {
             *free = Some(0);
             free_t1
         } else {
-            angles[0]
+            first[0]
         };
         let t1_back = if t1 > 0.0 { t1 - PI } else { t1 + PI };
         let mut out = [[0.0; 4]; 4];
@@ -429,8 +434,7 @@ impl Arm4 {
             if !reached[b] {
                 continue;
             }
-            let k = 1 + 3 * b;
-            let (t3, gamma, beta) = (angles[k], angles[k + 1], angles[k + 2]);
+            let (gamma, t3, beta) = (first[1 + b], second[2 * b], second[2 * b + 1]);
             // t2 = γ ∓ β for the elbow with t3 = ±|t3|.
             out[n] = [t1b, gamma - beta, t3, phi - (gamma - beta) - t3];
             out[n + 1] = [t1b, gamma + beta, -t3, phi - (gamma + beta) + t3];

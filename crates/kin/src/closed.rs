@@ -145,8 +145,9 @@ pub(crate) fn retain_on_target<const N: usize>(
             .zip(joints)
             .any(|(v, j)| *v == j.limits.lower || *v == j.limits.upper)
     };
-    let tol = reach + 16.0 * f64::EPSILON * (1.0 + target.coords.norm());
-    solutions.retain(|q| !on_bound(q) || (fk(q) - target).norm() <= tol);
+    // (The tolerance's square root only for a solution that needs it.)
+    let tol = || reach + 16.0 * f64::EPSILON * (1.0 + target.coords.norm());
+    solutions.retain(|q| !on_bound(q) || (fk(q) - target).norm() <= tol());
 }
 
 /// Two solutions closer than this (in every joint, radians or metres) are one.
@@ -188,13 +189,15 @@ pub(crate) fn push_branch<const N: usize>(
         }
         counts[i] = n;
     }
-    // Cartesian product of the candidates.
+    // Cartesian product of the candidates. A count is 1 or 2, so the digit
+    // of joint i is one bit of `code` or none (shifts, not divisions).
     let total: usize = counts.iter().product();
     for mut code in 0..total {
         let mut q = [0.0; N];
         for i in 0..N {
-            q[i] = cands[i][code % counts[i]];
-            code /= counts[i];
+            let bits = counts[i] - 1;
+            q[i] = cands[i][code & bits];
+            code >>= bits;
         }
         let dup = out.iter().any(|s| {
             s.iter()

@@ -56,16 +56,21 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 pub(crate) fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut sin = [0.0; N];
     let mut cos = [0.0; N];
-    if !x.iter().all(|v| v.abs() < REDUCE_LIMIT) {
-        for i in 0..N {
-            (sin[i], cos[i]) = x[i].sin_cos();
-        }
-        return (sin, cos);
-    }
     for at in (0..N).step_by(LANES) {
-        let (s, c) = sin_cos_x4(lanes(&x, at));
+        let v = lanes(&x, at);
+        let (s, c) = sin_cos_x4(v);
         store(&mut sin, at, s);
         store(&mut cos, at, c);
+        // A lane beyond the reduction's range (or NaN, or infinite) got
+        // garbage above; it takes `f64::sin_cos` instead. One comparison of
+        // the whole group, not a branch a lane (the padding lanes are 0).
+        if v.abs().simd_lt(f64x4::splat(REDUCE_LIMIT)).to_bitmask() != ALL_LANES {
+            for i in at..N.min(at + LANES) {
+                if x[i].abs() >= REDUCE_LIMIT || x[i].is_nan() {
+                    (sin[i], cos[i]) = x[i].sin_cos();
+                }
+            }
+        }
     }
     (sin, cos)
 }
@@ -78,17 +83,24 @@ pub(crate) fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
 #[inline(always)]
 pub(crate) fn atan2_n<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     let mut out = [0.0; N];
-    if !(y.iter().chain(x.iter()).all(|v| v.is_finite())) {
-        for i in 0..N {
-            out[i] = y[i].atan2(x[i]);
-        }
-        return out;
-    }
     for at in (0..N).step_by(LANES) {
-        store(&mut out, at, atan2_x4(lanes(&y, at), lanes(&x, at)));
+        let (vy, vx) = (lanes(&y, at), lanes(&x, at));
+        store(&mut out, at, atan2_x4(vy, vx));
+        // NaN and infinite lanes got garbage above; they take `f64::atan2`.
+        let max = f64x4::splat(f64::MAX);
+        if (vy.abs().simd_le(max) & vx.abs().simd_le(max)).to_bitmask() != ALL_LANES {
+            for i in at..N.min(at + LANES) {
+                if !(y[i].is_finite() && x[i].is_finite()) {
+                    out[i] = y[i].atan2(x[i]);
+                }
+            }
+        }
     }
     out
 }
+
+/// `to_bitmask` of a group whose every lane passed.
+const ALL_LANES: u32 = (1 << LANES) - 1;
 
 /// Lanes per SIMD value: [`f64x4`] is one AVX register, or two SSE2 ones on
 /// the baseline x86-64 target.
@@ -110,12 +122,17 @@ fn store<const N: usize>(out: &mut [f64; N], at: usize, v: f64x4) {
     out[at..at + n].copy_from_slice(&v.to_array()[..n]);
 }
 
-/// Lanes whose `bits & mask == want`, as a mask.
+/// Bit `bit` of each lane of `v`, moved to the sign bit (the others clear).
+///
+/// Shifts and masks only: baseline x86-64 (SSE2) has no 64-bit integer
+/// comparison, and `wide` does one lane at a time there.
 #[inline(always)]
-fn bits_are(v: f64x4, mask: u64, want: u64) -> f64x4 {
-    let b: u64x4 = cast(v);
-    cast((b & u64x4::splat(mask)).simd_eq(u64x4::splat(want)))
+fn bit_as_sign(v: u64x4, bit: u32) -> f64x4 {
+    cast((v << (63 - bit)) & u64x4::splat(SIGN))
 }
+
+/// The sign bit of an `f64`.
+const SIGN: u64 = 1 << 63;
 
 /// `(sin x, cos x)` of four lanes with |x| < [`REDUCE_LIMIT`].
 #[inline(always)]
@@ -136,11 +153,14 @@ fn sin_cos_x4(x: f64x4) -> (f64x4, f64x4) {
     let hz = sp(0.5) * z;
     let w = sp(1.0) - hz;
     let c = w + (((sp(1.0) - w) - hz) + z2 * pc);
-    // Quadrant 1 or 3: swap; 2 or 3: sine negated; 1 or 2: cosine negated.
-    let swap = bits_are(t, 1, 1);
+    // Quadrant q = the low two bits of t. 1 or 3 (bit 0): swap; 2 or 3
+    // (bit 1): sine negated; 1 or 2 (bit 1 of q + 1): cosine negated. The
+    // swap's lane mask is a float comparison: bit 0 as the sign of ±1.
+    let q: u64x4 = cast(t);
+    let swap = (bit_as_sign(q, 0) | sp(1.0)).simd_lt(sp(0.0));
     let (s0, c0) = (swap.select(c, s), swap.select(s, c));
-    let sin = bits_are(t, 2, 2).select(-s0, s0);
-    let cos = (bits_are(t, 3, 1) | bits_are(t, 3, 2)).select(-c0, c0);
+    let sin = s0 ^ bit_as_sign(q, 1);
+    let cos = c0 ^ bit_as_sign(q + u64x4::splat(1), 1);
     (sin, cos)
 }
 
@@ -150,7 +170,8 @@ fn atan2_x4(y: f64x4, x: f64x4) -> f64x4 {
     let sp = f64x4::splat;
     let (ax, ay) = (x.abs(), y.abs());
     let swap = ay.simd_gt(ax);
-    let (num, den) = (swap.select(ax, ay), swap.select(ay, ax));
+    // The inputs are finite, so min and max are the swap without selects.
+    let (num, den) = (ax.fast_min(ay), ax.fast_max(ay));
     // t = num / den ∈ [0, 1], reduced around 0, 1/2 or 1 as fdlibm does
     // (u = t, (2t − 1)/(2 + t) or (t − 1)/(t + 1)), but in one division
     // from num and den and without branches:
@@ -162,24 +183,40 @@ fn atan2_x4(y: f64x4, x: f64x4) -> f64x4 {
     let some = den.simd_gt(sp(0.0));
     let mid = some & num.simd_ge(sp(0.4375) * den);
     let high = some & num.simd_ge(sp(0.6875) * den);
-    // Coefficients a, b, c, d and atan of the band's centre (hi + lo).
-    let pick = |h: f64, m: f64, l: f64| high.select(sp(h), mid.select(sp(m), sp(l)));
-    let (a, b) = (pick(1.0, 2.0, 1.0), pick(1.0, 1.0, 0.0));
-    let (c, d) = (pick(1.0, 1.0, 0.0), pick(1.0, 2.0, 1.0));
-    let (hi, lo) = (
-        pick(ATAN_ONE_HI, ATAN_HALF_HI, 0.0),
-        pick(ATAN_ONE_LO, ATAN_HALF_LO, 0.0),
-    );
-    let de = c * num + d * den;
-    let u = some.select((a * num - b * den) / de, sp(0.0));
+    // `high` lies inside `mid`, so this is the middle band alone.
+    let mid_only = mid ^ high;
+    // a, b, c, d are 0, 1 or 2 and the products exact, so masks and
+    // additions give the same bits as the multiplies (low: 1, 0, 0, 1;
+    // middle: 2, 1, 1, 2; high: 1, 1, 1, 1), with no selects.
+    let numer = (num + (num & mid_only)) - (den & mid);
+    let de = (den + (den & mid_only)) + (num & mid);
+    // (0/0 is NaN, its lanes masked to +0.)
+    let u = (numer / de) & some;
+    // atan of the band's centre (hi + lo): 0, atan(1/2) or π/4.
+    let hi = (sp(ATAN_HALF_HI) & mid_only) | (sp(ATAN_ONE_HI) & high);
+    let lo = (sp(ATAN_HALF_LO) & mid_only) | (sp(ATAN_ONE_LO) & high);
     let z = u * u;
     let w = z * z;
     let at = |i: usize| sp(AT[i]);
-    let s1 = z * (at(0) + w * (at(2) + w * (at(4) + w * (at(6) + w * (at(8) + w * at(10))))));
-    let s2 = w * (at(1) + w * (at(3) + w * (at(5) + w * (at(7) + w * at(9)))));
+    // fdlibm's two polynomials in w = u⁴ (even and odd coefficients), by
+    // Estrin's scheme: three levels of multiplies instead of Horner's five,
+    // which sit on the whole solve's dependency chain in the closed-form IK.
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let s1 = z * ((at(0) + w * at(2)) + w2 * (at(4) + w * at(6)) + w4 * (at(8) + w * at(10)));
+    let s2 = w * ((at(1) + w * at(3)) + w2 * (at(5) + w * at(7)) + w4 * at(9));
     let atan_t = hi - ((u * (s1 + s2) - lo) - u);
-    let r = swap.select(sp(PIO2_HI) - (atan_t - sp(PIO2_LO)), atan_t);
-    let r = x.is_sign_negative().select(sp(PI_HI) - (r - sp(PI_LO)), r);
+    // The octant: r = base ± atan t, with base (hi + lo) and sign
+    //   x ≥ 0, not swapped: 0 + atan t;    x ≥ 0, swapped: π/2 − atan t;
+    //   x < 0, not swapped: π − atan t;    x < 0, swapped: π/2 + atan t.
+    // One addition of the low part and one of the high part, worked out
+    // beside the polynomial (fdlibm's two steps give the same bits in all
+    // but the last case, where it rounds two times fewer).
+    let neg = x.is_sign_negative();
+    let base_hi = swap.select(sp(PIO2_HI), sp(PI_HI) & neg);
+    let base_lo = swap.select(sp(PIO2_LO), sp(PI_LO) & neg);
+    let flip = (swap ^ neg) & sp(-0.0);
+    let r = base_hi + ((atan_t ^ flip) + base_lo);
     // r ≥ 0 (its sign bit clear): y's sign bit, or'ed in, is copysign.
     r | (y & sp(-0.0))
 }
@@ -367,5 +404,49 @@ mod tests {
         assert!(sin_cos(f64::INFINITY).1.is_nan());
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
         assert_eq!(sin_cos(1e10), 1e10f64.sin_cos());
+    }
+
+    /// A lane that goes to the standard library takes only itself there: the
+    /// others in its group of four keep the bits they get alone.
+    #[test]
+    fn one_special_lane_leaves_the_others_alone() {
+        let x = [0.1, f64::NAN, 2.5, 1e6, -1.0, f64::NEG_INFINITY];
+        let (s, c) = sin_cos_n(x);
+        for i in 0..x.len() {
+            let want = if x[i].abs() < REDUCE_LIMIT {
+                sin_cos(x[i])
+            } else {
+                x[i].sin_cos()
+            };
+            assert!(
+                s[i].to_bits() == want.0.to_bits() && c[i].to_bits() == want.1.to_bits()
+                    || (x[i].is_nan() || x[i].is_infinite()) && s[i].is_nan() && c[i].is_nan(),
+                "lane {i}: {} {} against {want:?}",
+                s[i],
+                c[i]
+            );
+        }
+        let y = [0.3, f64::NAN, 1.0, f64::INFINITY, -2.0, 0.5];
+        let x = [
+            1.0,
+            1.0,
+            f64::INFINITY,
+            f64::INFINITY,
+            -0.5,
+            f64::NEG_INFINITY,
+        ];
+        let got = atan2_n(y, x);
+        for i in 0..y.len() {
+            let want = if y[i].is_finite() && x[i].is_finite() {
+                atan2_n([y[i]], [x[i]])[0]
+            } else {
+                y[i].atan2(x[i])
+            };
+            assert!(
+                got[i].to_bits() == want.to_bits() || got[i].is_nan() && want.is_nan(),
+                "lane {i}: {} against {want}",
+                got[i]
+            );
+        }
     }
 }
