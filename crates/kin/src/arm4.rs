@@ -444,6 +444,9 @@ impl Arm4 {
     }
 }
 
+/// Rows of a batch worked on together by `fk_points_into`.
+const ROWS: usize = 8;
+
 /// |sin t3| below which the elbow counts as straight (or folded) and the two
 /// elbow branches as one solution.
 const STRAIGHT_ELBOW: f64 = 1e-6;
@@ -518,6 +521,50 @@ impl Kinematics for Arm4 {
 
     fn fk_point_unchecked(&self, q: &[f64]) -> Point3<f64> {
         self.tool_point(&[q[0], q[1], q[2], q[3]])
+    }
+
+    /// Four rows at a time: their sixteen angles in four groups of SIMD
+    /// lanes, each lane the same operations as [`tool_point`](Arm4::tool_point)
+    /// (so the same bits), with four rows' work in flight instead of one.
+    fn fk_points_into(
+        &self,
+        qs: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), (usize, KinError)> {
+        self.validate_rows(qs)?;
+        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
+        let mut rows = qs.chunks_exact(4 * ROWS);
+        let mut points = out.chunks_exact_mut(3 * ROWS);
+        for (q, o) in (&mut rows).zip(&mut points) {
+            let mut angles = [0.0; 4 * ROWS];
+            for r in 0..ROWS {
+                let q = &q[4 * r..4 * r + 4];
+                angles[r] = q[0];
+                angles[ROWS + r] = q[1];
+                angles[2 * ROWS + r] = q[1] + q[2];
+                angles[3 * ROWS + r] = q[1] + q[2] + q[3];
+            }
+            let (s, c) = sin_cos_n(angles);
+            for r in 0..ROWS {
+                let (s1, s2, s23, s234) = (s[r], s[ROWS + r], s[2 * ROWS + r], s[3 * ROWS + r]);
+                let (c1, c2, c23, c234) = (c[r], c[ROWS + r], c[2 * ROWS + r], c[3 * ROWS + r]);
+                let reach = l2 * c2 + l3 * c23 + l4 * c234;
+                o[3 * r..3 * r + 3].copy_from_slice(&[
+                    c1 * reach - l1,
+                    s1 * reach,
+                    d1 + l2 * s2 + l3 * s23 + l4 * s234,
+                ]);
+            }
+        }
+        for (q, o) in rows
+            .remainder()
+            .chunks_exact(4)
+            .zip(points.into_remainder().chunks_exact_mut(3))
+        {
+            let p = self.tool_point(&[q[0], q[1], q[2], q[3]]);
+            o.copy_from_slice(&[p.x, p.y, p.z]);
+        }
+        Ok(())
     }
 
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {

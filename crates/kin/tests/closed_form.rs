@@ -101,6 +101,20 @@ proptest! {
         prop_assert!((arm4.jacobian(&q4).unwrap() - numeric_jacobian(&arm4, &q4)).amax() <= FINITE_DIFF);
     }
 
+    /// The batch works on rows eight at a time, the rest one by one: each
+    /// row's point is the one-call point to the bit, whatever the row count.
+    #[test]
+    fn arm4_batch_fk_is_row_by_row_fk(rows in proptest::collection::vec(in_limits(&Arm4::default()), 0..40)) {
+        let arm = Arm4::default();
+        let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+        let mut out = vec![f64::NAN; 3 * rows.len()];
+        arm.fk_points_into(&flat, &mut out).unwrap();
+        for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
+            let p = arm.tool_point(&[q[0], q[1], q[2], q[3]]);
+            prop_assert_eq!([o[0].to_bits(), o[1].to_bits(), o[2].to_bits()], [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]);
+        }
+    }
+
     #[test]
     fn tool_frame_is_last_link_frame(q in in_limits(&Arm4::default())) {
         let arm = Arm4::default();
@@ -423,4 +437,16 @@ fn a_straight_elbow_is_one_posture_not_two() {
             assert!((arm.tool_point(a) - c).norm() <= 1e-9, "t3 = {t3}: {a:?}");
         }
     }
+}
+
+#[test]
+fn arm4_batch_fk_names_the_first_bad_row() {
+    let arm = Arm4::default();
+    let mut flat = [0.1, 1.0, -0.5, 0.2].repeat(11);
+    flat[9 * 4 + 2] = f64::NAN;
+    flat[10 * 4 + 1] = 9.0;
+    let mut out = vec![0.0; 3 * 11];
+    let (row, e) = arm.fk_points_into(&flat, &mut out).unwrap_err();
+    assert_eq!(row, 9, "{e}");
+    assert!(e.to_string().contains("t3"), "{e}");
 }
