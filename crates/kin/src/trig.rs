@@ -44,6 +44,13 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-07;
 const C5: f64 = 2.087_572_321_298_174_827_90e-09;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
+/// Whether [`sin_cos_n`] works `x` out in its SIMD lanes (true for |x| under
+/// 1e5 rad); a call with any other lane goes to `f64::sin_cos` whole.
+#[inline(always)]
+pub(crate) fn reduced_in_lanes(x: f64) -> bool {
+    x.abs() < REDUCE_LIMIT
+}
+
 /// `(sin x, cos x)`.
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
@@ -56,7 +63,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 pub(crate) fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut sin = [0.0; N];
     let mut cos = [0.0; N];
-    if !x.iter().all(|v| v.abs() < REDUCE_LIMIT) {
+    if !x.iter().all(|v| reduced_in_lanes(*v)) {
         for i in 0..N {
             (sin[i], cos[i]) = x[i].sin_cos();
         }

@@ -439,6 +439,35 @@ fn a_straight_elbow_is_one_posture_not_two() {
     }
 }
 
+/// Angles beyond the SIMD lanes' range (1e5 rad) go to the standard library;
+/// the batch still gives each row the bits of a lone `tool_point`.
+#[test]
+fn arm4_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
+    let far = JointLimits {
+        lower: 99_999.0,
+        upper: 100_001.0,
+    };
+    let l: Vec<JointLimits> = Arm4::default().joints().iter().map(|j| j.limits).collect();
+    let arm = Arm4::default()
+        .with_limits([far, l[1], l[2], l[3]])
+        .unwrap();
+    let rows: Vec<[f64; 4]> = (0..21)
+        .map(|k| [99_999.3 + 0.07 * k as f64, 1.0, -0.5, 0.2])
+        .collect();
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let mut out = vec![f64::NAN; 3 * rows.len()];
+    arm.fk_points_into(&flat, &mut out).unwrap();
+    assert!(rows.iter().any(|q| q[0] >= 1e5) && rows.iter().any(|q| q[0] < 1e5));
+    for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
+        let p = arm.tool_point(q);
+        assert_eq!(
+            [o[0].to_bits(), o[1].to_bits(), o[2].to_bits()],
+            [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()],
+            "row {q:?}"
+        );
+    }
+}
+
 #[test]
 fn arm4_batch_fk_names_the_first_bad_row() {
     let arm = Arm4::default();
