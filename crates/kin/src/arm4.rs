@@ -406,11 +406,15 @@ impl Arm4 {
             let d2 = nx[b] * nx[b] + ny * ny;
             let dist = d2.sqrt();
             let outside = (dist - (l2 + l3)).max((l2 - l3).abs() - dist);
-            if outside > self.tol.reach {
-                distance = distance.min(outside);
-                continue;
-            }
-            reached[b] = true;
+            // Which branches reach is random across a batch: rather than
+            // branch on it, an unreached one is worked out too (its clamped
+            // values are finite) and left out at the end.
+            reached[b] = outside <= self.tol.reach;
+            distance = if reached[b] {
+                distance
+            } else {
+                distance.min(outside)
+            };
             let c = (d2 - l2 * l2 - l3 * l3).clamp(-k, k);
             // Within STRAIGHT_ELBOW of a straight (or folded) elbow the two
             // elbow branches are one posture: the tool moves by about
@@ -431,14 +435,12 @@ impl Arm4 {
         let mut out = [[0.0; 4]; 4];
         let mut n = 0;
         for (b, t1b) in [t1, t1_back].into_iter().enumerate() {
-            if !reached[b] {
-                continue;
-            }
             let (gamma, t3, beta) = (first[1 + b], second[2 * b], second[2 * b + 1]);
-            // t2 = γ ∓ β for the elbow with t3 = ±|t3|.
+            // t2 = γ ∓ β for the elbow with t3 = ±|t3|; written either way,
+            // kept (n moved on) only when the branch reaches.
             out[n] = [t1b, gamma - beta, t3, phi - (gamma - beta) - t3];
             out[n + 1] = [t1b, gamma + beta, -t3, phi - (gamma + beta) + t3];
-            n += 2;
+            n += 2 * usize::from(reached[b]);
         }
         (out, n, distance)
     }
