@@ -446,8 +446,9 @@ impl Arm4 {
     }
 }
 
-/// Rows of a batch worked on together by `fk_points_into` (eight: 204 µs
-/// for 10,000 rows against 226 µs with four and 262 µs with two).
+/// Rows of a batch worked on together by `fk_points_into`. Criterion, 10,000
+/// rows: 202–214 µs with eight, 204–210 with sixteen, 225–227 with four,
+/// 259–266 with two.
 const ROWS: usize = 8;
 
 /// |sin t3| below which the elbow counts as straight (or folded) and the two
