@@ -527,7 +527,7 @@ impl Kinematics for Arm4 {
         self.tool_point(&[q[0], q[1], q[2], q[3]])
     }
 
-    /// [`ROWS`] rows at a time: their angles in groups of four SIMD lanes,
+    /// Eight rows (`ROWS`) at a time: their angles in groups of four SIMD lanes,
     /// each lane the same operations as [`tool_point`](Arm4::tool_point), with
     /// that many rows' work in flight instead of one. The bits are
     /// `tool_point`'s row by row: a block with an angle beyond the lanes'
