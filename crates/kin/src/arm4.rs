@@ -32,6 +32,7 @@ use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::{IkSolutionSet, JointPlacement, Kinematics, Parameter};
 use crate::numeric::IkTarget;
+use crate::simd::{Base, Level};
 use crate::trig::{atan2_n, reduced_in_lanes, sin_cos, sin_cos_n};
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
 use crate::visual::{LinkVisual, PALETTE};
@@ -192,11 +193,16 @@ impl Arm4 {
 /// # Forward kinematics
 impl Arm4 {
     /// Tool point P (metres) for `q` (radians), without validation.
-    #[inline]
     pub fn tool_point(&self, q: &[f64; 4]) -> Point3<f64> {
+        simd_dispatch!(|s| self.tool_point_in(s, q))
+    }
+
+    /// [`tool_point`](Arm4::tool_point) compiled for `simd`.
+    #[inline(always)]
+    pub(crate) fn tool_point_in<S: Level>(&self, simd: S, q: &[f64; 4]) -> Point3<f64> {
         let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
         let ([s1, s2, s23, s234], [c1, c2, c23, c234]) =
-            sin_cos_n([q[0], q[1], q[1] + q[2], q[1] + q[2] + q[3]]);
+            sin_cos_n(simd, [q[0], q[1], q[1] + q[2], q[1] + q[2] + q[3]]);
         let r = l2 * c2 + l3 * c23 + l4 * c234;
         Point3::new(c1 * r - l1, s1 * r, d1 + l2 * s2 + l3 * s23 + l4 * s234)
     }
@@ -236,9 +242,15 @@ impl Arm4 {
 
     /// Geometric Jacobian (6 × 4, rows: linear then angular velocity) in closed form.
     pub fn jacobian_fixed(&self, q: &[f64; 4]) -> SMatrix<f64, 6, 4> {
+        simd_dispatch!(|s| self.jacobian_in(s, q))
+    }
+
+    /// [`jacobian_fixed`](Arm4::jacobian_fixed) compiled for `simd`.
+    #[inline(always)]
+    pub(crate) fn jacobian_in<S: Level>(&self, simd: S, q: &[f64; 4]) -> SMatrix<f64, 6, 4> {
         let Arm4Dimensions { l2, l3, l4, .. } = self.dims;
         let ([s1, s2, s23, s234], [c1, c2, c23, c234]) =
-            sin_cos_n([q[0], q[1], q[1] + q[2], q[1] + q[2] + q[3]]);
+            sin_cos_n(simd, [q[0], q[1], q[1] + q[2], q[1] + q[2] + q[3]]);
         let r = l2 * c2 + l3 * c23 + l4 * c234;
         // dR/dtj and dZ/dtj for the pitch joints.
         let dr4 = -l4 * s234;
@@ -312,7 +324,22 @@ impl Arm4 {
                 return Err(KinError::NonFiniteTarget { what, value });
             }
         }
-        let (branches, n, _) = self.raw_branches(target, pitch, free_t1, &mut out.free_joint);
+        simd_dispatch!(|s| self.ik_all_in(s, target, pitch, free_t1, out));
+        Ok(())
+    }
+
+    /// The work of [`ik_all_into`](Arm4::ik_all_into) on checked input,
+    /// compiled for `simd`.
+    #[inline(always)]
+    pub(crate) fn ik_all_in<S: Level>(
+        &self,
+        simd: S,
+        target: &Point3<f64>,
+        pitch: f64,
+        free_t1: f64,
+        out: &mut IkSolutions<4>,
+    ) {
+        let (branches, n, _) = self.raw_branches(simd, target, pitch, free_t1, &mut out.free_joint);
         for raw in &branches[..n] {
             push_branch(&self.joints, *raw, self.tol.limit, &mut out.solutions);
         }
@@ -321,9 +348,11 @@ impl Arm4 {
             &mut out.solutions,
             target,
             self.tol.reach,
-            |q| self.tool_point(q),
+            // `Vec::retain` compiles this closure out of line, where AVX2
+            // lanes would cost a call an operation: the baseline lanes,
+            // which give the same bits.
+            |q| self.tool_point_in(Base, q),
         );
-        Ok(())
     }
 
     /// The in-limit solution nearest `current`; a free t1 keeps its current value.
@@ -353,7 +382,7 @@ impl Arm4 {
     /// Why no in-limit solution exists: the distance outside the workspace, or the limit the nearest branch breaks.
     fn why_unreachable(&self, target: &Point3<f64>, pitch: f64, free_t1: f64) -> KinError {
         let mut free = None;
-        let (branches, n, distance) = self.raw_branches(target, pitch, free_t1, &mut free);
+        let (branches, n, distance) = self.raw_branches(Base, target, pitch, free_t1, &mut free);
         if n > 0 {
             return nearest_violation(&self.joints, target, &branches[..n], |q| {
                 self.fk_point_unchecked(q)
@@ -375,8 +404,9 @@ impl Arm4 {
     /// Limit-free branches (count in the second field) and, when there are
     /// none, the distance of the target outside the workspace.
     #[inline(always)]
-    fn raw_branches(
+    fn raw_branches<S: Level>(
         &self,
+        simd: S,
         p: &Point3<f64>,
         phi: f64,
         free_t1: f64,
@@ -386,13 +416,13 @@ impl Arm4 {
         let px = p.x + l1;
         let py = p.y;
         let r = (px * px + py * py).sqrt();
-        let (sphi, cphi) = sin_cos(phi);
+        let (sphi, cphi) = sin_cos(simd, phi);
         let ny = p.z - d1 - l4 * sphi;
         // The wrist's planar position for t1 and for t1 + π (ρ = ±r).
         let nx = [r - l4 * cphi, -r - l4 * cphi];
         // t1 and each branch's γ = atan2(ny, nx) need no square root: one
         // batch that starts while the elbows below are still being worked out.
-        let first = atan2_n([py, ny, ny, 0.0], [px, nx[0], nx[1], 1.0]);
+        let first = atan2_n(simd, [py, ny, ny, 0.0], [px, nx[0], nx[1], 1.0]);
         // The law of cosines scaled by k = 2·l2·l3, so that no division sits
         // on the chain: c = k·cos t3, s = k·sin t3 = √((k − c)(k + c)), and
         // t3 = atan2(s, c), β = atan2(l3 sin t3, l2 + l3 cos t3) =
@@ -424,7 +454,7 @@ impl Arm4 {
             (ys[2 * b], xs[2 * b]) = (s, c);
             (ys[2 * b + 1], xs[2 * b + 1]) = (s, 2.0 * l2 * l2 + c);
         }
-        let second = atan2_n(ys, xs);
+        let second = atan2_n(simd, ys, xs);
         let t1 = if r <= self.tol.axis {
             *free = Some(0);
             free_t1
@@ -443,6 +473,52 @@ impl Arm4 {
             n += 2 * usize::from(reached[b]);
         }
         (out, n, distance)
+    }
+}
+
+impl Arm4 {
+    /// The work of `fk_points_into` on checked rows, compiled for `simd`.
+    #[inline(always)]
+    pub(crate) fn fk_points_in<S: Level>(&self, simd: S, qs: &[f64], out: &mut [f64]) {
+        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
+        let mut rows = qs.chunks_exact(4 * ROWS);
+        let mut points = out.chunks_exact_mut(3 * ROWS);
+        for (q, o) in (&mut rows).zip(&mut points) {
+            let mut angles = [0.0; 4 * ROWS];
+            for r in 0..ROWS {
+                let q = &q[4 * r..4 * r + 4];
+                angles[r] = q[0];
+                angles[ROWS + r] = q[1];
+                angles[2 * ROWS + r] = q[1] + q[2];
+                angles[3 * ROWS + r] = q[1] + q[2] + q[3];
+            }
+            if !angles.iter().all(|a| reduced_in_lanes(*a)) {
+                for (q, o) in q.chunks_exact(4).zip(o.chunks_exact_mut(3)) {
+                    let p = self.tool_point_in(simd, &[q[0], q[1], q[2], q[3]]);
+                    o.copy_from_slice(&[p.x, p.y, p.z]);
+                }
+                continue;
+            }
+            let (s, c) = sin_cos_n(simd, angles);
+            for r in 0..ROWS {
+                let (s1, s2, s23, s234) = (s[r], s[ROWS + r], s[2 * ROWS + r], s[3 * ROWS + r]);
+                let (c1, c2, c23, c234) = (c[r], c[ROWS + r], c[2 * ROWS + r], c[3 * ROWS + r]);
+                let reach = l2 * c2 + l3 * c23 + l4 * c234;
+                o[3 * r..3 * r + 3].copy_from_slice(&[
+                    c1 * reach - l1,
+                    s1 * reach,
+                    d1 + l2 * s2 + l3 * s23 + l4 * s234,
+                ]);
+            }
+        }
+        for (q, o) in rows
+            .remainder()
+            .chunks_exact(4)
+            .zip(points.into_remainder().chunks_exact_mut(3))
+        {
+            let p = self.tool_point_in(simd, &[q[0], q[1], q[2], q[3]]);
+            o.copy_from_slice(&[p.x, p.y, p.z]);
+        }
     }
 }
 
@@ -524,7 +600,10 @@ impl Kinematics for Arm4 {
     }
 
     fn fk_point_unchecked(&self, q: &[f64]) -> Point3<f64> {
-        self.tool_point(&[q[0], q[1], q[2], q[3]])
+        // The array is made inside the dispatched code: made before it, its
+        // two 8-byte stores meet the AVX code's 16-byte load, which cannot
+        // be forwarded from them (38 ns a checked FK instead of 16).
+        simd_dispatch!(|s| self.tool_point_in(s, &[q[0], q[1], q[2], q[3]]))
     }
 
     /// Eight rows (`ROWS`) at a time: their angles in groups of four SIMD lanes,
@@ -538,45 +617,7 @@ impl Kinematics for Arm4 {
         out: &mut [f64],
     ) -> std::result::Result<(), (usize, KinError)> {
         self.validate_rows(qs)?;
-        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
-        let mut rows = qs.chunks_exact(4 * ROWS);
-        let mut points = out.chunks_exact_mut(3 * ROWS);
-        for (q, o) in (&mut rows).zip(&mut points) {
-            let mut angles = [0.0; 4 * ROWS];
-            for r in 0..ROWS {
-                let q = &q[4 * r..4 * r + 4];
-                angles[r] = q[0];
-                angles[ROWS + r] = q[1];
-                angles[2 * ROWS + r] = q[1] + q[2];
-                angles[3 * ROWS + r] = q[1] + q[2] + q[3];
-            }
-            if !angles.iter().all(|a| reduced_in_lanes(*a)) {
-                for (q, o) in q.chunks_exact(4).zip(o.chunks_exact_mut(3)) {
-                    let p = self.tool_point(&[q[0], q[1], q[2], q[3]]);
-                    o.copy_from_slice(&[p.x, p.y, p.z]);
-                }
-                continue;
-            }
-            let (s, c) = sin_cos_n(angles);
-            for r in 0..ROWS {
-                let (s1, s2, s23, s234) = (s[r], s[ROWS + r], s[2 * ROWS + r], s[3 * ROWS + r]);
-                let (c1, c2, c23, c234) = (c[r], c[ROWS + r], c[2 * ROWS + r], c[3 * ROWS + r]);
-                let reach = l2 * c2 + l3 * c23 + l4 * c234;
-                o[3 * r..3 * r + 3].copy_from_slice(&[
-                    c1 * reach - l1,
-                    s1 * reach,
-                    d1 + l2 * s2 + l3 * s23 + l4 * s234,
-                ]);
-            }
-        }
-        for (q, o) in rows
-            .remainder()
-            .chunks_exact(4)
-            .zip(points.into_remainder().chunks_exact_mut(3))
-        {
-            let p = self.tool_point(&[q[0], q[1], q[2], q[3]]);
-            o.copy_from_slice(&[p.x, p.y, p.z]);
-        }
+        simd_dispatch!(|s| self.fk_points_in(s, qs, out));
         Ok(())
     }
 
@@ -596,7 +637,8 @@ impl Kinematics for Arm4 {
     }
 
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {
-        let j = self.jacobian_fixed(&[q[0], q[1], q[2], q[3]]);
+        // As in `fk_point_unchecked`.
+        let j = simd_dispatch!(|s| self.jacobian_in(s, &[q[0], q[1], q[2], q[3]]));
         Matrix6xX::from_column_slice(j.as_slice())
     }
 

@@ -7,6 +7,7 @@ use nalgebra::{
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits};
 use crate::model::{JointPlacement, Kinematics};
+use crate::simd::Level;
 use crate::trig::sin_cos_n;
 use crate::visual::LinkVisual;
 
@@ -216,13 +217,13 @@ pub struct SerialChain {
 
 /// Sines and cosines of half of each joint value, four at a time.
 #[inline(always)]
-fn half_angles(q: &[f64], s: &mut [f64], c: &mut [f64]) {
+fn half_angles<S: Level>(simd: S, q: &[f64], s: &mut [f64], c: &mut [f64]) {
     for ((qc, sc), cc) in q.chunks(4).zip(s.chunks_mut(4)).zip(c.chunks_mut(4)) {
         let mut h = [0.0; 4];
         for (hi, qi) in h.iter_mut().zip(qc) {
             *hi = 0.5 * qi;
         }
-        let (hs, hc) = sin_cos_n(h);
+        let (hs, hc) = sin_cos_n(simd, h);
         let n = qc.len();
         sc.copy_from_slice(&hs[..n]);
         cc.copy_from_slice(&hc[..n]);
@@ -462,8 +463,9 @@ impl SerialChain {
     /// that maps the joint's axis into the world and the joint's origin in the
     /// world, and returns the tool pose.
     #[inline(always)]
-    fn walk(
+    fn walk<S: Level>(
         &self,
+        simd: S,
         q: &[f64],
         mut f: impl FnMut(usize, &UnitQuaternion<f64>, &Vector3<f64>, &Folded),
     ) -> Isometry3<f64> {
@@ -495,7 +497,7 @@ impl SerialChain {
             }
             e
         };
-        half_angles(values, hs, hc);
+        half_angles(simd, values, hs, hc);
         let mut rot = self.base.rotation;
         let mut pos = self.base.translation.vector;
         for (i, (seg, &qi)) in self.folded.iter().zip(values).enumerate() {
@@ -517,8 +519,25 @@ impl SerialChain {
         Isometry3::from_parts(Translation3::from(pos), rot) * self.tip * self.tool
     }
 
+    /// The tool pose, compiled for `simd`.
+    #[inline(always)]
+    pub(crate) fn pose_in<S: Level>(&self, simd: S, q: &[f64]) -> Isometry3<f64> {
+        self.walk(simd, q, |_, _, _, _| {})
+    }
+
     /// Jacobian into a preallocated 6 × dof matrix, returning the tool pose.
     fn jacobian_walk(&self, q: &[f64], j: &mut Matrix6xX<f64>) -> Isometry3<f64> {
+        simd_dispatch!(|s| self.jacobian_walk_in(s, q, j))
+    }
+
+    /// [`jacobian_walk`](SerialChain::jacobian_walk) compiled for `simd`.
+    #[inline(always)]
+    pub(crate) fn jacobian_walk_in<S: Level>(
+        &self,
+        simd: S,
+        q: &[f64],
+        j: &mut Matrix6xX<f64>,
+    ) -> Isometry3<f64> {
         // Pass 1: joint axes and origins in the world; pass 2 needs the tool point.
         if self.coupled {
             j.fill(0.0);
@@ -527,7 +546,7 @@ impl SerialChain {
         let mut origins = [Vector3::zeros(); 16];
         let mut heap_axes = Vec::new();
         let small = self.folded.len() <= 16;
-        let tool = self.walk(q, |i, rot, pos, seg| {
+        let tool = self.walk(simd, q, |i, rot, pos, seg| {
             let a = rot * seg.axis.into_inner();
             let o = *pos;
             if small {
@@ -582,7 +601,7 @@ impl Kinematics for SerialChain {
 
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
         assert_eq!(q.len(), self.joints.len(), "joint vector length");
-        self.walk(q, |_, _, _, _| {})
+        simd_dispatch!(|s| self.pose_in(s, q))
     }
 
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {

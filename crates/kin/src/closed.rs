@@ -157,7 +157,7 @@ pub(crate) const DUPLICATE_EPS: f64 = 1e-12;
 
 /// Adds every in-limit representation of `raw` (one value per joint, before
 /// 2π shifts) to `out`, skipping duplicates.
-#[inline]
+#[inline(always)]
 pub(crate) fn push_branch<const N: usize>(
     joints: &[Joint],
     raw: [f64; N],

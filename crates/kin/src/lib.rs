@@ -1,6 +1,9 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+// First: the `simd_dispatch!` macro is used by the modules after it.
+#[macro_use]
+mod simd;
 mod arm4;
 mod chain;
 mod closed;

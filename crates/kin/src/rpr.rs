@@ -28,6 +28,7 @@ use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::{IkSolutionSet, JointPlacement, Kinematics, Parameter, WorkspaceEnvelope};
 use crate::numeric::IkTarget;
+use crate::simd::Base;
 use crate::trig::sin_cos_n;
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
 use crate::visual::{LinkVisual, PALETTE};
@@ -232,7 +233,7 @@ impl Rpr {
     /// ```
     #[inline]
     pub fn tool_point(&self, q: &[f64; 3]) -> Point3<f64> {
-        let ([sa, sb], [ca, cb]) = sin_cos_n([q[0], q[2]]);
+        let ([sa, sb], [ca, cb]) = sin_cos_n(Base, [q[0], q[2]]);
         let reach = q[1] + self.dims.l2 * cb;
         Point3::new(ca * reach, sa * reach, self.dims.l1 - self.dims.l2 * sb)
     }
@@ -261,7 +262,7 @@ impl Rpr {
 
     /// Geometric Jacobian (6 × 3, rows: linear then angular velocity) in closed form.
     pub fn jacobian_fixed(&self, q: &[f64; 3]) -> Matrix6x3<f64> {
-        let ([sa, sb], [ca, cb]) = sin_cos_n([q[0], q[2]]);
+        let ([sa, sb], [ca, cb]) = sin_cos_n(Base, [q[0], q[2]]);
         let l2 = self.dims.l2;
         let reach = q[1] + l2 * cb;
         #[rustfmt::skip]

@@ -9,17 +9,17 @@
 //! against `f64::sin_cos`); outside that range, and for NaN or infinity, it
 //! defers to `f64::sin_cos`. `atan2` is fdlibm's `atan` kernel likewise.
 //!
-//! The lanes run four at a time in [`wide::f64x4`] values (two SSE2
-//! registers on the baseline x86-64 target, one AVX register where the build
-//! targets it), with selects instead of branches; every lane does the same
-//! IEEE operations in the same order as a scalar loop would, so the results
-//! do not depend on the lane count or the target (no fused multiply-adds).
+//! The lanes run four at a time in a [`Lanes`] value, with selects instead
+//! of branches: two SSE2 registers on the baseline path, one AVX register on
+//! the AVX2 path that `simd` chooses at run time (the [`Level`] argument).
+//! Every lane does the same IEEE operations in the same order as a scalar
+//! loop would, so the results do not depend on the lane count, the path or
+//! the target (no fused multiply-adds).
 
 // The constants are fdlibm's, digit for digit.
 #![allow(clippy::excessive_precision)]
 
-use wide::bytemuck::cast;
-use wide::{f64x4, u64x4};
+use crate::simd::{Lanes, Level};
 
 /// Largest |x| reduced here; beyond it the three-part reduction loses digits.
 const REDUCE_LIMIT: f64 = 1e5;
@@ -53,14 +53,14 @@ pub(crate) fn reduced_in_lanes(x: f64) -> bool {
 
 /// `(sin x, cos x)`.
 #[inline(always)]
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    let (s, c) = sin_cos_n([x]);
+pub(crate) fn sin_cos<S: Level>(simd: S, x: f64) -> (f64, f64) {
+    let (s, c) = sin_cos_n(simd, [x]);
     (s[0], c[0])
 }
 
 /// `(sin x, cos x)` of every lane, four lanes at a time in SIMD registers.
 #[inline(always)]
-pub(crate) fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+pub(crate) fn sin_cos_n<S: Level, const N: usize>(simd: S, x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut sin = [0.0; N];
     let mut cos = [0.0; N];
     if !x.iter().all(|v| reduced_in_lanes(*v)) {
@@ -70,7 +70,7 @@ pub(crate) fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
         return (sin, cos);
     }
     for at in (0..N).step_by(LANES) {
-        let (s, c) = sin_cos_x4(lanes(&x, at));
+        let (s, c) = sin_cos_x4(lanes(simd, &x, at));
         store(&mut sin, at, s);
         store(&mut cos, at, c);
     }
@@ -83,7 +83,7 @@ pub(crate) fn sin_cos_n<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
 /// the ratio is at most 1), then the octant fix-up; NaN and infinite inputs
 /// go to `f64::atan2`.
 #[inline(always)]
-pub(crate) fn atan2_n<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
+pub(crate) fn atan2_n<S: Level, const N: usize>(simd: S, y: [f64; N], x: [f64; N]) -> [f64; N] {
     let mut out = [0.0; N];
     if !(y.iter().chain(x.iter()).all(|v| v.is_finite())) {
         for i in 0..N {
@@ -92,27 +92,31 @@ pub(crate) fn atan2_n<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
         return out;
     }
     for at in (0..N).step_by(LANES) {
-        store(&mut out, at, atan2_x4(lanes(&y, at), lanes(&x, at)));
+        store(
+            &mut out,
+            at,
+            atan2_x4(lanes(simd, &y, at), lanes(simd, &x, at)),
+        );
     }
     out
 }
 
-/// Lanes per SIMD value: [`f64x4`] is one AVX register, or two SSE2 ones on
-/// the baseline x86-64 target.
+/// Lanes per SIMD value: one AVX register, or two SSE2 ones on the baseline
+/// x86-64 target.
 const LANES: usize = 4;
 
 /// Lanes `at..at + 4` of `v`, zero past its end.
 #[inline(always)]
-fn lanes<const N: usize>(v: &[f64; N], at: usize) -> f64x4 {
+fn lanes<S: Level, const N: usize>(simd: S, v: &[f64; N], at: usize) -> S::F {
     let mut l = [0.0; LANES];
     let n = LANES.min(N - at);
     l[..n].copy_from_slice(&v[at..at + n]);
-    f64x4::new(l)
+    simd.lanes(l)
 }
 
 /// Writes the lanes of `v` that fall inside `out`, from `at`.
 #[inline(always)]
-fn store<const N: usize>(out: &mut [f64; N], at: usize, v: f64x4) {
+fn store<L: Lanes, const N: usize>(out: &mut [f64; N], at: usize, v: L) {
     let n = LANES.min(N - at);
     out[at..at + n].copy_from_slice(&v.to_array()[..n]);
 }
@@ -122,8 +126,8 @@ fn store<const N: usize>(out: &mut [f64; N], at: usize, v: f64x4) {
 /// Shifts and masks only: baseline x86-64 (SSE2) has no 64-bit integer
 /// comparison, and `wide` does one lane at a time there.
 #[inline(always)]
-fn bit_as_sign(v: u64x4, bit: u32) -> f64x4 {
-    cast((v << (63 - bit)) & u64x4::splat(SIGN))
+fn bit_as_sign<L: Lanes>(like: L, v: L::Bits, bit: u32) -> L {
+    L::from_bits((v << (63 - bit)) & like.splat_bits(SIGN))
 }
 
 /// The sign bit of an `f64`.
@@ -131,8 +135,8 @@ const SIGN: u64 = 1 << 63;
 
 /// `(sin x, cos x)` of four lanes with |x| < [`REDUCE_LIMIT`].
 #[inline(always)]
-fn sin_cos_x4(x: f64x4) -> (f64x4, f64x4) {
-    let sp = f64x4::splat;
+fn sin_cos_x4<L: Lanes>(x: L) -> (L, L) {
+    let sp = |v| x.splat(v);
     // Round to nearest by the 1.5·2⁵² trick (no rounding instruction on
     // baseline x86-64); the quadrant is then in the low bits of `t`.
     let t = x * sp(FRAC_2_PI) + sp(ROUNDER);
@@ -151,18 +155,18 @@ fn sin_cos_x4(x: f64x4) -> (f64x4, f64x4) {
     // Quadrant q = the low two bits of t. 1 or 3 (bit 0): swap; 2 or 3
     // (bit 1): sine negated; 1 or 2 (bit 1 of q + 1): cosine negated. The
     // swap's lane mask is a float comparison: bit 0 as the sign of ±1.
-    let q: u64x4 = cast(t);
-    let swap = (bit_as_sign(q, 0) | sp(1.0)).simd_lt(sp(0.0));
+    let q = t.to_bits();
+    let swap = (bit_as_sign(x, q, 0) | sp(1.0)).simd_lt(sp(0.0));
     let (s0, c0) = (swap.select(c, s), swap.select(s, c));
-    let sin = s0 ^ bit_as_sign(q, 1);
-    let cos = c0 ^ bit_as_sign(q + u64x4::splat(1), 1);
+    let sin = s0 ^ bit_as_sign(x, q, 1);
+    let cos = c0 ^ bit_as_sign(x, q + x.splat_bits(1), 1);
     (sin, cos)
 }
 
 /// `atan2(y, x)` of four lanes of finite values.
 #[inline(always)]
-fn atan2_x4(y: f64x4, x: f64x4) -> f64x4 {
-    let sp = f64x4::splat;
+fn atan2_x4<L: Lanes>(y: L, x: L) -> L {
+    let sp = |v| x.splat(v);
     let (ax, ay) = (x.abs(), y.abs());
     let swap = ay.simd_gt(ax);
     // The inputs are finite, so min and max are the swap without selects.
@@ -241,6 +245,7 @@ const PI_LO: f64 = 1.224_646_799_147_353_177_2e-16;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::Base;
 
     fn ulps(a: f64, b: f64) -> f64 {
         if a == b {
@@ -255,7 +260,7 @@ mod tests {
         let mut worst_abs: f64 = 0.0;
         let mut x = -60.0;
         while x < 60.0 {
-            let (s, c) = sin_cos(x);
+            let (s, c) = sin_cos(Base, x);
             let (es, ec) = x.sin_cos();
             worst_abs = worst_abs.max((s - es).abs()).max((c - ec).abs());
             x += 0.000_731;
@@ -265,7 +270,7 @@ mod tests {
             "worst absolute error {worst_abs:e}"
         );
         for x in [1e-300, 1e-8, 0.5, 1.0, 3.0, 1234.5, 9.9e4] {
-            let (s, c) = sin_cos(x);
+            let (s, c) = sin_cos(Base, x);
             let (es, ec) = x.sin_cos();
             assert!(
                 ulps(s, es) <= 2.0 && ulps(c, ec) <= 2.0,
@@ -277,21 +282,21 @@ mod tests {
     #[test]
     fn lanes_agree_with_one_at_a_time() {
         let x = [0.1, -2.0, 3.5, 1e6];
-        let (s, c) = sin_cos_n(x);
+        let (s, c) = sin_cos_n(Base, x);
         for i in 0..4 {
             assert_eq!(
                 (s[i], c[i]),
                 if i == 3 {
                     x[i].sin_cos()
                 } else {
-                    sin_cos(x[i])
+                    sin_cos(Base, x[i])
                 }
             );
         }
         let x = [0.1, -2.0, 3.5, 7.0];
-        let (s, c) = sin_cos_n(x);
+        let (s, c) = sin_cos_n(Base, x);
         for i in 0..4 {
-            assert_eq!((s[i], c[i]), sin_cos(x[i]));
+            assert_eq!((s[i], c[i]), sin_cos(Base, x[i]));
         }
     }
 
@@ -303,7 +308,7 @@ mod tests {
         while y < 3.0 {
             let mut x = -3.0;
             while x < 3.0 {
-                let got = atan2_n([y], [x])[0];
+                let got = atan2_n(Base, [y], [x])[0];
                 worst = worst.max((got - y.atan2(x)).abs());
                 x += 0.0173;
                 k += 1;
@@ -329,7 +334,7 @@ mod tests {
             (1.0, f64::INFINITY),
             (f64::INFINITY, f64::INFINITY),
         ] {
-            let got = atan2_n([y], [x])[0];
+            let got = atan2_n(Base, [y], [x])[0];
             let want = y.atan2(x);
             assert!(
                 got == want
@@ -354,13 +359,13 @@ mod tests {
         };
         for _ in 0..2_000_000 {
             let (y, x) = (4.0 * next() - 2.0, 4.0 * next() - 2.0);
-            let got = atan2_n([y], [x])[0];
+            let got = atan2_n(Base, [y], [x])[0];
             worst = worst.max(ulps(got, y.atan2(x)));
         }
         // Near the reduction's thresholds.
         for k in 0..200_000 {
             let t = [0.4375, 0.6875][k % 2] * (1.0 + (next() - 0.5) * 1e-12);
-            let got = atan2_n([t], [1.0])[0];
+            let got = atan2_n(Base, [t], [1.0])[0];
             worst = worst.max(ulps(got, t.atan2(1.0)));
         }
         assert!(worst <= 1.0, "worst {worst} ulps");
@@ -372,13 +377,14 @@ mod tests {
     fn atan2_lanes_agree_with_one_at_a_time() {
         let y = [0.3, -1.0, 0.0, -0.0, 2.0, 1e-300, -0.7, 5.0];
         let x = [1.0, -0.5, -1.0, 0.0, 2.0, -3.0, 0.0, -1e-3];
-        let eight = atan2_n(y, x);
+        let eight = atan2_n(Base, y, x);
         let six = atan2_n(
+            Base,
             [y[0], y[1], y[2], y[3], y[4], y[5]],
             [x[0], x[1], x[2], x[3], x[4], x[5]],
         );
         for i in 0..8 {
-            let one = atan2_n([y[i]], [x[i]])[0];
+            let one = atan2_n(Base, [y[i]], [x[i]])[0];
             assert_eq!(eight[i].to_bits(), one.to_bits(), "lane {i}");
             let want = y[i].atan2(x[i]);
             assert_eq!(
@@ -395,9 +401,70 @@ mod tests {
 
     #[test]
     fn special_values_defer_to_std() {
-        assert!(sin_cos(f64::NAN).0.is_nan());
-        assert!(sin_cos(f64::INFINITY).1.is_nan());
-        assert_eq!(sin_cos(0.0), (0.0, 1.0));
-        assert_eq!(sin_cos(1e10), 1e10f64.sin_cos());
+        assert!(sin_cos(Base, f64::NAN).0.is_nan());
+        assert!(sin_cos(Base, f64::INFINITY).1.is_nan());
+        assert_eq!(sin_cos(Base, 0.0), (0.0, 1.0));
+        assert_eq!(sin_cos(Base, 1e10), 1e10f64.sin_cos());
+    }
+
+    /// The AVX2 path gives every lane the baseline path's bits (on a CPU
+    /// with AVX2; elsewhere there is no second path to compare).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_path_has_the_baseline_bits() {
+        let Some(v3) = crate::simd::avx2() else {
+            eprintln!("no AVX2 on this CPU: one path only");
+            return;
+        };
+        let mut state = 0x2545f4914f6cdd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let special = [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            0.4375,
+            0.6875,
+            1.0,
+            -1.0,
+            99_999.9,
+            1e5,
+            f64::NAN,
+            f64::INFINITY,
+        ];
+        let n = special.len();
+        for k in 0..200_000 {
+            let pick = |v: f64, w: f64| if k % 7 == 0 { v * 1e-3 } else { w };
+            let (a, b) = (2e2 * next() - 1e2, 4.0 * next() - 2.0);
+            // Every pair of special values first, in the first lanes.
+            let (sx, sy) = if k < n * n {
+                (special[k % n], special[k / n])
+            } else {
+                (a, b)
+            };
+            let x = [sx, pick(a, b), -b, a * b];
+            let y = [sy, a, pick(b, -a), 3.0 * next() - 1.5];
+            let (bs, bc) = sin_cos_n(Base, x);
+            let (vs, vc) = v3.vectorize(|| sin_cos_n(crate::simd::Avx2(v3), x));
+            let ba = atan2_n(Base, y, x);
+            let va = v3.vectorize(|| atan2_n(crate::simd::Avx2(v3), y, x));
+            for i in 0..4 {
+                for (what, p, q) in [
+                    ("sin", bs[i], vs[i]),
+                    ("cos", bc[i], vc[i]),
+                    ("atan2", ba[i], va[i]),
+                ] {
+                    assert!(
+                        p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()),
+                        "{what} lane {i} of {x:?}, {y:?}: {p:e} against {q:e}"
+                    );
+                }
+            }
+        }
     }
 }
