@@ -28,8 +28,8 @@ use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::{IkSolutionSet, JointPlacement, Kinematics, Parameter, WorkspaceEnvelope};
 use crate::numeric::IkTarget;
-use crate::simd::Base;
-use crate::trig::sin_cos_n;
+use crate::simd::{Base, Level};
+use crate::trig::{reduced_in_lanes, sin_cos_n};
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
 use crate::visual::{LinkVisual, PALETTE};
 
@@ -233,9 +233,51 @@ impl Rpr {
     /// ```
     #[inline]
     pub fn tool_point(&self, q: &[f64; 3]) -> Point3<f64> {
-        let ([sa, sb], [ca, cb]) = sin_cos_n(Base, [q[0], q[2]]);
+        self.tool_point_in(Base, q)
+    }
+
+    /// [`tool_point`](Rpr::tool_point) with its sines and cosines from `simd`.
+    #[inline(always)]
+    fn tool_point_in<S: Level>(&self, simd: S, q: &[f64]) -> Point3<f64> {
+        let ([sa, sb], [ca, cb]) = sin_cos_n(simd, [q[0], q[2]]);
         let reach = q[1] + self.dims.l2 * cb;
         Point3::new(ca * reach, sa * reach, self.dims.l1 - self.dims.l2 * sb)
+    }
+
+    /// The work of `fk_points_into` on checked rows, compiled for `simd`.
+    #[inline(always)]
+    fn fk_points_in<S: Level>(&self, simd: S, qs: &[f64], out: &mut [f64]) {
+        let (l1, l2) = (self.dims.l1, self.dims.l2);
+        let mut rows = qs.chunks_exact(3 * ROWS);
+        let mut points = out.chunks_exact_mut(3 * ROWS);
+        for (q, o) in (&mut rows).zip(&mut points) {
+            let mut angles = [0.0; 2 * ROWS];
+            for r in 0..ROWS {
+                angles[r] = q[3 * r];
+                angles[ROWS + r] = q[3 * r + 2];
+            }
+            if !angles.iter().all(|a| reduced_in_lanes(*a)) {
+                for (q, o) in q.chunks_exact(3).zip(o.chunks_exact_mut(3)) {
+                    let p = self.tool_point_in(simd, q);
+                    o.copy_from_slice(&[p.x, p.y, p.z]);
+                }
+                continue;
+            }
+            let (s, c) = sin_cos_n(simd, angles);
+            for r in 0..ROWS {
+                let (sa, sb, ca, cb) = (s[r], s[ROWS + r], c[r], c[ROWS + r]);
+                let reach = q[3 * r + 1] + l2 * cb;
+                o[3 * r..3 * r + 3].copy_from_slice(&[ca * reach, sa * reach, l1 - l2 * sb]);
+            }
+        }
+        for (q, o) in rows
+            .remainder()
+            .chunks_exact(3)
+            .zip(points.into_remainder().chunks_exact_mut(3))
+        {
+            let p = self.tool_point_in(simd, q);
+            o.copy_from_slice(&[p.x, p.y, p.z]);
+        }
     }
 
     /// Tool pose: position C, orientation Rz(θA)·Ry(θB) (the link's x axis points from the slider tip to C).
@@ -277,6 +319,10 @@ impl Rpr {
         j
     }
 }
+
+/// Rows of a batch worked on together by `fk_points_into` (harness, AVX2:
+/// 8.6 ns a row with eight, 9.4 with four or sixteen).
+const ROWS: usize = 8;
 
 /// # Inverse kinematics
 impl Rpr {
@@ -504,6 +550,21 @@ impl Kinematics for Rpr {
 
     fn fk_point_unchecked(&self, q: &[f64]) -> Point3<f64> {
         self.tool_point(&[q[0], q[1], q[2]])
+    }
+
+    /// Eight rows (`ROWS`) at a time, on the AVX2 path where the CPU has
+    /// it: their 16 angles in four groups of SIMD lanes, each lane the same
+    /// operations as [`tool_point`](Rpr::tool_point), so every row gets its
+    /// bits. A block with an angle beyond the lanes' range (1e5 rad, which
+    /// only absurd limits allow) goes one row at a time.
+    fn fk_points_into(
+        &self,
+        qs: &[f64],
+        out: &mut [f64],
+    ) -> std::result::Result<(), (usize, KinError)> {
+        self.validate_rows(qs)?;
+        simd_dispatch!(|s| self.fk_points_in(s, qs, out));
+        Ok(())
     }
 
     fn fk_frames_unchecked(&self, q: &[f64]) -> Vec<Isometry3<f64>> {

@@ -23,10 +23,10 @@
 //! compare the two paths bit for bit.
 //!
 //! Where it is used: the four-joint arm's tool point, Jacobian, IK and batch
-//! FK, and the serial chains' pose and Jacobian (so the numeric IK's
-//! iterations). Not the RPR arm: its FK is two sine–cosine pairs, about
-//! 8.4 ns, and the check and the call cost more than AVX2 saves there
-//! (9.1–9.3 ns with them).
+//! FK, the serial chains' pose and Jacobian (so the numeric IK's
+//! iterations), and the RPR arm's batch FK. Not the RPR arm's one-call FK:
+//! two sine–cosine pairs, about 8.4 ns, where the check and the call cost
+//! more than AVX2 saves (9.1–9.3 ns with them).
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Shl, Sub};
 

@@ -115,6 +115,19 @@ proptest! {
         }
     }
 
+    /// The same for the RPR arm's batch, also eight rows at a time.
+    #[test]
+    fn rpr_batch_fk_is_row_by_row_fk(rows in proptest::collection::vec(in_limits(&Rpr::default()), 0..40)) {
+        let arm = Rpr::default();
+        let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+        let mut out = vec![f64::NAN; 3 * rows.len()];
+        arm.fk_points_into(&flat, &mut out).unwrap();
+        for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
+            let p = arm.tool_point(&[q[0], q[1], q[2]]);
+            prop_assert_eq!([o[0].to_bits(), o[1].to_bits(), o[2].to_bits()], [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]);
+        }
+    }
+
     #[test]
     fn tool_frame_is_last_link_frame(q in in_limits(&Arm4::default())) {
         let arm = Arm4::default();
@@ -466,6 +479,54 @@ fn arm4_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
             "row {q:?}"
         );
     }
+}
+
+/// The RPR arm's batch likewise, θB beyond the lanes' range in some rows.
+#[test]
+fn rpr_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
+    let far = JointLimits {
+        lower: 99_999.0,
+        upper: 100_001.0,
+    };
+    let l: Vec<JointLimits> = Rpr::default().joints().iter().map(|j| j.limits).collect();
+    let arm = Rpr::default().with_limits([l[0], l[1], far]).unwrap();
+    // One row of each block of eight beyond the range, so that every block
+    // goes row by row, and many in-range angles whose lane bits the batch
+    // must keep.
+    let rows: Vec<[f64; 3]> = (0..61)
+        .map(|k| {
+            let beyond = if k % 8 == 7 { 1.2 } else { 0.0 };
+            [
+                -3.0 + 0.1 * k as f64,
+                1.0,
+                99_999.0 + 0.013 * k as f64 + beyond,
+            ]
+        })
+        .collect();
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let mut out = vec![f64::NAN; 3 * rows.len()];
+    arm.fk_points_into(&flat, &mut out).unwrap();
+    assert!(rows.iter().any(|q| q[2] >= 1e5) && rows.iter().any(|q| q[2] < 1e5));
+    for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
+        let p = arm.tool_point(q);
+        assert_eq!(
+            [o[0].to_bits(), o[1].to_bits(), o[2].to_bits()],
+            [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()],
+            "row {q:?}"
+        );
+    }
+}
+
+#[test]
+fn rpr_batch_fk_names_the_first_bad_row() {
+    let arm = Rpr::default();
+    let mut flat = [0.1, 1.0, -0.5].repeat(19);
+    flat[13 * 3 + 1] = 7.0;
+    flat[17 * 3] = f64::NAN;
+    let mut out = vec![0.0; 3 * 19];
+    let (row, e) = arm.fk_points_into(&flat, &mut out).unwrap_err();
+    assert_eq!(row, 13, "{e}");
+    assert!(e.to_string().contains("s_a"), "{e}");
 }
 
 #[test]
