@@ -291,8 +291,10 @@ pub(crate) fn avx2() -> Option<pulp::x86::V3> {
 }
 
 /// A value that is not `Copy`: see [`simd_dispatch!`].
+#[cfg(target_arch = "x86_64")]
 pub(crate) struct Once;
 
+#[cfg(target_arch = "x86_64")]
 impl Once {
     /// Takes it (by value).
     #[inline(always)]

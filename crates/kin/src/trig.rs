@@ -247,6 +247,17 @@ mod tests {
     use super::*;
     use crate::simd::Base;
 
+    /// A xorshift generator of uniform numbers in [0, 1) from `seed`.
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     fn ulps(a: f64, b: f64) -> f64 {
         if a == b {
             return 0.0;
@@ -350,13 +361,7 @@ mod tests {
     #[test]
     fn atan2_is_within_an_ulp_of_std() {
         let mut worst: f64 = 0.0;
-        let mut state = 0x9e3779b97f4a7c15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x9e3779b97f4a7c15);
         for _ in 0..2_000_000 {
             let (y, x) = (4.0 * next() - 2.0, 4.0 * next() - 2.0);
             let got = atan2_n(Base, [y], [x])[0];
@@ -416,13 +421,7 @@ mod tests {
             eprintln!("no AVX2 on this CPU: one path only");
             return;
         };
-        let mut state = 0x2545f4914f6cdd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(0x2545f4914f6cdd1d);
         let special = [
             0.0,
             -0.0,

@@ -456,10 +456,7 @@ fn a_straight_elbow_is_one_posture_not_two() {
 /// the batch still gives each row the bits of a lone `tool_point`.
 #[test]
 fn arm4_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
-    let far = JointLimits {
-        lower: 99_999.0,
-        upper: 100_001.0,
-    };
+    let far = AT_THE_LANES_END;
     let l: Vec<JointLimits> = Arm4::default().joints().iter().map(|j| j.limits).collect();
     let arm = Arm4::default()
         .with_limits([far, l[1], l[2], l[3]])
@@ -467,27 +464,14 @@ fn arm4_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
     let rows: Vec<[f64; 4]> = (0..21)
         .map(|k| [99_999.3 + 0.07 * k as f64, 1.0, -0.5, 0.2])
         .collect();
-    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-    let mut out = vec![f64::NAN; 3 * rows.len()];
-    arm.fk_points_into(&flat, &mut out).unwrap();
     assert!(rows.iter().any(|q| q[0] >= 1e5) && rows.iter().any(|q| q[0] < 1e5));
-    for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
-        let p = arm.tool_point(q);
-        assert_eq!(
-            [o[0].to_bits(), o[1].to_bits(), o[2].to_bits()],
-            [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()],
-            "row {q:?}"
-        );
-    }
+    assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(q));
 }
 
 /// The RPR arm's batch likewise, θB beyond the lanes' range in some rows.
 #[test]
 fn rpr_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
-    let far = JointLimits {
-        lower: 99_999.0,
-        upper: 100_001.0,
-    };
+    let far = AT_THE_LANES_END;
     let l: Vec<JointLimits> = Rpr::default().joints().iter().map(|j| j.limits).collect();
     let arm = Rpr::default().with_limits([l[0], l[1], far]).unwrap();
     // One row of each block of eight beyond the range, so that every block
@@ -503,12 +487,28 @@ fn rpr_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
             ]
         })
         .collect();
+    assert!(rows.iter().any(|q| q[2] >= 1e5) && rows.iter().any(|q| q[2] < 1e5));
+    assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(q));
+}
+
+/// Limits around 1e5 rad, where the SIMD lanes' range ends.
+const AT_THE_LANES_END: JointLimits = JointLimits {
+    lower: 99_999.0,
+    upper: 100_001.0,
+};
+
+/// `fk_points_into` of `rows` gives each row `point`'s bits.
+fn assert_batch_is_row_by_row<const N: usize>(
+    arm: &impl Kinematics,
+    rows: &[[f64; N]],
+    point: impl Fn(&[f64; N]) -> Point3<f64>,
+) {
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
     let mut out = vec![f64::NAN; 3 * rows.len()];
-    arm.fk_points_into(&flat, &mut out).unwrap();
-    assert!(rows.iter().any(|q| q[2] >= 1e5) && rows.iter().any(|q| q[2] < 1e5));
+    arm.fk_points_into(&flat, &mut out)
+        .expect("rows inside the limits");
     for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
-        let p = arm.tool_point(q);
+        let p = point(q);
         assert_eq!(
             [o[0].to_bits(), o[1].to_bits(), o[2].to_bits()],
             [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()],
