@@ -422,16 +422,15 @@ mod tests {
         let rows = 37;
         let mut qs: Vec<f64> = (0..4 * rows).map(|_| rng.random_range(-3.0..3.0)).collect();
         qs[4 * 9 + 1] = 2e5;
-        let limits = Arm4::default();
         let (mut a, mut b) = (vec![0.0; 3 * rows], vec![0.0; 3 * rows]);
         // Unchecked rows: the work after validation.
-        limits.fk_points_in(Base, &qs, &mut b);
-        dispatch_fk_points(&limits, &qs, &mut a);
+        arm.fk_points_in(Base, &qs, &mut b);
+        dispatch_fk_points(&arm, &qs, &mut a);
         same(&a, &b, "arm4 batch FK");
     }
 
     /// `fk_points_into`'s work after validation, through the dispatch.
-    pub(super) fn dispatch_fk_points(arm: &Arm4, qs: &[f64], out: &mut [f64]) {
+    fn dispatch_fk_points(arm: &Arm4, qs: &[f64], out: &mut [f64]) {
         simd_dispatch!(|s| arm.fk_points_in(s, qs, out))
     }
 

@@ -106,26 +106,14 @@ proptest! {
     #[test]
     fn arm4_batch_fk_is_row_by_row_fk(rows in proptest::collection::vec(in_limits(&Arm4::default()), 0..40)) {
         let arm = Arm4::default();
-        let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-        let mut out = vec![f64::NAN; 3 * rows.len()];
-        arm.fk_points_into(&flat, &mut out).unwrap();
-        for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
-            let p = arm.tool_point(&[q[0], q[1], q[2], q[3]]);
-            prop_assert_eq!([o[0].to_bits(), o[1].to_bits(), o[2].to_bits()], [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]);
-        }
+        assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(&[q[0], q[1], q[2], q[3]]));
     }
 
     /// The same for the RPR arm's batch, also eight rows at a time.
     #[test]
     fn rpr_batch_fk_is_row_by_row_fk(rows in proptest::collection::vec(in_limits(&Rpr::default()), 0..40)) {
         let arm = Rpr::default();
-        let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-        let mut out = vec![f64::NAN; 3 * rows.len()];
-        arm.fk_points_into(&flat, &mut out).unwrap();
-        for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
-            let p = arm.tool_point(&[q[0], q[1], q[2]]);
-            prop_assert_eq!([o[0].to_bits(), o[1].to_bits(), o[2].to_bits()], [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]);
-        }
+        assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(&[q[0], q[1], q[2]]));
     }
 
     #[test]
@@ -465,7 +453,7 @@ fn arm4_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
         .map(|k| [99_999.3 + 0.07 * k as f64, 1.0, -0.5, 0.2])
         .collect();
     assert!(rows.iter().any(|q| q[0] >= 1e5) && rows.iter().any(|q| q[0] < 1e5));
-    assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(q));
+    assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(&[q[0], q[1], q[2], q[3]]));
 }
 
 /// The RPR arm's batch likewise, θB beyond the lanes' range in some rows.
@@ -488,7 +476,7 @@ fn rpr_batch_fk_is_row_by_row_fk_beyond_the_lanes_range() {
         })
         .collect();
     assert!(rows.iter().any(|q| q[2] >= 1e5) && rows.iter().any(|q| q[2] < 1e5));
-    assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(q));
+    assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(&[q[0], q[1], q[2]]));
 }
 
 /// Limits around 1e5 rad, where the SIMD lanes' range ends.
@@ -498,17 +486,20 @@ const AT_THE_LANES_END: JointLimits = JointLimits {
 };
 
 /// `fk_points_into` of `rows` gives each row `point`'s bits.
-fn assert_batch_is_row_by_row<const N: usize>(
+fn assert_batch_is_row_by_row<R: AsRef<[f64]> + std::fmt::Debug>(
     arm: &impl Kinematics,
-    rows: &[[f64; N]],
-    point: impl Fn(&[f64; N]) -> Point3<f64>,
+    rows: &[R],
+    point: impl Fn(&[f64]) -> Point3<f64>,
 ) {
-    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    let flat: Vec<f64> = rows
+        .iter()
+        .flat_map(|q| q.as_ref().iter().copied())
+        .collect();
     let mut out = vec![f64::NAN; 3 * rows.len()];
     arm.fk_points_into(&flat, &mut out)
         .expect("rows inside the limits");
     for (q, o) in rows.iter().zip(out.chunks_exact(3)) {
-        let p = point(q);
+        let p = point(q.as_ref());
         assert_eq!(
             [o[0].to_bits(), o[1].to_bits(), o[2].to_bits()],
             [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()],
