@@ -420,16 +420,20 @@ impl Arm4 {
         let ny = p.z - d1 - l4 * sphi;
         // The wrist's planar position for t1 and for t1 + π (ρ = ±r).
         let nx = [r - l4 * cphi, -r - l4 * cphi];
-        // t1 and each branch's γ = atan2(ny, nx) need no square root: one
-        // batch that starts while the elbows below are still being worked out.
-        let first = atan2_n(simd, [py, ny, ny, 0.0], [px, nx[0], nx[1], 1.0]);
+        // Every angle in one batch of eight atan2 (two SIMD groups), lanes:
+        // 0: t1, 1–2: each branch's γ = atan2(ny, nx), 3: unused,
+        // 4–7: each branch's t3 and β. One call rather than two (the first
+        // four need no square root and could start earlier) measured
+        // ik_all_into 89.3 -> 84.0 ns: one finiteness check, and the two
+        // groups interleaved. (A non-finite lane, only for a target beyond
+        // about 1e154 m, which no branch reaches, sends all eight to std.)
+        let mut ys = [py, ny, ny, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut xs = [px, nx[0], nx[1], 1.0, 1.0, 1.0, 1.0, 1.0];
         // The law of cosines scaled by k = 2·l2·l3, so that no division sits
         // on the chain: c = k·cos t3, s = k·sin t3 = √((k − c)(k + c)), and
         // t3 = atan2(s, c), β = atan2(l3 sin t3, l2 + l3 cos t3) =
         // atan2(s, 2·l2² + c) (both scaled by k/l3 > 0).
         let k = 2.0 * l2 * l3;
-        let mut ys = [0.0; 4];
-        let mut xs = [1.0; 4];
         let mut reached = [false; 2];
         let mut distance = f64::INFINITY;
         for b in 0..2 {
@@ -451,21 +455,21 @@ impl Arm4 {
             // l2·l3·s3²/(2(l2 + l3)) when s3 is snapped to 0 (< 1e-13 m).
             let s = ((k - c) * (k + c)).sqrt();
             let s = if s <= STRAIGHT_ELBOW * k { 0.0 } else { s };
-            (ys[2 * b], xs[2 * b]) = (s, c);
-            (ys[2 * b + 1], xs[2 * b + 1]) = (s, 2.0 * l2 * l2 + c);
+            (ys[4 + 2 * b], xs[4 + 2 * b]) = (s, c);
+            (ys[5 + 2 * b], xs[5 + 2 * b]) = (s, 2.0 * l2 * l2 + c);
         }
-        let second = atan2_n(simd, ys, xs);
+        let angles = atan2_n(simd, ys, xs);
         let t1 = if r <= self.tol.axis {
             *free = Some(0);
             free_t1
         } else {
-            first[0]
+            angles[0]
         };
         let t1_back = if t1 > 0.0 { t1 - PI } else { t1 + PI };
         let mut out = [[0.0; 4]; 4];
         let mut n = 0;
         for (b, t1b) in [t1, t1_back].into_iter().enumerate() {
-            let (gamma, t3, beta) = (first[1 + b], second[2 * b], second[2 * b + 1]);
+            let (gamma, t3, beta) = (angles[1 + b], angles[4 + 2 * b], angles[5 + 2 * b]);
             // t2 = γ ∓ β for the elbow with t3 = ±|t3|; written either way,
             // kept (n moved on) only when the branch reaches.
             out[n] = [t1b, gamma - beta, t3, phi - (gamma - beta) - t3];
