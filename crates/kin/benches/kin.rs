@@ -65,6 +65,20 @@ fn closed_form(c: &mut Criterion) {
     c.bench_function("arm4/jacobian_fixed", |b| {
         b.iter(|| arm4.jacobian_fixed(black_box(&q4)))
     });
+    // The batch paths' per-row work (`fk_pose_batch`, `jacobian_batch` in
+    // Python): through the trait, as the bindings call it.
+    for (name, arm, q) in [
+        ("rpr", &rpr as &dyn Kinematics, &q3[..]),
+        ("arm4", &arm4 as &dyn Kinematics, &q4[..]),
+    ] {
+        c.bench_function(&format!("{name}/fk_pose_unchecked (dyn)"), |b| {
+            b.iter(|| arm.fk_pose_unchecked(black_box(q)))
+        });
+        let mut j = nalgebra::Matrix6xX::zeros(arm.dof());
+        c.bench_function(&format!("{name}/jacobian_into (dyn)"), |b| {
+            b.iter(|| arm.jacobian_into(black_box(q), &mut j))
+        });
+    }
 }
 
 fn chain(c: &mut Criterion) {

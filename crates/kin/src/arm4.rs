@@ -21,7 +21,7 @@
 use std::f64::consts::PI;
 
 use nalgebra::{
-    Isometry3, Matrix6xX, Point3, SMatrix, Translation3, Unit, UnitQuaternion, Vector3,
+    Isometry3, Matrix6xX, Point3, Quaternion, SMatrix, Translation3, Unit, UnitQuaternion, Vector3,
 };
 
 use crate::closed::{
@@ -214,10 +214,26 @@ impl Arm4 {
 
     /// Tool pose: position P, orientation Rz(t1)·Ry(−φ) (the tool's x axis points along the last link).
     pub fn tool_pose(&self, q: &[f64; 4]) -> Isometry3<f64> {
+        // As in `fk_point_unchecked`: the array made inside.
+        simd_dispatch!(|s| self.tool_pose_in(s, &[q[0], q[1], q[2], q[3]]))
+    }
+
+    /// [`tool_pose`](Arm4::tool_pose) compiled for `simd`: the tool point's
+    /// four angles and the rotation's two half angles in one batch of sines
+    /// and cosines (the position has `tool_point`'s bits).
+    #[inline(always)]
+    pub(crate) fn tool_pose_in<S: Level>(&self, simd: S, q: &[f64; 4]) -> Isometry3<f64> {
+        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
+        let phi = q[1] + q[2] + q[3];
+        let ([s1, s2, s23, s234, sh1, shp], [c1, c2, c23, c234, ch1, chp]) =
+            sin_cos_n(simd, [q[0], q[1], q[1] + q[2], phi, 0.5 * q[0], 0.5 * phi]);
+        let r = l2 * c2 + l3 * c23 + l4 * c234;
+        let p = Vector3::new(c1 * r - l1, s1 * r, d1 + l2 * s2 + l3 * s23 + l4 * s234);
+        // Rz(t1)·R−y(φ) as quaternions: (ch1, 0, 0, sh1)·(chp, 0, −shp, 0).
+        let rotation = Quaternion::new(ch1 * chp, sh1 * shp, -(ch1 * shp), sh1 * chp);
         Isometry3::from_parts(
-            Translation3::from(self.tool_point(q).coords),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[0])
-                * UnitQuaternion::from_axis_angle(&pitch_axis(), Self::pitch(q)),
+            Translation3::from(p),
+            UnitQuaternion::new_unchecked(rotation),
         )
     }
 
@@ -600,7 +616,8 @@ impl Kinematics for Arm4 {
     }
 
     fn fk_pose_unchecked(&self, q: &[f64]) -> Isometry3<f64> {
-        self.tool_pose(&[q[0], q[1], q[2], q[3]])
+        // As in `fk_point_unchecked` (30 -> 21 ns).
+        simd_dispatch!(|s| self.tool_pose_in(s, &[q[0], q[1], q[2], q[3]]))
     }
 
     fn fk_point_unchecked(&self, q: &[f64]) -> Point3<f64> {
@@ -644,6 +661,17 @@ impl Kinematics for Arm4 {
         // As in `fk_point_unchecked`.
         let j = simd_dispatch!(|s| self.jacobian_in(s, &[q[0], q[1], q[2], q[3]]));
         Matrix6xX::from_column_slice(j.as_slice())
+    }
+
+    /// Into `out` without the allocation of
+    /// [`jacobian_unchecked`](Kinematics::jacobian_unchecked)'s matrix, in
+    /// one dispatch (the batch path).
+    fn jacobian_into(&self, q: &[f64], out: &mut Matrix6xX<f64>) -> Isometry3<f64> {
+        simd_dispatch!(|s| {
+            let q = [q[0], q[1], q[2], q[3]];
+            out.copy_from(&self.jacobian_in(s, &q));
+            self.tool_pose_in(s, &q)
+        })
     }
 
     /// Every closed-form branch for a [`IkTarget::PositionPitch`] target.

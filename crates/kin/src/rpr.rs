@@ -18,7 +18,9 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use nalgebra::{Isometry3, Matrix6x3, Matrix6xX, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Matrix6x3, Matrix6xX, Point3, Quaternion, Translation3, UnitQuaternion, Vector3,
+};
 
 use crate::closed::{
     ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
@@ -282,10 +284,17 @@ impl Rpr {
 
     /// Tool pose: position C, orientation Rz(θA)·Ry(θB) (the link's x axis points from the slider tip to C).
     pub fn tool_pose(&self, q: &[f64; 3]) -> Isometry3<f64> {
+        // The tool point's two angles and the rotation's two half angles in
+        // one batch of sines and cosines (the position has `tool_point`'s bits).
+        let ([sa, sb, sha, shb], [ca, cb, cha, chb]) =
+            sin_cos_n(Base, [q[0], q[2], 0.5 * q[0], 0.5 * q[2]]);
+        let reach = q[1] + self.dims.l2 * cb;
+        let c = Vector3::new(ca * reach, sa * reach, self.dims.l1 - self.dims.l2 * sb);
+        // Rz(θA)·Ry(θB) as quaternions: (cha, 0, 0, sha)·(chb, 0, shb, 0).
+        let rotation = Quaternion::new(cha * chb, -(sha * shb), cha * shb, sha * chb);
         Isometry3::from_parts(
-            Translation3::from(self.tool_point(q).coords),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[0])
-                * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), q[2]),
+            Translation3::from(c),
+            UnitQuaternion::new_unchecked(rotation),
         )
     }
 
@@ -583,6 +592,13 @@ impl Kinematics for Rpr {
     fn jacobian_unchecked(&self, q: &[f64]) -> Matrix6xX<f64> {
         let j = self.jacobian_fixed(&[q[0], q[1], q[2]]);
         Matrix6xX::from_column_slice(j.as_slice())
+    }
+
+    /// Into `out` without the allocation of
+    /// [`jacobian_unchecked`](Kinematics::jacobian_unchecked)'s matrix.
+    fn jacobian_into(&self, q: &[f64], out: &mut Matrix6xX<f64>) -> Isometry3<f64> {
+        out.copy_from(&self.jacobian_fixed(&[q[0], q[1], q[2]]));
+        self.fk_pose_unchecked(q)
     }
 
     /// Every closed-form branch for a [`IkTarget::Position`] target.

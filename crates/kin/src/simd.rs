@@ -395,6 +395,11 @@ mod tests {
                 arm.jacobian_in(Base, &q).as_slice(),
                 "arm4 Jacobian",
             );
+            same(
+                arm.tool_pose(&q).to_homogeneous().as_slice(),
+                arm.tool_pose_in(Base, &q).to_homogeneous().as_slice(),
+                "arm4 tool pose",
+            );
             let target = if k % 3 == 0 {
                 Point3::new(
                     rng.random_range(-1.0..1.0),

@@ -116,6 +116,27 @@ proptest! {
         assert_batch_is_row_by_row(&arm, &rows, |q| arm.tool_point(&[q[0], q[1], q[2]]));
     }
 
+    /// `jacobian_into` (the batch path: one pass for both) gives
+    /// `jacobian_unchecked`'s matrix and `fk_pose_unchecked`'s pose to the
+    /// bit, and the pose's position is `tool_point`'s.
+    #[test]
+    fn jacobian_into_and_pose_keep_the_one_call_bits(q3 in in_limits(&Rpr::default()), q4 in in_limits(&Arm4::default())) {
+        let (rpr, arm4) = (Rpr::default(), Arm4::default());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let cases: [(&dyn Kinematics, &[f64], Point3<f64>); 2] = [
+            (&rpr, &q3, rpr.tool_point(&[q3[0], q3[1], q3[2]])),
+            (&arm4, &q4, arm4.tool_point(&[q4[0], q4[1], q4[2], q4[3]])),
+        ];
+        for (arm, q, point) in cases {
+            let mut j = nalgebra::Matrix6xX::zeros(arm.dof());
+            let pose = arm.jacobian_into(q, &mut j);
+            prop_assert_eq!(bits(j.as_slice()), bits(arm.jacobian_unchecked(q).as_slice()));
+            let alone = arm.fk_pose_unchecked(q).to_homogeneous();
+            prop_assert_eq!(bits(pose.to_homogeneous().as_slice()), bits(alone.as_slice()));
+            prop_assert_eq!(bits(pose.translation.vector.as_slice()), bits(point.coords.as_slice()));
+        }
+    }
+
     #[test]
     fn tool_frame_is_last_link_frame(q in in_limits(&Arm4::default())) {
         let arm = Arm4::default();

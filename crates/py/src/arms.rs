@@ -218,8 +218,10 @@ impl PyArm {
                             .fk_pose_unchecked(&qs[r * n..(r + 1) * n])
                             .to_homogeneous();
                         // Row-major (4, 4): m is column-major.
-                        for (k, v) in o.iter_mut().enumerate() {
-                            *v = m[(k / 4, k % 4)];
+                        for (r, row) in o.chunks_exact_mut(4).enumerate() {
+                            for (c, v) in row.iter_mut().enumerate() {
+                                *v = m[(r, c)];
+                            }
                         }
                     }
                     Ok(())
@@ -269,9 +271,13 @@ impl PyArm {
                             let pose = arm.jacobian_into(q, &mut j);
                             rprkin_kin::reframe(&mut j, &pose, reference);
                         }
-                        // Row-major (6, n): j is column-major.
-                        for (k, v) in o.iter_mut().enumerate() {
-                            *v = j[(k / n, k % n)];
+                        // Row-major (6, n): j is column-major. (By row and
+                        // column: an index divided by n, a division an
+                        // element, was most of the copy's time.)
+                        for (r, row) in o.chunks_exact_mut(n).enumerate() {
+                            for (c, v) in row.iter_mut().enumerate() {
+                                *v = j[(r, c)];
+                            }
                         }
                     }
                     Ok(())

@@ -173,11 +173,16 @@ pub(crate) fn mat2<'a>(
 }
 
 /// `n` zeros, or a `MemoryError` when they cannot be allocated.
+///
+/// Written on all cores: a batch's output is fresh memory, and its first
+/// write (the zeros) takes the page faults, which on one thread came before
+/// the batch's parallel work and took a fifth of a Jacobian batch's time.
 pub(crate) fn zeros(n: usize) -> Result<Vec<f64>> {
+    use rayon::prelude::*;
     let mut v = Vec::new();
     v.try_reserve_exact(n)
         .map_err(|_| Error::Memory(n.saturating_mul(8)))?;
-    v.resize(n, 0.0);
+    v.par_extend(rayon::iter::repeat_n(0.0, n));
     Ok(v)
 }
 
