@@ -267,7 +267,9 @@ where
     F: Fn(&mut S, usize, &mut [f64]) -> bool + Sync,
 {
     use rayon::prelude::*;
-    let mut q = vec![f64::NAN; rows * n];
+    // Filled on all cores, as in `zeros`.
+    let mut q = Vec::with_capacity(rows * n);
+    q.par_extend(rayon::iter::repeat_n(f64::NAN, rows * n));
     let mut ok = vec![false; rows];
     if n == 0 {
         return (q, ok);
