@@ -176,7 +176,8 @@ pub(crate) fn mat2<'a>(
 ///
 /// Written on all cores: a batch's output is fresh memory, and its first
 /// write (the zeros) takes the page faults, which on one thread came before
-/// the batch's parallel work and took a fifth of a Jacobian batch's time.
+/// the batch's parallel work (with the zeroing, about a quarter of a
+/// Jacobian batch's `perf` samples).
 pub(crate) fn zeros(n: usize) -> Result<Vec<f64>> {
     use rayon::prelude::*;
     let mut v = Vec::new();
