@@ -218,9 +218,9 @@ impl PyArm {
                             .fk_pose_unchecked(&qs[r * n..(r + 1) * n])
                             .to_homogeneous();
                         // Row-major (4, 4): m is column-major.
-                        for (r, row) in o.chunks_exact_mut(4).enumerate() {
+                        for (i, row) in o.chunks_exact_mut(4).enumerate() {
                             for (c, v) in row.iter_mut().enumerate() {
-                                *v = m[(r, c)];
+                                *v = m[(i, c)];
                             }
                         }
                     }
@@ -274,9 +274,9 @@ impl PyArm {
                         // Row-major (6, n): j is column-major. (By row and
                         // column: an index divided by n, a division an
                         // element, was most of the copy's time.)
-                        for (r, row) in o.chunks_exact_mut(n).enumerate() {
+                        for (i, row) in o.chunks_exact_mut(n).enumerate() {
                             for (c, v) in row.iter_mut().enumerate() {
-                                *v = j[(r, c)];
+                                *v = j[(i, c)];
                             }
                         }
                     }
