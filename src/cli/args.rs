@@ -196,7 +196,7 @@ pub(super) struct AnimateArgs {
     /// Do not draw the tool path and the start and target markers.
     #[arg(long)]
     pub no_path: bool,
-    /// Samples per pixel: 4 (anti-aliased) or 1 (jagged edges, about three
+    /// Samples per pixel: 4 (anti-aliased) or 1 (jagged edges, two to three
     /// times faster on a software adapter such as llvmpipe).
     #[arg(long, default_value_t = 4, value_parser = PossibleValuesParser::new(["1", "4"]).try_map(|s| s.parse::<u32>()))]
     pub msaa: u32,

@@ -1,14 +1,14 @@
 """The peer for rprkin's frame rate: the lab reports' way, in matplotlib.
 
-    python crates/py/bench/matplotlib_peer.py [FRAMES] [RPRKIN_BINARY]
+    python crates/py/bench/matplotlib_peer.py [FRAMES] [RPRKIN_BINARY ...]
 
 Draws the RPR arm as three shaded boxes (`Poly3DCollection`, the `fill3` of
 the MATLAB reports) with a floor grid, FRAMES poses (default 600) of the
 default motion at 640 × 480, each saved as a PNG file, the figure reused
-between frames. Then, when RPRKIN_BINARY is given, times
-`RPRKIN_BINARY animate --frames FRAMES --no-gif --no-mcap` (whole process,
-640 × 480, 4 samples a pixel) and `--msaa 1` in the same run, and prints
-both rates. A benchmark script, not a test: it needs matplotlib
+between frames. Then, for each RPRKIN_BINARY given (two builds compared
+against the same matplotlib figure), times `RPRKIN_BINARY animate --frames
+FRAMES --no-gif --no-mcap` (whole process, 640 × 480, 4 samples a pixel) and
+`--msaa 1` in the same run, and prints the rates. A benchmark script, not a test: it needs matplotlib
 (`pip install matplotlib`), which the test suite does not install.
 """
 
@@ -86,16 +86,16 @@ def rprkin_rate(binary, frames, out, *extra):
 
 def main():
     frames = int(sys.argv[1]) if len(sys.argv) > 1 else 600
-    binary = sys.argv[2] if len(sys.argv) > 2 else None
+    binaries = sys.argv[2:]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         (tmp / "mpl").mkdir()
         mpl = matplotlib_rate(frames, tmp / "mpl")
         print(f"matplotlib {matplotlib.__version__}, {frames} frames 640 × 480 into PNG files: {mpl:.1f} frames/s")
-        if binary:
+        for binary in binaries:
             for label, extra in [("4 samples a pixel", ()), ("--msaa 1", ("--msaa", "1"))]:
                 r = rprkin_rate(binary, frames, tmp / "rprkin", *extra)
-                print(f"rprkin, the same, whole process, {label}: {r:.1f} frames/s, {r / mpl:.1f} × matplotlib")
+                print(f"{binary}, the same, whole process, {label}: {r:.1f} frames/s, {r / mpl:.1f} × matplotlib")
 
 
 if __name__ == "__main__":

@@ -25,7 +25,9 @@ struct Globals {
     view_proj: mat4x4<f32>,
     // xyz: direction the light travels (world, unit); w unused.
     light_dir: vec4<f32>,
-    // x: ambient fraction; yzw unused.
+    // x: ambient fraction; y, z: a target pixel's width and height in
+    // normalised device coordinates (2 / width, 2 / height); w: the width of
+    // the wide lines in target pixels.
     ambient: vec4<f32>,
 };
 @group(0) @binding(0) var<uniform> g: Globals;
@@ -99,6 +101,49 @@ fn vs_line(@location(0) pos: vec3<f32>, @location(1) color: vec4<f32>) -> LineOu
     return out;
 }
 
+// A line segment as a quad `g.ambient.w` target pixels wide (two triangles,
+// vertices 0-5 of an instance holding the segment's two ends), for frames
+// drawn at twice the size with one sample a pixel: a 1-pixel line there
+// would be half as wide as in the frame. The segment is first cut where it
+// crosses the near plane (clip z = 0), as the rasteriser clips a line.
+@vertex
+fn vs_wide_line(
+    @builtin(vertex_index) i: u32,
+    @location(0) p0: vec3<f32>,
+    @location(1) c0: vec4<f32>,
+    @location(2) p1: vec3<f32>,
+    @location(3) c1: vec4<f32>,
+) -> LineOut {
+    var a = g.view_proj * vec4<f32>(p0, 1.0);
+    var b = g.view_proj * vec4<f32>(p1, 1.0);
+    if (a.z < 0.0 && b.z >= 0.0) {
+        a = mix(a, b, a.z / (a.z - b.z));
+    } else if (b.z < 0.0 && a.z >= 0.0) {
+        b = mix(b, a, b.z / (b.z - a.z));
+    }
+    // Corners (end, side): (0, -), (0, +), (1, -); (1, -), (0, +), (1, +).
+    let far_end = i == 2u || i == 3u || i == 5u;
+    let side = select(-1.0, 1.0, i == 1u || i == 4u || i == 5u);
+    let px = g.ambient.yz;
+    // The segment's direction in pixels, and its normal.
+    let d = (b.xy / b.w - a.xy / a.w) / px;
+    let len = length(d);
+    var n = vec2<f32>(0.0, 1.0);
+    if (len > 0.0) {
+        n = vec2<f32>(-d.y, d.x) / len;
+    }
+    let offset = n * side * 0.5 * g.ambient.w * px;
+    let c = select(a, b, far_end);
+    var out: LineOut;
+    out.clip = vec4<f32>(c.xy + offset * c.w, c.z, c.w);
+    out.color = select(c0, c1, far_end);
+    // Both ends behind the near plane: a degenerate quad, nothing drawn.
+    if (a.z < 0.0 && b.z < 0.0) {
+        out.clip = vec4<f32>(0.0, 0.0, -1.0, 1.0);
+    }
+    return out;
+}
+
 @fragment
 fn fs_line(in: LineOut) -> @location(0) vec4<f32> {
     return out_color(in.color);
@@ -133,6 +178,98 @@ pub(crate) fn padded_bytes_per_row(width: u32) -> u32 {
     unpadded.div_ceil(align) * align
 }
 
+/// How a renderer reading its frames back anti-aliases them (a shown
+/// texture always takes the driver's MSAA).
+///
+/// At 4 samples a pixel it draws the frame at twice the width and height
+/// with one sample a pixel and averages each 2 × 2 block on the CPU
+/// ([`downsample`]), in linear light, as an sRGB MSAA resolve does. On
+/// llvmpipe that is cheaper than 4× MSAA: its resolve, clears and
+/// per-sample work at 4 samples cost more than shading four times as many
+/// pixels with one sample each (see the README's Benchmarks).
+/// The samples sit on an ordered 2 × 2 grid rather than MSAA's rotated one.
+pub(crate) const SUPERSAMPLE: u32 = 2;
+
+/// The largest frame, in pixels, drawn supersampled (2560 × 1600 and
+/// below): beyond it 4× MSAA, whose targets take less memory (17 frames'
+/// worth against 22, [`crate::memory::renderer_bytes`]).
+const SUPERSAMPLED_PIXELS: u64 = 1 << 22;
+
+/// Whether a renderer reading its frames back draws `samples` a pixel as a
+/// supersampled frame (where the adapter's largest texture also takes it).
+pub(crate) fn supersamples(width: u32, height: u32, samples: u32) -> bool {
+    samples == SUPERSAMPLE * SUPERSAMPLE
+        && u64::from(width) * u64::from(height) <= SUPERSAMPLED_PIXELS
+}
+
+/// sRGB-encoded 0-1 to linear light 0-1 (IEC 61966-2-1).
+fn srgb_to_linear(c: f64) -> f64 {
+    if c <= 0.040_45 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// What [`downsample`] looks up: each sRGB byte's linear value, and the
+/// linear value at which the encoding reaches each byte's upper half.
+struct SrgbTables {
+    decode: [f32; 256],
+    /// `upper[v]`: the linear value whose encoding is `v + 0.5` (of 255):
+    /// a mean `m` encodes, rounded to nearest, to the count of `upper` ≤ `m`.
+    upper: [f32; 255],
+}
+
+fn srgb_tables() -> &'static SrgbTables {
+    static TABLES: std::sync::OnceLock<SrgbTables> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let mut decode = [0f32; 256];
+        for (v, d) in decode.iter_mut().enumerate() {
+            *d = srgb_to_linear(v as f64 / 255.0) as f32;
+        }
+        let mut upper = [0f32; 255];
+        for (v, u) in upper.iter_mut().enumerate() {
+            *u = srgb_to_linear((v as f64 + 0.5) / 255.0) as f32;
+        }
+        SrgbTables { decode, upper }
+    })
+}
+
+/// Averages each 2 × 2 block of padded sRGB RGBA rows (`2·width` × `2·height`)
+/// into tight sRGB RGBA rows of `width` × `height`: a block of four equal
+/// pixels keeps its bytes; another is averaged in linear light and encoded
+/// again, rounded to nearest (alpha, linear, averaged as it is).
+pub(crate) fn downsample(padded: &[u8], width: u32, height: u32, out: &mut Vec<u8>) {
+    let t = srgb_tables();
+    let w = width as usize;
+    let stride = padded_bytes_per_row(width * SUPERSAMPLE) as usize;
+    out.clear();
+    out.resize(w * height as usize * 4, 0);
+    let texel = |b: &[u8]| u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+    for (r, dst) in out.chunks_exact_mut(w * 4).enumerate() {
+        let top = &padded[2 * r * stride..][..w * 8];
+        let bottom = &padded[(2 * r + 1) * stride..][..w * 8];
+        for ((d, a), b) in dst
+            .chunks_exact_mut(4)
+            .zip(top.chunks_exact(8))
+            .zip(bottom.chunks_exact(8))
+        {
+            let block = [texel(a), texel(&a[4..]), texel(b), texel(&b[4..])];
+            if block[1] == block[0] && block[2] == block[0] && block[3] == block[0] {
+                d.copy_from_slice(&block[0].to_le_bytes());
+                continue;
+            }
+            let bytes = block.map(u32::to_le_bytes);
+            for c in 0..3 {
+                let sum: f32 = bytes.iter().map(|p| t.decode[usize::from(p[c])]).sum();
+                d[c] = t.upper.partition_point(|&u| u <= sum * 0.25) as u8;
+            }
+            let alpha: u32 = bytes.iter().map(|p| u32::from(p[3])).sum();
+            d[3] = ((alpha + 2) / 4) as u8;
+        }
+    }
+}
+
 /// Copies the image rows out of a padded readback into a tight RGBA buffer.
 pub(crate) fn unpad_rows(padded: &[u8], width: u32, height: u32, out: &mut Vec<u8>) {
     let row = (width * 4) as usize;
@@ -149,9 +286,13 @@ pub(crate) struct Gpu {
     device: wgpu::Device,
     queue: wgpu::Queue,
     summary: AdapterSummary,
+    /// The frames' size (the targets are [`Gpu::scale`] times it).
     width: u32,
     height: u32,
+    /// The targets' samples a pixel.
     samples: u32,
+    /// [`SUPERSAMPLE`] where frames are drawn larger and averaged on the CPU, else 1.
+    scale: u32,
     msaa_view: Option<wgpu::TextureView>,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
@@ -170,6 +311,8 @@ pub(crate) struct Gpu {
     /// Lit solids, back faces culled (the built-in shapes: closed, convex and
     /// wound outwards, so what is culled was hidden behind their front faces).
     culled_box_pipeline: wgpu::RenderPipeline,
+    /// The lines: the driver's 1-pixel lines, or quads [`SUPERSAMPLE`]
+    /// target pixels wide (`vs_wide_line`) where frames are supersampled.
     line_pipeline: wgpu::RenderPipeline,
     /// The unit cube, cylinder and sphere (see `mesh::Geometry::Builtin`).
     builtin: Vec<(wgpu::Buffer, u32)>,
@@ -461,6 +604,7 @@ fn globals_binding(device: &wgpu::Device) -> (wgpu::Buffer, wgpu::BindGroup, wgp
 /// faces drawn, then back faces culled) and the line pipeline (grid, axes).
 fn pipelines(
     base: &PipelineBase<'_>,
+    wide_lines: bool,
 ) -> (
     wgpu::RenderPipeline,
     wgpu::RenderPipeline,
@@ -471,6 +615,9 @@ fn pipelines(
         2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32
     ];
     let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+    let segment_attrs = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Float32x4, 2 => Float32x3, 3 => Float32x4
+    ];
     let solid_buffers = [
         Some(wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -500,20 +647,38 @@ fn pipelines(
     // Mesh files do not all wind their triangles alike: both faces drawn.
     let boxes = solids("solids", None);
     let culled = solids("built-in solids", Some(wgpu::Face::Back));
-    let lines = base.build(&PipelineSpec {
-        label: "lines",
-        vertex_entry: "vs_line",
-        fragment_entry: "fs_line",
-        buffers: &[Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<LineVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &line_attrs,
-        })],
-        primitive: wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::LineList,
-            ..Default::default()
-        },
-    });
+    let lines = if wide_lines {
+        // One instance a segment: its two vertices, read as one.
+        base.build(&PipelineSpec {
+            label: "wide lines",
+            vertex_entry: "vs_wide_line",
+            fragment_entry: "fs_line",
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: 2 * std::mem::size_of::<LineVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &segment_attrs,
+            })],
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                ..Default::default()
+            },
+        })
+    } else {
+        base.build(&PipelineSpec {
+            label: "lines",
+            vertex_entry: "vs_line",
+            fragment_entry: "fs_line",
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<LineVertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &line_attrs,
+            })],
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..Default::default()
+            },
+        })
+    };
     (boxes, culled, lines)
 }
 
@@ -524,7 +689,19 @@ impl Gpu {
     pub fn new(width: u32, height: u32, samples: u32) -> Result<Self> {
         let (adapter, summary) = open_adapter()?;
         check_size(&adapter, width, height)?;
-        let samples = supported_samples(&adapter, samples, COLOR_FORMAT);
+        // 4 samples a pixel as a frame twice the size, where it fits the adapter.
+        let scale = if supersamples(width, height, samples)
+            && check_size(&adapter, width * SUPERSAMPLE, height * SUPERSAMPLE).is_ok()
+        {
+            SUPERSAMPLE
+        } else {
+            1
+        };
+        let samples = if scale > 1 {
+            1
+        } else {
+            supported_samples(&adapter, samples, COLOR_FORMAT)
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("rprkin"),
             required_features: wgpu::Features::empty(),
@@ -539,7 +716,7 @@ impl Gpu {
             queue,
             summary,
             (width, height),
-            samples,
+            (samples, scale),
             true,
         ))
     }
@@ -561,18 +738,19 @@ impl Gpu {
             queue,
             summary,
             (width, height),
-            samples,
+            (samples, 1),
             false,
         ))
     }
 
-    /// The shader, pipelines, built-in shapes and targets on an open device.
+    /// The shader, pipelines, built-in shapes and targets on an open device,
+    /// for frames of `width` × `height` drawn `scale` times as large.
     fn build(
         device: wgpu::Device,
         queue: wgpu::Queue,
         summary: AdapterSummary,
         (width, height): (u32, u32),
-        samples: u32,
+        (samples, scale): (u32, u32),
         readback: bool,
     ) -> Self {
         let (globals, bind_group, layout) = globals_binding(&device);
@@ -586,7 +764,7 @@ impl Gpu {
             samples,
             color_format: if readback { COLOR_FORMAT } else { SHOWN_FORMAT },
         };
-        let (box_pipeline, culled_box_pipeline, line_pipeline) = pipelines(&base);
+        let (box_pipeline, culled_box_pipeline, line_pipeline) = pipelines(&base, scale > 1);
         let builtin = builtins()
             .into_iter()
             .map(|(label, v)| (geometry_buffer(&device, label, &v), v.len() as u32))
@@ -597,7 +775,7 @@ impl Gpu {
             resolve_view,
             depth_view,
             readback,
-        } = Targets::new(&device, width, height, samples, readback);
+        } = Targets::new(&device, width * scale, height * scale, samples, readback);
         let color_format = base.color_format;
         let instances = vertex_buffer::<Instance>(&device, "instances", 64);
         let lines = vertex_buffer::<LineVertex>(&device, "lines", 256);
@@ -608,6 +786,7 @@ impl Gpu {
             width,
             height,
             samples,
+            scale,
             msaa_view,
             resolve,
             resolve_view,
@@ -635,8 +814,8 @@ impl Gpu {
         }
         let t = Targets::new(
             &self.device,
-            width,
-            height,
+            width * self.scale,
+            height * self.scale,
             self.samples,
             !self.readback.is_empty(),
         );
@@ -666,8 +845,10 @@ impl Gpu {
         &self.summary
     }
 
+    /// Samples a pixel of a frame: the targets' MSAA count, or the
+    /// supersampled pixels that make one.
     pub fn samples(&self) -> u32 {
-        self.samples
+        self.samples * self.scale * self.scale
     }
 
     fn ensure_capacity(&mut self, instances: usize, lines: usize) {
@@ -777,8 +958,13 @@ impl Gpu {
     /// Writes the frame's uniforms, instances and line vertices, growing the buffers as needed.
     fn upload(&mut self, globals: &Globals, instances: &[Instance], lines: &[LineVertex]) {
         self.ensure_capacity(instances.len(), lines.len());
+        let mut globals = *globals;
+        let (w, h) = (self.width * self.scale, self.height * self.scale);
+        globals.ambient[1] = 2.0 / w as f32;
+        globals.ambient[2] = 2.0 / h as f32;
+        globals.ambient[3] = self.scale as f32;
         self.queue
-            .write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
+            .write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         if !instances.is_empty() {
             self.queue
                 .write_buffer(&self.instances, 0, bytemuck::cast_slice(instances));
@@ -829,7 +1015,11 @@ impl Gpu {
         if lines > 0 {
             pass.set_pipeline(&self.line_pipeline);
             pass.set_vertex_buffer(0, self.lines.slice(..));
-            pass.draw(0..lines as u32, 0..1);
+            if self.scale > 1 {
+                pass.draw(0..6, 0..lines as u32 / 2);
+            } else {
+                pass.draw(0..lines as u32, 0..1);
+            }
         }
         let size = std::mem::size_of::<Instance>() as u64;
         let mut culled = None;
@@ -872,13 +1062,13 @@ impl Gpu {
                 buffer: readback,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
-                    bytes_per_row: Some(padded_bytes_per_row(self.width)),
-                    rows_per_image: Some(self.height),
+                    bytes_per_row: Some(padded_bytes_per_row(self.width * self.scale)),
+                    rows_per_image: Some(self.height * self.scale),
                 },
             },
             wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
+                width: self.width * self.scale,
+                height: self.height * self.scale,
                 depth_or_array_layers: 1,
             },
         );
@@ -905,7 +1095,11 @@ impl Gpu {
             let view = readback
                 .get_mapped_range(..)
                 .map_err(|e| RenderError::Device(format!("reading the readback buffer: {e}")))?;
-            unpad_rows(&view, self.width, self.height, out);
+            if self.scale > 1 {
+                downsample(&view, self.width, self.height, out);
+            } else {
+                unpad_rows(&view, self.width, self.height, out);
+            }
         }
         readback.unmap();
         Ok(())
@@ -947,5 +1141,114 @@ mod tests {
             &(0..12).map(|b| (100 + b) as u8).collect::<Vec<_>>()[..]
         );
         assert!(!out.contains(&0xEE));
+    }
+
+    /// The supersampled frame of `w` × `h` output pixels, padded as read back, from its texel function.
+    fn supersampled(w: u32, h: u32, texel: impl Fn(usize, usize) -> [u8; 4]) -> Vec<u8> {
+        let stride = padded_bytes_per_row(w * SUPERSAMPLE) as usize;
+        let mut padded = vec![0xEEu8; stride * (h * SUPERSAMPLE) as usize];
+        for y in 0..(h * SUPERSAMPLE) as usize {
+            for x in 0..(w * SUPERSAMPLE) as usize {
+                padded[y * stride + 4 * x..][..4].copy_from_slice(&texel(x, y));
+            }
+        }
+        padded
+    }
+
+    #[test]
+    fn a_block_of_one_colour_keeps_its_bytes() {
+        let (w, h) = (5u32, 3u32);
+        let colour = |x: usize, y: usize| [(x / 2 * 40) as u8, (y / 2 * 90) as u8, 7, 200];
+        let mut out = Vec::new();
+        downsample(&supersampled(w, h, colour), w, h, &mut out);
+        assert_eq!(out.len(), (w * h * 4) as usize);
+        for (i, p) in out.chunks_exact(4).enumerate() {
+            let (x, y) = (i % w as usize, i / w as usize);
+            assert_eq!(p, colour(2 * x, 2 * y), "pixel ({x}, {y})");
+        }
+    }
+
+    #[test]
+    fn blocks_are_averaged_in_linear_light_and_rounded_to_nearest() {
+        // An independent reference: the IEC 61966-2-1 formulas in f64, no tables.
+        let decode = |v: u8| {
+            let c = f64::from(v) / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        let encode = |l: f64| {
+            255.0
+                * if l <= 0.0031308 {
+                    l * 12.92
+                } else {
+                    1.055 * l.powf(1.0 / 2.4) - 0.055
+                }
+        };
+        // Black and white half and half: mid grey in light (188), not 128.
+        let mut out = Vec::new();
+        let half = |x: usize, _y: usize| {
+            if x.is_multiple_of(2) {
+                [0, 0, 0, 255]
+            } else {
+                [255, 255, 255, 255]
+            }
+        };
+        downsample(&supersampled(1, 1, half), 1, 1, &mut out);
+        assert_eq!(out, [188, 188, 188, 255]);
+        assert!((encode(0.5) - 187.5).abs() < 0.6);
+        // Random blocks (a fixed LCG): every channel as the reference rounds it,
+        // but where the exact mean lies within 1e-3 of a rounding boundary (f32 sums).
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 33) as u8
+        };
+        let (w, h) = (64u32, 64u32);
+        let texels: Vec<[u8; 4]> = (0..4 * w * h)
+            .map(|_| [next(), next(), next(), next()])
+            .collect();
+        let at = |x: usize, y: usize| texels[y * 2 * w as usize + x];
+        downsample(&supersampled(w, h, at), w, h, &mut out);
+        let mut near_boundary = 0;
+        for (i, p) in out.chunks_exact(4).enumerate() {
+            let (x, y) = (i % w as usize, i / w as usize);
+            let block = [
+                at(2 * x, 2 * y),
+                at(2 * x + 1, 2 * y),
+                at(2 * x, 2 * y + 1),
+                at(2 * x + 1, 2 * y + 1),
+            ];
+            for c in 0..3 {
+                let exact = encode(block.iter().map(|t| decode(t[c])).sum::<f64>() / 4.0);
+                if (exact - exact.floor() - 0.5).abs() < 1e-3 {
+                    near_boundary += 1;
+                    assert!(
+                        (f64::from(p[c]) - exact).abs() <= 0.5 + 1e-3,
+                        "pixel ({x}, {y}) channel {c}"
+                    );
+                } else {
+                    assert_eq!(
+                        f64::from(p[c]),
+                        exact.round(),
+                        "pixel ({x}, {y}) channel {c}: {exact}"
+                    );
+                }
+            }
+            let alpha = block.iter().map(|t| f64::from(t[3])).sum::<f64>() / 4.0;
+            assert_eq!(
+                f64::from(p[3]),
+                (alpha + 1e-9).round(),
+                "pixel ({x}, {y}) alpha"
+            );
+        }
+        assert!(
+            near_boundary < 40,
+            "{near_boundary} channels near a boundary"
+        );
     }
 }

@@ -71,7 +71,11 @@ pub struct RenderOptions {
     pub width: u32,
     /// Height, pixels. Default 480.
     pub height: u32,
-    /// MSAA samples: 4 (default; 1 where the adapter lacks 4×) or 1.
+    /// Samples a pixel: 4 (default) or 1. A [`Renderer`] draws 4 as a frame
+    /// twice the width and height, one sample a pixel, whose 2 × 2 blocks
+    /// are averaged in linear light on the CPU (frames up to 4.2 million
+    /// pixels; larger ones, and a [`TextureRenderer`], take the adapter's
+    /// 4× MSAA, or 1 sample where it lacks that).
     pub msaa: u32,
     /// Background, sRGB. Default a light grey.
     pub background: Rgba,
@@ -178,7 +182,8 @@ impl Renderer {
         self.gpu.summary()
     }
 
-    /// MSAA samples in use (4, or 1 where the adapter lacks 4×).
+    /// Samples a pixel in use (4, or 1 where the adapter can take neither
+    /// the supersampled frame nor 4× MSAA).
     pub fn samples(&self) -> u32 {
         self.gpu.samples()
     }

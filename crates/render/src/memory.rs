@@ -41,14 +41,23 @@ fn kib_field(text: &str, key: &str) -> Option<u64> {
         .and_then(|v| v.parse().ok())
 }
 
-/// Bytes a renderer of `width` × `height` with `samples` MSAA needs, about:
-/// colour and depth targets (`samples` each), the resolve target, the
-/// readback buffers ([`READBACK_SLOTS`](crate::gpu::READBACK_SLOTS)), the
-/// frame read back, a copy being annotated or encoded, and one frame per
-/// encoding thread (up to four) — `(2·samples + 9)` frames of 4 bytes a pixel.
+/// Bytes a renderer of `width` × `height` with `samples` a pixel needs,
+/// about: its colour and depth targets (`samples` frames each: MSAA
+/// samples, or the 2 × 2 supersampled frame of
+/// [`supersamples`](crate::gpu::supersamples)), the resolve target (MSAA
+/// only), the readback buffers ([`READBACK_SLOTS`](crate::gpu::READBACK_SLOTS),
+/// `samples` frames each when supersampled), the frame read back, a copy
+/// being annotated or encoded, and one frame per encoding thread (up to
+/// four) — in frames of 4 bytes a pixel.
 pub(crate) fn renderer_bytes(width: u32, height: u32, samples: u32) -> u64 {
-    let frames = 2 * u64::from(samples) + 7 + crate::gpu::READBACK_SLOTS as u64;
-    u64::from(width) * u64::from(height) * 4 * frames
+    let s = u64::from(samples);
+    let slots = crate::gpu::READBACK_SLOTS as u64;
+    let targets = if crate::gpu::supersamples(width, height, samples) {
+        2 * s + slots * s
+    } else {
+        2 * s + 1 + slots
+    };
+    u64::from(width) * u64::from(height) * 4 * (targets + 6)
 }
 
 #[cfg(test)]
@@ -61,6 +70,8 @@ mod tests {
         if cfg!(target_os = "linux") {
             assert!(a.is_some_and(|b| b > 1 << 20), "{a:?}");
         }
-        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 17);
+        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 22);
+        assert_eq!(renderer_bytes(4096, 2048, 4), 4096 * 2048 * 4 * 17);
+        assert_eq!(renderer_bytes(640, 480, 1), 640 * 480 * 4 * 11);
     }
 }

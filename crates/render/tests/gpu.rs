@@ -422,3 +422,74 @@ fn one_sample_has_hard_edges_and_four_blend_them() {
     assert_eq!(colours(1), 2);
     assert!(colours(4) > 2);
 }
+
+/// The light a frame's lines take from its background (linear light, summed
+/// over the pixels and the three channels): a line's width times its length.
+fn line_ink(msaa: u32, scene: &Scene, cam: &Camera) -> f64 {
+    let (w, h) = (200u32, 150u32);
+    let mut r = Renderer::new(RenderOptions {
+        width: w,
+        height: h,
+        msaa,
+        ..RenderOptions::default()
+    })
+    .unwrap_or_else(|e| panic!("no renderer on this machine: {e}"));
+    let img = r.render(scene, cam).unwrap();
+    let linear = |v: u8| {
+        let c = f64::from(v) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let background = img.pixel(0, 0);
+    (0..w * h)
+        .map(|i| {
+            let p = img.pixel(i % w, i / w);
+            (0..3)
+                .map(|c| linear(background[c]) - linear(p[c]))
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+#[test]
+fn four_samples_keep_the_lines_one_pixel_wide() {
+    // The floor grid alone, seen from above at a slant (lines at many angles):
+    // 4 samples a pixel (a frame drawn twice as large, its lines as quads two
+    // of its pixels wide) take as much light as the hard one-pixel lines of
+    // one sample. Lines one pixel wide in the larger frame would take half.
+    let scene = Scene {
+        grid: Some(rprkin_render::Grid::default()),
+        ..Scene::default()
+    };
+    let cam = Camera::look_at(Point3::new(1.0, -2.5, 6.0), Point3::new(0.2, 0.3, 0.0));
+    let one = line_ink(1, &scene, &cam);
+    let four = line_ink(4, &scene, &cam);
+    assert!(one > 10.0, "the grid is in view: {one}");
+    let ratio = four / one;
+    assert!(
+        (0.9..1.1).contains(&ratio),
+        "4 samples / 1 sample: {ratio} ({four} / {one})"
+    );
+}
+
+#[test]
+fn a_line_through_the_near_plane_is_drawn_up_to_it() {
+    // The camera stands inside the grid: lines run from behind it to far
+    // ahead; the parts in front are drawn as at one sample, nothing else.
+    let scene = Scene {
+        grid: Some(rprkin_render::Grid::default()),
+        ..Scene::default()
+    };
+    let cam = Camera::look_at(Point3::new(0.1, 0.2, 0.4), Point3::new(2.0, 2.5, 0.0));
+    let one = line_ink(1, &scene, &cam);
+    let four = line_ink(4, &scene, &cam);
+    assert!(one > 10.0, "the grid is in view: {one}");
+    let ratio = four / one;
+    assert!(
+        (0.9..1.1).contains(&ratio),
+        "4 samples / 1 sample: {ratio} ({four} / {one})"
+    );
+}
