@@ -280,6 +280,41 @@ fn closed_pipes_end_quietly_and_full_disks_are_errors() {
 }
 
 #[test]
+fn sizes_near_the_memory_limit_render_or_are_refused_never_abort() {
+    // Under the same 1.5 GB of address space as the Python test, these sizes
+    // pass the first estimate; on lavapipe the adapter's allocation then
+    // fails (4096 × 2048, 4096²) or the driver leaves too little for the
+    // frames (2048²), through GL some render. Either way: drawn (exit 0) or
+    // refused with the size named (exit 1), never wgpu's panic (101) or an
+    // allocation abort (134).
+    for size in ["2048x2048", "4096x2048", "4096x4096"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v 1500000 && exec '{}' animate --size {size} --frames 2 --no-gif --no-mcap --out out",
+                exe()
+            ))
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let (w, h) = size.split_once('x').unwrap();
+        match out.status.code() {
+            Some(0) => assert!(dir.path().join("out/rpr_frames").is_dir(), "{size}"),
+            Some(1) => {
+                assert!(
+                    stderr(&out).contains(&format!("not enough memory for {w} × {h} px images")),
+                    "{size}: {}",
+                    stderr(&out)
+                );
+                assert!(!dir.path().join("out").exists(), "{size}: output left");
+            }
+            other => panic!("{size}: exit {other:?}: {}", stderr(&out)),
+        }
+    }
+}
+
+#[test]
 fn too_little_memory_for_the_image_is_a_clean_error_before_anything_is_allocated() {
     // Under `ulimit -v` (1.2 GB of address space) an 8192 × 4096 renderer
     // (about 2.1 GB of targets and buffers) is refused up front: exit 1, a

@@ -128,7 +128,10 @@ impl AppError {
     pub fn is_out_of_memory(&self) -> bool {
         matches!(
             self,
-            AppError::Render(rprkin_render::RenderError::OutOfMemory { .. })
+            AppError::Render(
+                rprkin_render::RenderError::OutOfMemory { .. }
+                    | rprkin_render::RenderError::DeviceOutOfMemory { .. }
+            )
         )
     }
 

@@ -64,6 +64,20 @@ pub enum RenderError {
         /// Bytes this process can still allocate.
         available: u64,
     },
+    /// The estimate let the renderer through but the adapter could not
+    /// allocate its targets and buffers (wgpu's out-of-memory error, caught
+    /// as the renderer was made, nothing drawn).
+    #[error(
+        "not enough memory for {width} × {height} px images: the adapter could not allocate the renderer's targets ({cause}); use a smaller size"
+    )]
+    DeviceOutOfMemory {
+        /// Requested width, pixels.
+        width: u32,
+        /// Requested height, pixels.
+        height: u32,
+        /// What wgpu reported.
+        cause: String,
+    },
     /// Writing the video failed (ffmpeg missing, or it refused the frames).
     #[error("video: {0}")]
     Video(String),

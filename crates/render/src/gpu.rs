@@ -190,10 +190,11 @@ pub(crate) fn padded_bytes_per_row(width: u32) -> u32 {
 /// The samples sit on an ordered 2 × 2 grid rather than MSAA's rotated one.
 pub(crate) const SUPERSAMPLE: u32 = 2;
 
-/// The largest frame, in pixels, drawn supersampled (2560 × 1600 and
+/// The largest frame, in pixels, drawn supersampled (1920 × 1080 and
 /// below): beyond it 4× MSAA, whose targets take less memory (17 frames'
-/// worth against 22, [`crate::memory::renderer_bytes`]).
-const SUPERSAMPLED_PIXELS: u64 = 1 << 22;
+/// worth against 22, [`crate::memory::renderer_bytes`]; at 2048 × 2048 the
+/// larger frame did not fit a 1.5 GB `ulimit -v` on lavapipe, where MSAA did).
+const SUPERSAMPLED_PIXELS: u64 = 1 << 21;
 
 /// Whether a renderer reading its frames back draws `samples` a pixel as a
 /// supersampled frame (where the adapter's largest texture also takes it).
@@ -711,14 +712,29 @@ impl Gpu {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| RenderError::Device(format!("{} ({}): {e}", summary.name, summary.backend)))?;
-        Ok(Gpu::build(
+        // wgpu's default handler panics on an allocation that fails (and on
+        // the views of a texture that could not be made): the targets and
+        // buffers are made inside scopes that catch both.
+        let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let gpu = Gpu::build(
             device,
             queue,
             summary,
             (width, height),
             (samples, scale),
             true,
-        ))
+        );
+        let invalid = pollster::block_on(validation.pop());
+        match (pollster::block_on(memory.pop()), invalid) {
+            (None, None) => Ok(gpu),
+            (Some(e), _) => Err(RenderError::DeviceOutOfMemory {
+                width,
+                height,
+                cause: e.to_string(),
+            }),
+            (None, Some(e)) => Err(RenderError::Device(format!("making the renderer: {e}"))),
+        }
     }
 
     /// Pipelines and targets on a device someone else opened (a window's),

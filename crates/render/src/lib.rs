@@ -73,7 +73,7 @@ pub struct RenderOptions {
     pub height: u32,
     /// Samples a pixel: 4 (default) or 1. A [`Renderer`] draws 4 as a frame
     /// twice the width and height, one sample a pixel, whose 2 × 2 blocks
-    /// are averaged in linear light on the CPU (frames up to 4.2 million
+    /// are averaged in linear light on the CPU (frames up to 2.1 million
     /// pixels; larger ones, and a [`TextureRenderer`], take the adapter's
     /// 4× MSAA, or 1 sample where it lacks that).
     pub msaa: u32,
@@ -169,6 +169,20 @@ impl Renderer {
             });
         }
         let gpu = gpu::Gpu::new(opts.width, opts.height, opts.msaa)?;
+        // The device and its targets are made (the driver's libraries and
+        // threads take address space the first estimate could not see): the
+        // frames still to be allocated on the CPU must fit what is left.
+        let working = memory::working_bytes(opts.width, opts.height);
+        if let Some(available) = memory::available_bytes()
+            && working > available
+        {
+            return Err(RenderError::OutOfMemory {
+                width: opts.width,
+                height: opts.height,
+                needed: working,
+                available,
+            });
+        }
         Ok(Renderer {
             gpu,
             opts,
