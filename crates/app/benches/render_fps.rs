@@ -1,4 +1,4 @@
-//! Frames per second of the RPR scene at 640 × 480 with 4× MSAA
+//! Frames per second of the RPR scene at 640 × 480 with 4 samples a pixel
 //! (`cargo bench --bench render_fps`): (a) render + readback, (b) end to end
 //! into PNG files on disk, (c) the same with the GIF.
 
