@@ -454,19 +454,15 @@ fn line_ink(msaa: u32, scene: &Scene, cam: &Camera) -> f64 {
         .sum()
 }
 
-#[test]
-fn four_samples_keep_the_lines_one_pixel_wide() {
-    // The floor grid alone, seen from above at a slant (lines at many angles):
-    // 4 samples a pixel (a frame drawn twice as large, its lines as quads two
-    // of its pixels wide) take as much light as the hard one-pixel lines of
-    // one sample. Lines one pixel wide in the larger frame would take half.
+/// The floor grid alone, seen by `cam`: the light its lines take at 4
+/// samples a pixel over that at 1, which must be within 10 % of 1.
+fn assert_grid_lines_take_the_same_light(cam: &Camera) {
     let scene = Scene {
         grid: Some(rprkin_render::Grid::default()),
         ..Scene::default()
     };
-    let cam = Camera::look_at(Point3::new(1.0, -2.5, 6.0), Point3::new(0.2, 0.3, 0.0));
-    let one = line_ink(1, &scene, &cam);
-    let four = line_ink(4, &scene, &cam);
+    let one = line_ink(1, &scene, cam);
+    let four = line_ink(4, &scene, cam);
     assert!(one > 10.0, "the grid is in view: {one}");
     let ratio = four / one;
     assert!(
@@ -476,20 +472,24 @@ fn four_samples_keep_the_lines_one_pixel_wide() {
 }
 
 #[test]
+fn four_samples_keep_the_lines_one_pixel_wide() {
+    // Seen from above at a slant (lines at many angles): 4 samples a pixel (a
+    // frame drawn twice as large, its lines as quads two of its pixels wide)
+    // take as much light as the hard one-pixel lines of one sample. Lines
+    // one pixel wide in the larger frame would take half.
+    assert_grid_lines_take_the_same_light(&Camera::look_at(
+        Point3::new(1.0, -2.5, 6.0),
+        Point3::new(0.2, 0.3, 0.0),
+    ));
+}
+
+#[test]
 fn a_line_through_the_near_plane_is_drawn_up_to_it() {
     // The camera stands inside the grid: lines run from behind it to far
-    // ahead; the parts in front are drawn as at one sample, nothing else.
-    let scene = Scene {
-        grid: Some(rprkin_render::Grid::default()),
-        ..Scene::default()
-    };
-    let cam = Camera::look_at(Point3::new(0.1, 0.2, 0.4), Point3::new(2.0, 2.5, 0.0));
-    let one = line_ink(1, &scene, &cam);
-    let four = line_ink(4, &scene, &cam);
-    assert!(one > 10.0, "the grid is in view: {one}");
-    let ratio = four / one;
-    assert!(
-        (0.9..1.1).contains(&ratio),
-        "4 samples / 1 sample: {ratio} ({four} / {one})"
-    );
+    // ahead; the parts in front are drawn as at one sample, nothing else
+    // (uncut, the quads took 1.2 times the light).
+    assert_grid_lines_take_the_same_light(&Camera::look_at(
+        Point3::new(0.1, 0.2, 0.4),
+        Point3::new(2.0, 2.5, 0.0),
+    ));
 }
