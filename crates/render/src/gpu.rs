@@ -203,15 +203,6 @@ pub(crate) fn supersamples(width: u32, height: u32, samples: u32) -> bool {
         && u64::from(width) * u64::from(height) <= SUPERSAMPLED_PIXELS
 }
 
-/// sRGB-encoded 0-1 to linear light 0-1 (IEC 61966-2-1).
-fn srgb_to_linear(c: f64) -> f64 {
-    if c <= 0.040_45 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
 /// What [`downsample`] looks up: each sRGB byte's linear value, and the
 /// linear value at which the encoding reaches each byte's upper half.
 struct SrgbTables {
@@ -226,11 +217,11 @@ fn srgb_tables() -> &'static SrgbTables {
     TABLES.get_or_init(|| {
         let mut decode = [0f32; 256];
         for (v, d) in decode.iter_mut().enumerate() {
-            *d = srgb_to_linear(v as f64 / 255.0) as f32;
+            *d = crate::mesh::srgb_to_linear(v as f32 / 255.0);
         }
         let mut upper = [0f32; 255];
         for (v, u) in upper.iter_mut().enumerate() {
-            *u = srgb_to_linear((v as f64 + 0.5) / 255.0) as f32;
+            *u = crate::mesh::srgb_to_linear((v as f32 + 0.5) / 255.0);
         }
         SrgbTables { decode, upper }
     })
