@@ -64,6 +64,12 @@ if cargo tree -p rprkin-py -e normal --prefix none --locked | grep -E '^(clap|in
   exit 1
 fi
 
+step "crates built without a unit-test harness (test = false) have no unit tests"
+if grep -rlE '#\[(test|cfg\(test\))\]' src crates/gui/src crates/py/src; then
+  echo "these files hold unit tests, which cargo test would not run: move them to tests/ or set test = true" >&2
+  exit 1
+fi
+
 step "cargo test (workspace: unit, integration, property and doc tests)"
 cargo test --workspace --locked
 
