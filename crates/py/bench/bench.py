@@ -5,13 +5,21 @@
 Prints a table of per-call times and batch rates for the RPR and four-joint
 arms; when Pinocchio or Robotics Toolbox for Python are installed it times
 them on the same arms (loaded from the URDF rprkin exports) in the same run.
+Then the 7-joint iiwa (crates/kin/tests/data/iiwa14.urdf): one FK call, and
+numeric IK on the same random full-pose targets from the same random starts,
+against Robotics Toolbox's C++ Levenberg-Marquardt (`ik_LM`) when installed.
+Each solver's answer is counted as solved only when it is inside the limits
+and rprkin's FK of it is within 1e-9 m and 1e-9 rad of the target.
 """
 
 import math
 import os
 import platform
 import tempfile
+import time
 import timeit
+import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -29,13 +37,13 @@ def rate(fn, n, repeat=5):
 
 
 def row(name, value, unit):
-    print(f"| {name:<58} | {value:>14} | {unit:<14} |")
+    print(f"| {name:<68} | {value:>14} | {unit:<14} |")
 
 
 def main():
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}, rprkin {rprkin.__version__}")
-    print(f"| {'what':<58} | {'measured':>14} | {'unit':<14} |")
-    print(f"|{'-' * 60}|{'-' * 16}|{'-' * 16}|")
+    print(f"| {'what':<68} | {'measured':>14} | {'unit':<14} |")
+    print(f"|{'-' * 70}|{'-' * 16}|{'-' * 16}|")
     rng = np.random.default_rng(0)
     arms = {
         "RPR": (rprkin.Rpr(), np.array([0.4, 1.2, -0.3]), None),
@@ -60,6 +68,7 @@ def main():
             row(f"{label}: ik(point, pitch), one call", f"{per_call(lambda: arm.ik(p, ph)) * 1e6:.3f}", "µs")
             row(f"{label}: ik_batch, {n:,} targets", f"{rate(lambda: arm.ik_batch(pts, phis), n) / 1e6:.1f}", "million/s")
         compare(label, arm, q, qs[:20000])
+    iiwa()
 
 
 def compare(label, arm, q, qs):
@@ -83,14 +92,96 @@ def compare(label, arm, q, qs):
     except ImportError:
         row(f"{label}: Pinocchio", "not installed", "")
     try:
-        import roboticstoolbox as rtb
-
-        robot = rtb.Robot.URDF(urdf)
+        robot = rtb_robot(urdf)
         row(f"{label}: Robotics Toolbox fkine, one call", f"{per_call(lambda: robot.fkine(q), number=2000) * 1e6:.3f}", "µs")
     except ImportError:
         row(f"{label}: Robotics Toolbox", "not installed", "")
     finally:
         os.unlink(urdf)
+
+
+def rtb_robot(urdf):
+    """Robotics Toolbox's robot from a URDF file (ImportError when not installed)."""
+    import roboticstoolbox as rtb
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # Robot.URDF: still its one-file loader
+        return rtb.Robot.URDF(urdf)
+
+
+def pose_error(arm, q, goal):
+    """Position (m) and orientation (rad) error of arm's pose at q against goal."""
+    t = arm.fk_pose(q)
+    dp = float(np.linalg.norm(t[:3, 3] - goal[:3, 3]))
+    r = t[:3, :3].T @ goal[:3, :3]
+    c = min(1.0, max(-1.0, (np.trace(r) - 1.0) / 2.0))
+    # acos loses precision near 0: take the angle from the skew part there.
+    w = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / 2.0
+    da = float(np.arcsin(min(1.0, np.linalg.norm(w)))) if c > 0 else float(np.arccos(c))
+    return dp, da
+
+
+def solved(arm, q, goal, tol=1e-9):
+    lim = arm.limits
+    inside = bool(np.all(q >= lim[:, 0]) and np.all(q <= lim[:, 1]))
+    dp, da = pose_error(arm, q, goal)
+    return inside and dp <= tol and da <= tol
+
+
+def summary(label, times, ok, n):
+    t = np.array(times) * 1e6
+    row(f"{label}: median / p90 per solve", f"{np.median(t):.1f} / {np.percentile(t, 90):.1f}", "µs")
+    row(f"{label}: solved to 1e-9 m and rad", f"{ok}/{n}", "")
+
+
+def iiwa(n=300):
+    path = Path(__file__).resolve().parents[3] / "crates/kin/tests/data/iiwa14.urdf"
+    arm = rprkin.SerialChain.from_urdf(str(path))
+    rng = np.random.default_rng(2026)
+    goals = [arm.fk_pose(q) for q in arm.random_configuration(rng, n)]
+    starts = arm.random_configuration(rng, n)
+    q = starts[0]
+    row("iiwa: fk_pose(q), one call", f"{per_call(lambda: arm.fk_pose(q)) * 1e6:.3f}", "µs")
+    times, ok = [], 0
+    for goal, start in zip(goals, starts):
+        t = time.perf_counter()
+        try:
+            sol = arm.ik(goal, seed=start)
+        except rprkin.NotConvergedError:
+            sol = None
+        times.append(time.perf_counter() - t)
+        ok += sol is not None and solved(arm, sol, goal)
+    summary("iiwa: rprkin ik, full pose, 1e-9", times, ok, n)
+    try:
+        import pinocchio as pin
+
+        model = pin.buildModelFromUrdf(str(path))
+        data = model.createData()
+        tip = model.getFrameId("iiwa_link_ee")
+
+        def pin_fk():
+            pin.framesForwardKinematics(model, data, q)
+            return data.oMf[tip].homogeneous
+
+        np.testing.assert_allclose(pin_fk(), arm.fk_pose(q), atol=1e-12)
+        row("iiwa: Pinocchio framesForwardKinematics, one call", f"{per_call(pin_fk) * 1e6:.3f}", "µs")
+    except ImportError:
+        row("iiwa: Pinocchio", "not installed", "")
+    try:
+        robot = rtb_robot(str(path))
+    except ImportError:
+        row("iiwa: Robotics Toolbox", "not installed", "")
+        return
+    np.testing.assert_allclose(robot.fkine(q).A, arm.fk_pose(q), atol=1e-12)
+    # ik_LM stops when E = 0.5 e'e < tol; 1e-20 asks for |e| < 1.4e-10, so
+    # that an answer it calls converged also meets the 1e-9 check above.
+    times, ok = [], 0
+    for goal, start in zip(goals, starts):
+        t = time.perf_counter()
+        sol = robot.ik_LM(goal, q0=start, tol=1e-20, joint_limits=True)
+        times.append(time.perf_counter() - t)
+        ok += bool(sol.success) and solved(arm, np.asarray(sol.q), goal)
+    summary("iiwa: Robotics Toolbox ik_LM (C++), 1e-9", times, ok, n)
 
 
 if __name__ == "__main__":
