@@ -186,7 +186,8 @@ pub(crate) fn padded_bytes_per_row(width: u32) -> u32 {
 /// ([`downsample`]), in linear light, as an sRGB MSAA resolve does. On
 /// llvmpipe that is cheaper than 4× MSAA: its resolve, clears and
 /// per-sample work at 4 samples cost more than shading four times as many
-/// pixels with one sample each (see the README's Benchmarks).
+/// pixels with one sample each (measured: `docs/benchmarks-history.md`, fourth
+/// session).
 /// The samples sit on an ordered 2 × 2 grid rather than MSAA's rotated one.
 pub(crate) const SUPERSAMPLE: u32 = 2;
 
