@@ -19,6 +19,7 @@ import tempfile
 import time
 import timeit
 import warnings
+from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
@@ -76,16 +77,7 @@ def compare(label, arm, q, qs):
         f.write(arm.to_urdf())
         urdf = f.name
     try:
-        import pinocchio as pin
-
-        model = pin.buildModelFromUrdf(urdf)
-        data = model.createData()
-        tool = model.getFrameId("tool")
-
-        def pin_fk():
-            pin.framesForwardKinematics(model, data, q)
-            return data.oMf[tool].translation
-
+        pin_fk = pinocchio_fk(urdf, "tool", q, attrgetter("translation"))
         np.testing.assert_allclose(pin_fk(), arm.fk(q), atol=1e-12)
         row(f"{label}: Pinocchio framesForwardKinematics, one call", f"{per_call(pin_fk) * 1e6:.3f}", "µs")
         row(f"{label}: Pinocchio in a loop over 20,000", f"{rate(lambda: [pin_fk() for _ in qs], len(qs)) / 1e6:.2f}", "million/s")
@@ -98,6 +90,21 @@ def compare(label, arm, q, qs):
         row(f"{label}: Robotics Toolbox", "not installed", "")
     finally:
         os.unlink(urdf)
+
+
+def pinocchio_fk(urdf, frame, q, part):
+    """A call of Pinocchio's FK at q returning part(frame's placement) (ImportError when not installed)."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromUrdf(urdf)
+    data = model.createData()
+    tip = model.getFrameId(frame)
+
+    def fk():
+        pin.framesForwardKinematics(model, data, q)
+        return part(data.oMf[tip])
+
+    return fk
 
 
 def rtb_robot(urdf):
@@ -153,16 +160,7 @@ def iiwa(n=300):
         ok += sol is not None and solved(arm, sol, goal)
     summary("iiwa: rprkin ik, full pose, 1e-9", times, ok, n)
     try:
-        import pinocchio as pin
-
-        model = pin.buildModelFromUrdf(str(path))
-        data = model.createData()
-        tip = model.getFrameId("iiwa_link_ee")
-
-        def pin_fk():
-            pin.framesForwardKinematics(model, data, q)
-            return data.oMf[tip].homogeneous
-
+        pin_fk = pinocchio_fk(str(path), "iiwa_link_ee", q, attrgetter("homogeneous"))
         np.testing.assert_allclose(pin_fk(), arm.fk_pose(q), atol=1e-12)
         row("iiwa: Pinocchio framesForwardKinematics, one call", f"{per_call(pin_fk) * 1e6:.3f}", "µs")
     except ImportError:
