@@ -61,9 +61,13 @@ if want render; then
   (cd "$tmp/c" && "$bin" >/dev/null)
   for _ in 1 2 3 4 5; do (cd "$tmp/c" && time "$bin" >/dev/null); done
   step "peak memory: 3000 frames 640 x 480 with GIF and MCAP, and 600 frames"
-  for n in 3000 600; do
-    /usr/bin/time -f "$n frames: %e s wall, peak resident %M kB" "$bin" animate --frames "$n" --out "$tmp/d" >/dev/null
-  done
+  if [ -x /usr/bin/time ]; then
+    for n in 3000 600; do
+      /usr/bin/time -f "$n frames: %e s wall, peak resident %M KiB" "$bin" animate --frames "$n" --out "$tmp/d" >/dev/null
+    done
+  else
+    echo "(GNU time is missing: apt-get install time)"
+  fi
   rm -rf "$tmp/a" "$tmp/b" "$tmp/c" "$tmp/d"
 fi
 
