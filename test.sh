@@ -19,6 +19,18 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa\.so'; then
   fi
 fi
 
+# wgpu prefers Vulkan where it has a driver: Mesa's software one (lavapipe)
+# made the golden references. Install it when missing (as root); the
+# renderer's tests also run on GL below.
+if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    step "installing Mesa's Vulkan driver, lavapipe (apt-get)"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq mesa-vulkan-drivers >/dev/null
+  else
+    echo "warning: Mesa's Vulkan driver (mesa-vulkan-drivers) is missing; rendering tests run on GL only" >&2
+  fi
+fi
+
 # Videos (`--video`) are made by ffmpeg: install it when missing (as root), and
 # then require it in the tests (RPRKIN_REQUIRE_FFMPEG) rather than skip them.
 if ! command -v ffmpeg >/dev/null || ! command -v ffprobe >/dev/null; then
