@@ -6,6 +6,8 @@
 #   ./bench.sh kin        only the Rust kinematics (criterion and ik_stats)
 #   ./bench.sh render     only the renderer and the program
 #   ./bench.sh python     only the Python script and its peers
+#   ./bench.sh window     the window under Xvfb (builds rprkin-gui, release)
+#   ./bench.sh live       `rprkin serve` on localhost
 #
 # The Python part builds the extension (release) into its own environment,
 # .venv-bench, with the peers the tests do not install: matplotlib, Pinocchio
@@ -71,10 +73,10 @@ if want render; then
   rm -rf "$tmp/a" "$tmp/b" "$tmp/c" "$tmp/d"
 fi
 
-if want python || want render; then
+if want python || want render || want live; then
   [ -x .venv-bench/bin/python ] || python3 -m venv .venv-bench
   py=.venv-bench/bin/python
-  "$py" -m pip install --quiet --disable-pip-version-check numpy matplotlib
+  "$py" -m pip install --quiet --disable-pip-version-check numpy matplotlib -r tests/python/requirements.txt
   for peer in pin roboticstoolbox-python; do
     "$py" -m pip install --quiet --disable-pip-version-check --only-binary=:all: "$peer" \
       || echo "($peer could not be installed here)"
@@ -90,4 +92,22 @@ if want python; then
   step "Python (crates/py/bench/bench.py; the extension built with maturin, release)"
   "$py" -m pip install --quiet --disable-pip-version-check ./crates/py
   "$py" crates/py/bench/bench.py
+fi
+
+if want window; then
+  step "the window: dragging a slider, then playing (rprkin-gui --bench 4 under xvfb-run, 1280 x 720; three runs)"
+  if command -v xvfb-run >/dev/null; then
+    cargo build --release --locked --quiet -p rprkin-gui
+    for _ in 1 2 3; do
+      xvfb-run -a -s "-screen 0 1400x900x24" target/release/rprkin-gui --bench 4
+      echo
+    done
+  else
+    echo "(xvfb-run is missing: ./test.sh installs it as root)"
+  fi
+fi
+
+if want live; then
+  step "live: rprkin serve on localhost (tests/python/bench_live.py)"
+  "$py" tests/python/bench_live.py "$bin"
 fi
