@@ -8,38 +8,43 @@ cd "$(dirname "$0")"
 
 step() { printf '\n== %s\n' "$*"; }
 
+# need WHAT WARNING PACKAGE...: install the Debian packages with apt-get when
+# running as root (the package lists updated once a run), else print WARNING.
+updated=
+need() {
+  local what="$1" warning="$2"
+  shift 2
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    step "installing $what (apt-get)"
+    if [ -z "$updated" ]; then
+      apt-get update -qq || return 0 # no lists, no install: the tests say what is missing
+      updated=1
+    fi
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@" >/dev/null
+  else
+    echo "warning: $warning" >&2
+  fi
+}
+
 # Rendering tests run on Mesa's CPU drivers: wgpu's GL backend through EGL
 # needs libEGL_mesa and the DRI drivers. Install them when missing (as root).
 if ! ldconfig -p 2>/dev/null | grep -q 'libEGL_mesa\.so'; then
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    step "installing Mesa's EGL/GL drivers (apt-get)"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl-mesa0 libgl1-mesa-dri >/dev/null
-  else
-    echo "warning: Mesa's EGL driver (libegl-mesa0) is missing; rendering tests will fail without a GPU" >&2
-  fi
+  need "Mesa's EGL/GL drivers" "Mesa's EGL driver (libegl-mesa0) is missing; rendering tests will fail without a GPU" \
+    libegl-mesa0 libgl1-mesa-dri
 fi
 
 # wgpu prefers Vulkan where it has a driver: Mesa's software one (lavapipe)
 # made the golden references. Install it when missing (as root); the
 # renderer's tests also run on GL below.
 if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    step "installing Mesa's Vulkan driver, lavapipe (apt-get)"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq mesa-vulkan-drivers >/dev/null
-  else
-    echo "warning: Mesa's Vulkan driver (mesa-vulkan-drivers) is missing; rendering tests run on GL only" >&2
-  fi
+  need "Mesa's Vulkan driver, lavapipe" "Mesa's Vulkan driver (mesa-vulkan-drivers) is missing; rendering tests run on GL only" \
+    mesa-vulkan-drivers
 fi
 
 # Videos (`--video`) are made by ffmpeg: install it when missing (as root), and
 # then require it in the tests (RPRKIN_REQUIRE_FFMPEG) rather than skip them.
 if ! command -v ffmpeg >/dev/null || ! command -v ffprobe >/dev/null; then
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    step "installing ffmpeg (apt-get)"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq ffmpeg >/dev/null
-  else
-    echo "warning: ffmpeg is missing; the video test checks only the error without it" >&2
-  fi
+  need ffmpeg "ffmpeg is missing; the video test checks only the error without it" ffmpeg
 fi
 if command -v ffmpeg >/dev/null && command -v ffprobe >/dev/null; then
   export RPRKIN_REQUIRE_FFMPEG=1
@@ -49,13 +54,8 @@ fi
 # Xvfb and what winit needs when missing (as root), then require them
 # (RPRKIN_REQUIRE_XVFB) rather than skip that test.
 if ! command -v xvfb-run >/dev/null || ! ldconfig -p 2>/dev/null | grep -q 'libxkbcommon-x11\.so'; then
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    step "installing Xvfb and the X11 libraries winit loads (apt-get)"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
-      xvfb xauth libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6 >/dev/null
-  else
-    echo "warning: xvfb-run or libxkbcommon-x11 is missing; the real-window test is skipped" >&2
-  fi
+  need "Xvfb and the X11 libraries winit loads" "xvfb-run or libxkbcommon-x11 is missing; the real-window test is skipped" \
+    xvfb xauth libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxrandr2 libxi6
 fi
 if command -v xvfb-run >/dev/null; then
   export RPRKIN_REQUIRE_XVFB=1
