@@ -76,11 +76,15 @@ fi
 if want python || want render || want live; then
   [ -x .venv-bench/bin/python ] || python3 -m venv .venv-bench
   py=.venv-bench/bin/python
+  # The live benchmark uses the test suite's Foxglove client; the peers are
+  # for the frames (matplotlib) and the Python script (Pinocchio, RTB).
   "$py" -m pip install --quiet --disable-pip-version-check numpy matplotlib -r tests/python/requirements.txt
-  for peer in pin roboticstoolbox-python; do
-    "$py" -m pip install --quiet --disable-pip-version-check --only-binary=:all: "$peer" \
-      || echo "($peer could not be installed here)"
-  done
+  if want python; then
+    for peer in pin roboticstoolbox-python; do
+      "$py" -m pip install --quiet --disable-pip-version-check --only-binary=:all: "$peer" \
+        || echo "($peer could not be installed here)"
+    done
+  fi
 fi
 
 if want render; then
