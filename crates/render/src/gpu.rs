@@ -204,6 +204,12 @@ pub(crate) fn supersamples(width: u32, height: u32, samples: u32) -> bool {
         && u64::from(width) * u64::from(height) <= SUPERSAMPLED_PIXELS
 }
 
+/// Buckets of [`SrgbTables::first`] over the linear range 0–1: narrower than
+/// the closest two of [`SrgbTables::upper`]'s boundaries (their gap is
+/// smallest at black, 1 / (255 · 12.92) ≈ 3.0e-4 against 1 / 4096 ≈ 2.4e-4),
+/// so no bucket holds two.
+const ENCODE_BUCKETS: usize = 4096;
+
 /// What [`downsample`] looks up: each sRGB byte's linear value, and the
 /// linear value at which the encoding reaches each byte's upper half.
 struct SrgbTables {
@@ -211,6 +217,23 @@ struct SrgbTables {
     /// `upper[v]`: the linear value whose encoding is `v + 0.5` (of 255):
     /// a mean `m` encodes, rounded to nearest, to the count of `upper` ≤ `m`.
     upper: [f32; 255],
+    /// `first[k]`: the count of `upper` ≤ `k / ENCODE_BUCKETS`, where
+    /// [`SrgbTables::encode`] starts counting.
+    first: [u8; ENCODE_BUCKETS + 1],
+}
+
+impl SrgbTables {
+    /// The sRGB byte of linear value `m` (0–1), rounded to nearest: the count
+    /// of `upper` ≤ `m`, found from `m`'s bucket. `m · ENCODE_BUCKETS` is
+    /// exact in `f32` (a power of two), so the bucket's start `k / 4096` is
+    /// ≤ `m`, and at most one boundary lies between the two (the bucket is
+    /// narrower than any gap): it is the one after the bucket start's count.
+    fn encode(&self, m: f32) -> u8 {
+        let k = ((m * ENCODE_BUCKETS as f32) as usize).min(ENCODE_BUCKETS);
+        let first = self.first[k];
+        let above = self.upper.get(usize::from(first)).is_some_and(|&u| u <= m);
+        first + u8::from(above)
+    }
 }
 
 fn srgb_tables() -> &'static SrgbTables {
@@ -224,7 +247,16 @@ fn srgb_tables() -> &'static SrgbTables {
         for (v, u) in upper.iter_mut().enumerate() {
             *u = crate::mesh::srgb_to_linear((v as f32 + 0.5) / 255.0);
         }
-        SrgbTables { decode, upper }
+        let mut first = [0u8; ENCODE_BUCKETS + 1];
+        for (k, f) in first.iter_mut().enumerate() {
+            let start = k as f32 / ENCODE_BUCKETS as f32;
+            *f = upper.partition_point(|&u| u <= start) as u8;
+        }
+        SrgbTables {
+            decode,
+            upper,
+            first,
+        }
     })
 }
 
@@ -238,24 +270,21 @@ pub(crate) fn downsample(padded: &[u8], width: u32, height: u32, out: &mut Vec<u
     let stride = padded_bytes_per_row(width * SUPERSAMPLE) as usize;
     out.clear();
     out.resize(w * height as usize * 4, 0);
-    let texel = |b: &[u8]| u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
     for (r, dst) in out.chunks_exact_mut(w * 4).enumerate() {
-        let top = &padded[2 * r * stride..][..w * 8];
-        let bottom = &padded[(2 * r + 1) * stride..][..w * 8];
-        for ((d, a), b) in dst
-            .chunks_exact_mut(4)
-            .zip(top.chunks_exact(8))
-            .zip(bottom.chunks_exact(8))
-        {
-            let block = [texel(a), texel(&a[4..]), texel(b), texel(&b[4..])];
-            if block[1] == block[0] && block[2] == block[0] && block[3] == block[0] {
-                d.copy_from_slice(&block[0].to_le_bytes());
+        // Two pixels side by side, as one word: a block is two equal words of two equal pixels.
+        let (top, _) = padded[2 * r * stride..][..w * 8].as_chunks::<8>();
+        let (bottom, _) = padded[(2 * r + 1) * stride..][..w * 8].as_chunks::<8>();
+        let (dst, _) = dst.as_chunks_mut::<4>();
+        for ((d, a), b) in dst.iter_mut().zip(top).zip(bottom) {
+            let (upper_pair, lower_pair) = (u64::from_le_bytes(*a), u64::from_le_bytes(*b));
+            if upper_pair == lower_pair && upper_pair as u32 == (upper_pair >> 32) as u32 {
+                *d = (upper_pair as u32).to_le_bytes();
                 continue;
             }
-            let bytes = block.map(u32::to_le_bytes);
+            let bytes = [&a[..4], &a[4..], &b[..4], &b[4..]];
             for c in 0..3 {
                 let sum: f32 = bytes.iter().map(|p| t.decode[usize::from(p[c])]).sum();
-                d[c] = t.upper.partition_point(|&u| u <= sum * 0.25) as u8;
+                d[c] = t.encode(sum * 0.25);
             }
             let alpha: u32 = bytes.iter().map(|p| u32::from(p[3])).sum();
             d[3] = ((alpha + 2) / 4) as u8;
@@ -1174,6 +1203,46 @@ mod tests {
             let (x, y) = (i % w as usize, i / w as usize);
             assert_eq!(p, colour(2 * x, 2 * y), "pixel ({x}, {y})");
         }
+    }
+
+    #[test]
+    fn the_bucketed_encoding_counts_the_boundaries_as_a_search_does() {
+        let t = srgb_tables();
+        let searched = |m: f32| t.upper.partition_point(|&u| u <= m) as u8;
+        // Each boundary and the floats either side of it, where a miscount would show.
+        let mut probes = vec![0.0f32, 1.0, 1.0f32.next_down()];
+        for &u in &t.upper {
+            probes.extend([u.next_down(), u, u.next_up()]);
+        }
+        // Each bucket's start and the float below it.
+        for k in 1..=ENCODE_BUCKETS {
+            let start = k as f32 / ENCODE_BUCKETS as f32;
+            probes.extend([start.next_down(), start]);
+        }
+        // And means of four random bytes, as `downsample` makes them.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..100_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let sum: f32 = (0..4)
+                .map(|i| t.decode[usize::from((state >> (8 * i + 24)) as u8)])
+                .sum();
+            probes.push(sum * 0.25);
+        }
+        for m in probes {
+            assert_eq!(t.encode(m), searched(m), "mean {m:e}");
+        }
+        // The buckets are narrower than the closest two boundaries.
+        let gap = t
+            .upper
+            .windows(2)
+            .map(|p| p[1] - p[0])
+            .fold(f32::MAX, f32::min);
+        assert!(
+            gap > 1.0 / ENCODE_BUCKETS as f32,
+            "closest boundaries {gap:e} apart"
+        );
     }
 
     #[test]
