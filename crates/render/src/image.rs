@@ -5,13 +5,22 @@ use std::path::Path;
 
 use crate::error::{RenderError, Result};
 
-/// PNG compression level: `Fast` is the default for frame sequences (about
-/// 0.5 ms a 640 × 480 frame here, against 2.9 ms at the default level).
+/// PNG compression level. Frame sequences take `Fastest`; a single image
+/// (the joint plot, the workspace) takes the default, `Fast`.
+///
+/// Measured (`docs/benchmarks-history.md`, 2026-12-20, one core of a 2.0 GHz
+/// Intel Xeon): a rendered 640 × 480 frame took 0.71 ms and 63.8 KB at
+/// `Fastest` against 1.87 ms and 60.4 KB at `Fast`; a 1920 × 1080 frame
+/// 6.0 ms and 261 KB against 18.1 ms and 248 KB. On a flat chart `Fastest`
+/// files are about twice as large (393 against 190 KB for the joint plot).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PngCompression {
-    /// Fastest encoding, largest files.
+    /// Fastest encoding: every row's Sub filter (each byte less the one a
+    /// pixel to its left), then DEFLATE's fastest mode (`fdeflate`). The
+    /// pixels are the same at every level; only the size and the time differ.
     Fastest,
-    /// Fast encoding, a little larger files than `Balanced`.
+    /// Fast encoding: the filter chosen row by row (the png crate's
+    /// adaptive filter), then DEFLATE's fastest mode.
     #[default]
     Fast,
     /// The png crate's default level.
@@ -21,12 +30,15 @@ pub enum PngCompression {
 }
 
 impl PngCompression {
-    fn to_png(self) -> png::Compression {
+    fn apply<W: Write>(self, enc: &mut png::Encoder<'_, W>) {
         match self {
-            PngCompression::Fastest => png::Compression::Fastest,
-            PngCompression::Fast => png::Compression::Fast,
-            PngCompression::Balanced => png::Compression::Balanced,
-            PngCompression::High => png::Compression::High,
+            PngCompression::Fastest => {
+                enc.set_compression(png::Compression::Fast);
+                enc.set_filter(png::Filter::Sub);
+            }
+            PngCompression::Fast => enc.set_compression(png::Compression::Fast),
+            PngCompression::Balanced => enc.set_compression(png::Compression::Balanced),
+            PngCompression::High => enc.set_compression(png::Compression::High),
         }
     }
 }
@@ -87,7 +99,7 @@ impl Image {
         let mut enc = png::Encoder::new(w, self.width, self.height);
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(compression.to_png());
+        compression.apply(&mut enc);
         enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         let mut writer = enc.write_header().map_err(enc_err)?;
         writer.write_image_data(&self.rgba).map_err(enc_err)?;

@@ -22,7 +22,7 @@ pub struct SequenceOptions {
     pub gif: Option<PathBuf>,
     /// Frames per second of the GIF (its delays are whole hundredths of a second). Default 30.
     pub fps: f64,
-    /// PNG compression. Default [`PngCompression::Fast`].
+    /// PNG compression of the frames. Default [`PngCompression::Fastest`].
     pub png: PngCompression,
     /// Encoder threads; 0 (default) means one per core beyond the first, at least one.
     pub workers: usize,
@@ -37,7 +37,7 @@ impl SequenceOptions {
             frames_dir: frames_dir.into(),
             gif: None,
             fps: 30.0,
-            png: PngCompression::Fast,
+            png: PngCompression::Fastest,
             workers: 0,
             video: None,
         }
