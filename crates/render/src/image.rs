@@ -33,6 +33,7 @@ impl PngCompression {
     fn apply<W: Write>(self, enc: &mut png::Encoder<'_, W>) {
         match self {
             PngCompression::Fastest => {
+                // `set_compression` also sets the filter, so the filter comes after it.
                 enc.set_compression(png::Compression::Fast);
                 enc.set_filter(png::Filter::Sub);
             }
@@ -161,5 +162,66 @@ impl Image {
             height: info.height,
             rgba: buf,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Decodes PNG bytes as the tests of written frames do (`Image::load_png`).
+    fn decode(bytes: &[u8]) -> Image {
+        let mut dec = png::Decoder::new(std::io::Cursor::new(bytes));
+        dec.set_transformations(png::Transformations::EXPAND | png::Transformations::ALPHA);
+        let mut reader = dec.read_info().unwrap();
+        let mut rgba = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut rgba).unwrap();
+        rgba.truncate(info.buffer_size());
+        Image {
+            width: info.width,
+            height: info.height,
+            rgba,
+        }
+    }
+
+    #[test]
+    fn every_compression_level_gives_back_the_same_pixels() {
+        // Flat areas, a gradient, noise and partial alpha (a fixed LCG).
+        let (width, height) = (97u32, 61u32);
+        let mut state = 0x853C_49E6_748F_EA9Bu64;
+        let mut rgba = Vec::new();
+        for y in 0..height {
+            for x in 0..width {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let noise = (state >> 40) as u8;
+                rgba.extend(match (x / 25, y / 20) {
+                    (0, _) => [40, 90, 200, 255],
+                    (1, _) => [(x * 2) as u8, (y * 4) as u8, 128, 255],
+                    (2, _) => [noise, noise.rotate_left(3), noise ^ 0x5A, 255],
+                    _ => [noise, 200, 7, noise | 1],
+                });
+            }
+        }
+        let img = Image {
+            width,
+            height,
+            rgba,
+        };
+        let mut encoded = Vec::new();
+        for level in [
+            PngCompression::Fastest,
+            PngCompression::Fast,
+            PngCompression::Balanced,
+            PngCompression::High,
+        ] {
+            let mut bytes = Vec::new();
+            img.write_png(&mut bytes, level).unwrap();
+            assert_eq!(decode(&bytes), img, "{level:?}");
+            encoded.push(bytes);
+        }
+        // The Sub filter on every row is not what the adaptive filter picks for this image.
+        assert_ne!(encoded[0], encoded[1]);
     }
 }
