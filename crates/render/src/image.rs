@@ -135,11 +135,19 @@ impl Image {
     pub fn load_png(path: impl AsRef<Path>) -> Result<Image> {
         let path = path.as_ref();
         let file = std::fs::File::open(path).map_err(|e| RenderError::io(path, e))?;
+        Self::read_png(std::io::BufReader::new(file), &path.display())
+    }
+
+    /// Decodes a PNG stream into an RGBA image; `name` labels its errors.
+    fn read_png(
+        stream: impl std::io::BufRead + std::io::Seek,
+        name: &dyn std::fmt::Display,
+    ) -> Result<Image> {
         let dec_err = |e: png::DecodingError| RenderError::Encode {
             what: "PNG",
-            message: format!("{}: {e}", path.display()),
+            message: format!("{name}: {e}"),
         };
-        let mut dec = png::Decoder::new(std::io::BufReader::new(file));
+        let mut dec = png::Decoder::new(stream);
         dec.set_transformations(png::Transformations::EXPAND | png::Transformations::ALPHA);
         let mut reader = dec.read_info().map_err(dec_err)?;
         let size = reader
@@ -154,7 +162,7 @@ impl Image {
         if info.color_type != png::ColorType::Rgba || info.bit_depth != png::BitDepth::Eight {
             return Err(RenderError::Encode {
                 what: "PNG",
-                message: format!("{}: not 8-bit RGBA after expansion", path.display()),
+                message: format!("{name}: not 8-bit RGBA after expansion"),
             });
         }
         Ok(Image {
@@ -168,21 +176,6 @@ impl Image {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Decodes PNG bytes as the tests of written frames do (`Image::load_png`).
-    fn decode(bytes: &[u8]) -> Image {
-        let mut dec = png::Decoder::new(std::io::Cursor::new(bytes));
-        dec.set_transformations(png::Transformations::EXPAND | png::Transformations::ALPHA);
-        let mut reader = dec.read_info().unwrap();
-        let mut rgba = vec![0; reader.output_buffer_size().unwrap()];
-        let info = reader.next_frame(&mut rgba).unwrap();
-        rgba.truncate(info.buffer_size());
-        Image {
-            width: info.width,
-            height: info.height,
-            rgba,
-        }
-    }
 
     #[test]
     fn every_compression_level_gives_back_the_same_pixels() {
@@ -218,7 +211,9 @@ mod tests {
         ] {
             let mut bytes = Vec::new();
             img.write_png(&mut bytes, level).unwrap();
-            assert_eq!(decode(&bytes), img, "{level:?}");
+            let label = format!("{level:?}");
+            let decoded = Image::read_png(std::io::Cursor::new(&bytes), &label).unwrap();
+            assert_eq!(decoded, img, "{level:?}");
             encoded.push(bytes);
         }
         // The Sub filter on every row is not what the adaptive filter picks for this image.
