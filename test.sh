@@ -93,9 +93,31 @@ step "Python: tests in .venv (MCAP recordings and the live server read back with
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 python_tests=(tests/python)
 if [ -f crates/py/pyproject.toml ]; then
-  step "Python: building the rprkin extension (maturin, release) into .venv"
+  # The extension is built in the debug profile with rprkin-py's feature
+  # `workspace-features`, which gives the dependencies the features that
+  # `cargo test --workspace` unified (the window's toolkit adds some): maturin
+  # then reuses that build and compiles only pyo3 and rprkin-py, instead of a
+  # release build of every dependency (8-9 minutes on 2 cores). Check first
+  # that nothing else would be compiled again, and say what if so.
+  step "Python: the extension's dependencies are those cargo test built"
+  stale="$(cargo build -p rprkin-py --lib --features workspace-features --locked --message-format=json |
+    python3 -c '
+import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and not m["fresh"] and m["target"]["name"] != "_rprkin":
+        print(m["package_id"])
+')"
+  if [ -n "$stale" ]; then
+    echo "building rprkin-py alone compiled these again, their features differing from cargo test's:" >&2
+    echo "$stale" >&2
+    echo "give them the workspace's features under rprkin-py's feature workspace-features (crates/py/Cargo.toml)" >&2
+    exit 1
+  fi
+  step "Python: building the rprkin extension (maturin, debug profile) into .venv"
   .venv/bin/python -m pip install --quiet --disable-pip-version-check -r crates/py/requirements-test.txt
-  .venv/bin/python -m pip install --quiet --disable-pip-version-check ./crates/py
+  MATURIN_PEP517_ARGS="--profile dev --features workspace-features" \
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check ./crates/py
   python_tests+=(crates/py/tests)
 fi
 RPRKIN_BIN="$PWD/target/debug/rprkin" .venv/bin/python -m pytest -q "${python_tests[@]}"
