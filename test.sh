@@ -98,18 +98,23 @@ if [ -f crates/py/pyproject.toml ]; then
   # `cargo test --workspace` unified (the window's toolkit adds some): maturin
   # then reuses that build and compiles only pyo3 and rprkin-py, instead of a
   # release build of every dependency (8-9 minutes on 2 cores). Check first
-  # that nothing else would be compiled again, and say what if so.
+  # that every dependency it needs is one cargo test built, and say which not.
   step "Python: the extension's dependencies are those cargo test built"
-  stale="$(cargo build -p rprkin-py --lib --features workspace-features --locked --message-format=json |
+  artifacts() {
     python3 -c '
 import json, sys
 for line in sys.stdin:
     m = json.loads(line)
-    if m.get("reason") == "compiler-artifact" and not m["fresh"] and m["target"]["name"] != "_rprkin":
-        print(m["package_id"])
-')"
+    if m.get("reason") == "compiler-artifact" and m["target"]["name"] != "_rprkin":
+        for f in m["filenames"]:
+            print(m["package_id"], f)
+' | sort -u
+  }
+  tested="$(cargo test --workspace --no-run --locked --message-format=json | artifacts)"
+  needed="$(cargo build -p rprkin-py --lib --features workspace-features --locked --message-format=json | artifacts)"
+  stale="$(comm -23 <(echo "$needed") <(echo "$tested") | cut -d' ' -f1 | sort -u)"
   if [ -n "$stale" ]; then
-    echo "building rprkin-py alone compiled these again, their features differing from cargo test's:" >&2
+    echo "the extension's build needs these built again, their features differing from cargo test's:" >&2
     echo "$stale" >&2
     echo "give them the workspace's features under rprkin-py's feature workspace-features (crates/py/Cargo.toml)" >&2
     exit 1
