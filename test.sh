@@ -96,8 +96,9 @@ if [ -f crates/py/pyproject.toml ]; then
   # The extension is built in the debug profile with rprkin-py's feature
   # `workspace-features`, which gives the dependencies the features that
   # `cargo test --workspace` unified (the window's toolkit adds some): maturin
-  # then reuses that build and compiles only pyo3 and rprkin-py, instead of a
-  # release build of every dependency (8-9 minutes on 2 cores). Check first
+  # then reuses that build and compiles only pyo3 (for its own settings),
+  # numpy and rprkin-py, instead of a release build of every dependency (8-9
+  # minutes on 2 cores). Check first
   # that every dependency it needs is one cargo test built, and say which not.
   step "Python: the extension's dependencies are those cargo test built"
   artifacts() {
@@ -108,11 +109,11 @@ for line in sys.stdin:
     if m.get("reason") == "compiler-artifact" and m["target"]["name"] != "_rprkin":
         for f in m["filenames"]:
             print(m["package_id"], f)
-' | sort -u
+' | LC_ALL=C sort -u
   }
   tested="$(cargo test --workspace --no-run --locked --message-format=json | artifacts)"
   needed="$(cargo build -p rprkin-py --lib --features workspace-features --locked --message-format=json | artifacts)"
-  stale="$(comm -23 <(echo "$needed") <(echo "$tested") | cut -d' ' -f1 | sort -u)"
+  stale="$(LC_ALL=C comm -23 <(echo "$needed") <(echo "$tested") | cut -d' ' -f1 | LC_ALL=C sort -u)"
   if [ -n "$stale" ]; then
     echo "the extension's build needs these built again, their features differing from cargo test's:" >&2
     echo "$stale" >&2
