@@ -193,7 +193,8 @@ pub(crate) const SUPERSAMPLE: u32 = 2;
 
 /// The largest frame, in pixels, drawn supersampled (1920 × 1080 and
 /// below): beyond it 4× MSAA, whose targets take less memory (17 frames'
-/// worth against 22, [`crate::memory::renderer_bytes`]; at 2048 × 2048 the
+/// worth against 30 with the cleared copies a CPU adapter starts from,
+/// [`crate::memory::renderer_bytes`]; at 2048 × 2048 the
 /// larger frame did not fit a 1.5 GB `ulimit -v` on lavapipe, where MSAA did).
 const SUPERSAMPLED_PIXELS: u64 = 1 << 21;
 
@@ -318,7 +319,12 @@ pub(crate) struct Gpu {
     msaa_view: Option<wgpu::TextureView>,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
+    depth: wgpu::Texture,
     depth_view: wgpu::TextureView,
+    /// Whether frames start from a [`Blank`] copy rather than a clear (see [`clears_by_copy`]).
+    clear_by_copy: bool,
+    /// The cleared targets each frame is copied from, where it does.
+    blank: Option<Blank>,
     /// [`COLOR_FORMAT`] for frames read back, [`SHOWN_FORMAT`] for a shown texture.
     color_format: wgpu::TextureFormat,
     /// Where frames are copied to be read back, [`READBACK_SLOTS`] of them
@@ -465,14 +471,106 @@ struct Targets {
     msaa_view: Option<wgpu::TextureView>,
     resolve: wgpu::Texture,
     resolve_view: wgpu::TextureView,
+    depth: wgpu::Texture,
     depth_view: wgpu::TextureView,
     readback: Vec<wgpu::Buffer>,
+    blank: Option<Blank>,
+}
+
+/// A cleared colour and depth target of the frame's size, copied into the
+/// targets at the start of each frame instead of clearing them (see
+/// [`clears_by_copy`]), and the background it was cleared to (none yet).
+struct Blank {
+    colour: wgpu::Texture,
+    depth: wgpu::Texture,
+    holds: Option<[f64; 4]>,
+}
+
+/// Whether frames on `adapter` should start from a copy of cleared targets
+/// rather than from a clear: on a CPU adapter through Vulkan (lavapipe). Its
+/// rasteriser clears each 64-pixel row of each tile with its own `rep stos`,
+/// whose start-up cost dominates on some CPUs: on the 2-core 2.0 GHz Xeon
+/// clearing a 1280 × 960 colour and depth target took 6.1–6.4 ms of CPU a
+/// frame, copying both from cleared textures about 3.0 ms
+/// (`docs/benchmarks-history.md`, eighth session). The copy gives the same
+/// bits as the clear it was made by. On a GPU a clear is nearly free and a
+/// copy is not, and wgpu's GL backend copies depth textures in ways that
+/// vary by driver, so both keep the clear.
+fn clears_by_copy(adapter: &wgpu::Adapter) -> bool {
+    let info = adapter.get_info();
+    info.device_type == wgpu::DeviceType::Cpu && info.backend == wgpu::Backend::Vulkan
+}
+
+/// What a render pass does with its targets first: clears them to a
+/// background and the far plane, or loads what is there (a frame copied
+/// from a [`Blank`]).
+#[derive(Clone, Copy)]
+enum Start {
+    Clear([f64; 4]),
+    Load,
+}
+
+/// A render pass on `view` (resolved into `resolve_target`) and `depth`,
+/// started as `start`; the depth is kept after it only with `keep_depth`
+/// (a [`Blank`]'s: a frame's is not read after its pass).
+fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &'static str,
+    (view, resolve_target, depth): (
+        &wgpu::TextureView,
+        Option<&wgpu::TextureView>,
+        &wgpu::TextureView,
+    ),
+    start: Start,
+    keep_depth: bool,
+) -> wgpu::RenderPass<'e> {
+    let (colour_load, depth_load) = match start {
+        Start::Clear([r, g, b, a]) => (
+            wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+            wgpu::LoadOp::Clear(1.0),
+        ),
+        Start::Load => (wgpu::LoadOp::Load, wgpu::LoadOp::Load),
+    };
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target,
+            ops: wgpu::Operations {
+                load: colour_load,
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: depth_load,
+                store: if keep_depth {
+                    wgpu::StoreOp::Store
+                } else {
+                    wgpu::StoreOp::Discard
+                },
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 impl Targets {
     /// Targets for frames read back (`readback`, [`COLOR_FORMAT`]) or shown
     /// in place ([`SHOWN_FORMAT`], sampled by the window).
-    fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32, readback: bool) -> Self {
+    /// With `blank` (and one sample a pixel), also a [`Blank`] to start frames from.
+    fn new(
+        device: &wgpu::Device,
+        (width, height): (u32, u32),
+        samples: u32,
+        readback: bool,
+        blank: bool,
+    ) -> Self {
         let extent = wgpu::Extent3d {
             width,
             height,
@@ -496,13 +594,25 @@ impl Targets {
             (SHOWN_FORMAT, wgpu::TextureUsages::TEXTURE_BINDING)
         };
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        // Copies cannot write multisampled textures.
+        let blank = blank && samples == 1;
+        let (copy_src, copy_dst) = if blank {
+            (wgpu::TextureUsages::COPY_SRC, wgpu::TextureUsages::COPY_DST)
+        } else {
+            (wgpu::TextureUsages::empty(), wgpu::TextureUsages::empty())
+        };
         let msaa_view = (samples > 1).then(|| {
             texture("msaa colour", format, samples, attachment).create_view(&Default::default())
         });
-        let resolve = texture("colour", format, 1, attachment | use_colour);
+        let resolve = texture("colour", format, 1, attachment | use_colour | copy_dst);
         let resolve_view = resolve.create_view(&Default::default());
-        let depth_view =
-            texture("depth", DEPTH_FORMAT, samples, attachment).create_view(&Default::default());
+        let depth = texture("depth", DEPTH_FORMAT, samples, attachment | copy_dst);
+        let depth_view = depth.create_view(&Default::default());
+        let blank = blank.then(|| Blank {
+            colour: texture("blank colour", format, 1, attachment | copy_src),
+            depth: texture("blank depth", DEPTH_FORMAT, 1, attachment | copy_src),
+            holds: None,
+        });
         let slots = if readback { READBACK_SLOTS } else { 0 };
         let readback = (0..slots)
             .map(|_| {
@@ -518,8 +628,10 @@ impl Targets {
             msaa_view,
             resolve,
             resolve_view,
+            depth,
             depth_view,
             readback,
+            blank,
         }
     }
 }
@@ -744,7 +856,7 @@ impl Gpu {
             summary,
             (width, height),
             (samples, scale),
-            true,
+            (true, clears_by_copy(&adapter)),
         );
         let invalid = pollster::block_on(validation.pop());
         match (pollster::block_on(memory.pop()), invalid) {
@@ -776,19 +888,20 @@ impl Gpu {
             summary,
             (width, height),
             (samples, 1),
-            false,
+            (false, clears_by_copy(adapter)),
         ))
     }
 
     /// The shader, pipelines, built-in shapes and targets on an open device,
-    /// for frames of `width` × `height` drawn `scale` times as large.
+    /// for frames of `width` × `height` drawn `scale` times as large, read
+    /// back (or shown) and started from a copy of cleared targets (or cleared).
     fn build(
         device: wgpu::Device,
         queue: wgpu::Queue,
         summary: AdapterSummary,
         (width, height): (u32, u32),
         (samples, scale): (u32, u32),
-        readback: bool,
+        (readback, clear_by_copy): (bool, bool),
     ) -> Self {
         let (globals, bind_group, layout) = globals_binding(&device);
         let base = PipelineBase {
@@ -810,9 +923,17 @@ impl Gpu {
             msaa_view,
             resolve,
             resolve_view,
+            depth,
             depth_view,
             readback,
-        } = Targets::new(&device, width * scale, height * scale, samples, readback);
+            blank,
+        } = Targets::new(
+            &device,
+            (width * scale, height * scale),
+            samples,
+            readback,
+            clear_by_copy,
+        );
         let color_format = base.color_format;
         let instances = vertex_buffer::<Instance>(&device, "instances", 64);
         let lines = vertex_buffer::<LineVertex>(&device, "lines", 256);
@@ -827,7 +948,10 @@ impl Gpu {
             msaa_view,
             resolve,
             resolve_view,
+            depth,
             depth_view,
+            clear_by_copy,
+            blank,
             color_format,
             readback,
             next_slot: 0,
@@ -851,20 +975,37 @@ impl Gpu {
         }
         let t = Targets::new(
             &self.device,
-            width * self.scale,
-            height * self.scale,
+            (width * self.scale, height * self.scale),
             self.samples,
             !self.readback.is_empty(),
+            self.clear_by_copy,
         );
         self.msaa_view = t.msaa_view;
         self.resolve = t.resolve;
         self.resolve_view = t.resolve_view;
+        self.depth = t.depth;
         self.depth_view = t.depth_view;
         self.readback = t.readback;
+        self.blank = t.blank;
         self.next_slot = 0;
         self.width = width;
         self.height = height;
         Ok(())
+    }
+
+    /// Starts frames from cleared copies of the targets (`on`, where they
+    /// take one sample a pixel) or from clears, whatever the adapter: for
+    /// tests that compare the two.
+    #[cfg(test)]
+    pub(crate) fn set_clear_by_copy(&mut self, on: bool) -> Result<()> {
+        self.clear_by_copy = on;
+        self.resize(self.width, self.height)
+    }
+
+    /// Whether frames start from cleared copies of the targets.
+    #[cfg(test)]
+    pub(crate) fn starts_from_blank(&self) -> bool {
+        self.blank.is_some()
     }
 
     /// The resolved colour (for egui's `register_native_texture`): `Rgba8Unorm`
@@ -953,7 +1094,8 @@ impl Gpu {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        self.draw(&mut encoder, &draws, lines.len(), background);
+        let from_blank = self.start_from_blank(&mut encoder, background);
+        self.draw(&mut encoder, &draws, lines.len(), background, from_blank);
         if let Some(slot) = slot {
             self.copy_to_readback(&mut encoder, &self.readback[slot]);
         }
@@ -1012,42 +1154,67 @@ impl Gpu {
         }
     }
 
-    /// The render pass: clear, the lines (grid, axes), then the lit boxes.
+    /// With a [`Blank`]: copies it into the colour and depth targets (first
+    /// clearing it to `background` if it holds another), and returns true:
+    /// the frame's pass then loads them rather than clearing them.
+    fn start_from_blank(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        background: [f64; 4],
+    ) -> bool {
+        let Some(blank) = &mut self.blank else {
+            return false;
+        };
+        if blank.holds != Some(background) {
+            let colour = blank.colour.create_view(&Default::default());
+            let depth = blank.depth.create_view(&Default::default());
+            // The same clear a frame would have had, so the same bits.
+            drop(begin_pass(
+                encoder,
+                "blank",
+                (&colour, None, &depth),
+                Start::Clear(background),
+                true,
+            ));
+            blank.holds = Some(background);
+        }
+        let whole = |texture| wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        };
+        encoder.copy_texture_to_texture(
+            whole(&blank.colour),
+            whole(&self.resolve),
+            self.resolve.size(),
+        );
+        encoder.copy_texture_to_texture(whole(&blank.depth), whole(&self.depth), self.depth.size());
+        true
+    }
+
+    /// The render pass: clear (or, `from_blank`, keep what
+    /// [`start_from_blank`](Gpu::start_from_blank) copied in), the lines
+    /// (grid, axes), then the lit boxes.
     fn draw(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         draws: &[(usize, u32, std::ops::Range<u32>)],
         lines: usize,
         background: [f64; 4],
+        from_blank: bool,
     ) {
         let (view, resolve_target) = match &self.msaa_view {
             Some(msaa) => (msaa, Some(&self.resolve_view)),
             None => (&self.resolve_view, None),
         };
-        let [r, g, b, a] = background;
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("frame"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let start = if from_blank {
+            Start::Load
+        } else {
+            Start::Clear(background)
+        };
+        let targets = (view, resolve_target, &self.depth_view);
+        let mut pass = begin_pass(encoder, "frame", targets, start, false);
         pass.set_bind_group(0, &self.bind_group, &[]);
         if lines > 0 {
             pass.set_pipeline(&self.line_pipeline);

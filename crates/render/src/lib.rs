@@ -474,3 +474,65 @@ fn annotate(img: &mut Image, scene: &Scene, camera: &Camera) {
         text.draw(img, 4.0 + pad, y, footer, px, [60, 60, 70]);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // tests fail loudly
+
+    use super::*;
+    use nalgebra::{Isometry3, Point3};
+
+    /// A box seen from in front, at `x` metres across.
+    fn one_box(x: f64) -> (Scene, Camera) {
+        let cam = Camera::look_at(Point3::new(0.0, -10.0, 0.0), Point3::origin());
+        let scene = Scene {
+            solids: vec![Solid::cuboid(
+                Isometry3::translation(x, 0.0, 0.0),
+                [2.0, 1.0, 2.0],
+                [0.8, 0.3, 0.1, 1.0],
+            )],
+            ..Scene::default()
+        };
+        (scene, cam)
+    }
+
+    /// How many pixels differ between two frames of the same size.
+    fn differing(a: &Image, b: &Image) -> usize {
+        a.rgba
+            .chunks_exact(4)
+            .zip(b.rgba.chunks_exact(4))
+            .filter(|(p, q)| p != q)
+            .count()
+    }
+
+    #[test]
+    fn frames_started_from_cleared_copies_are_the_frames_a_clear_gives() {
+        let mut r = Renderer::new(RenderOptions {
+            width: 96,
+            height: 64,
+            ..RenderOptions::default()
+        })
+        .unwrap();
+        let a = r.adapter();
+        let copies = a.device_type == "Cpu" && a.backend == "Vulkan";
+        assert_eq!(r.gpu.starts_from_blank(), copies, "{a:?}");
+        let (here, cam) = one_box(-1.0);
+        let (there, _) = one_box(1.5);
+        let first = r.render_raw(&here, &cam).unwrap();
+        let other = r.render_raw(&there, &cam).unwrap();
+        assert!(differing(&first, &other) > 100);
+        // Nothing of the frame before is left in the targets.
+        assert_eq!(differing(&r.render_raw(&here, &cam).unwrap(), &first), 0);
+        r.gpu.set_clear_by_copy(false).unwrap();
+        assert!(!r.gpu.starts_from_blank());
+        assert_eq!(differing(&r.render_raw(&here, &cam).unwrap(), &first), 0);
+        // A new background is cleared into the copies before it is used.
+        r.gpu.set_clear_by_copy(copies).unwrap();
+        r.render_raw(&there, &cam).unwrap();
+        r.opts.background = [0.2, 0.3, 0.4, 1.0];
+        let dark = r.render_raw(&here, &cam).unwrap();
+        assert!(differing(&dark, &first) > 1000);
+        r.gpu.set_clear_by_copy(false).unwrap();
+        assert_eq!(differing(&r.render_raw(&here, &cam).unwrap(), &dark), 0);
+    }
+}

@@ -44,16 +44,21 @@ fn kib_field(text: &str, key: &str) -> Option<u64> {
 /// Bytes a renderer of `width` × `height` with `samples` a pixel needs,
 /// about: its colour and depth targets (`samples` frames each: MSAA
 /// samples, or the 2 × 2 supersampled frame of
-/// [`supersamples`](crate::gpu::supersamples)), the resolve target (MSAA
-/// only), the readback buffers ([`READBACK_SLOTS`](crate::gpu::READBACK_SLOTS),
-/// `samples` frames each when supersampled), the frame read back, a copy
-/// being annotated or encoded, and one frame per encoding thread (up to
-/// four) — in frames of 4 bytes a pixel.
+/// [`supersamples`](crate::gpu::supersamples)), their cleared copies where
+/// the targets have one sample a pixel (made on CPU adapters, which start
+/// each frame from them: see `gpu::clears_by_copy`), the resolve target
+/// (MSAA only), the readback buffers
+/// ([`READBACK_SLOTS`](crate::gpu::READBACK_SLOTS), `samples` frames each
+/// when supersampled), the frame read back, a copy being annotated or
+/// encoded, and one frame per encoding thread (up to four) — in frames of 4
+/// bytes a pixel.
 pub(crate) fn renderer_bytes(width: u32, height: u32, samples: u32) -> u64 {
     let s = u64::from(samples);
     let slots = crate::gpu::READBACK_SLOTS as u64;
     let targets = if crate::gpu::supersamples(width, height, samples) {
-        2 * s + slots * s
+        4 * s + slots * s
+    } else if samples == 1 {
+        4 + 1 + slots
     } else {
         2 * s + 1 + slots
     };
@@ -78,11 +83,11 @@ mod tests {
         if cfg!(target_os = "linux") {
             assert!(a.is_some_and(|b| b > 1 << 20), "{a:?}");
         }
-        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 22 + (64 << 20));
+        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 30 + (64 << 20));
         assert_eq!(
             renderer_bytes(4096, 2048, 4),
             4096 * 2048 * 4 * 17 + (64 << 20)
         );
-        assert_eq!(renderer_bytes(640, 480, 1), 640 * 480 * 4 * 11 + (64 << 20));
+        assert_eq!(renderer_bytes(640, 480, 1), 640 * 480 * 4 * 13 + (64 << 20));
     }
 }
