@@ -184,6 +184,13 @@ struct Job {
     scene: Scene,
 }
 
+/// A frame on its way: submitted and not read back yet, or already drawn
+/// (a frame of the GIF's palette).
+enum Drawing {
+    InFlight(crate::gpu::InFlight),
+    Done(Image),
+}
+
 /// Where a sequence's scenes come from: `count` scenes, the `k`-th made on demand
 /// (so a long animation never holds all its scenes at once).
 type SceneSource<'s> = dyn FnMut(usize) -> Result<Scene> + 's;
@@ -220,9 +227,10 @@ impl Renderer {
     }
 
     /// As [`render_sequence`](Renderer::render_sequence), with the `count`
-    /// scenes made by `scene(k)` as they are rendered (and the first, middle
-    /// and last ones once more for the GIF's palette), so memory stays flat
-    /// in the number of frames. Each scene is validated before it is drawn;
+    /// scenes made by `scene(k)`, each once, as they are rendered (with a
+    /// GIF the first, middle and last ones first: its palette learns from
+    /// them, and they are kept until written), so memory stays flat in the
+    /// number of frames. Each scene is validated before it is drawn;
     /// an error from `scene` or a bad scene stops the sequence (frames
     /// written before it stay: write into a staging folder).
     ///
@@ -279,9 +287,13 @@ impl Renderer {
         } else {
             std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
         };
-        let palette = match gif_path {
-            Some(_) => Some(self.train_palette(count, scenes, camera)?),
-            None => None,
+        // The palette's frames, drawn first, are kept to be written in turn.
+        let (palette, mut drawn) = match gif_path {
+            Some(_) => {
+                let (palette, drawn) = self.train_palette(count, scenes, camera)?;
+                (Some(palette), drawn)
+            }
+            None => (None, Vec::new()),
         };
         let encoder = FrameEncoder {
             count,
@@ -323,7 +335,14 @@ impl Renderer {
             // The GIF is written as frames arrive, in order (its memory stays
             // flat in the number of frames); a writer thread takes them.
             let writer = s.spawn(|| collect(done_rx, gif.as_mut(), video.as_mut(), &failed));
-            let render_error = self.feed(count, scenes, camera, &job_tx, &failed, progress);
+            let render_error = self.feed(
+                count,
+                scenes,
+                camera,
+                &mut drawn,
+                (&job_tx, &failed),
+                progress,
+            );
             drop(job_tx);
             let written = writer.join().unwrap_or_else(|_| {
                 Err(RenderError::Device("the GIF writer thread panicked".into()))
@@ -342,32 +361,39 @@ impl Renderer {
         Ok(())
     }
 
-    /// A palette trained on the first, middle and last frames, text drawn.
+    /// A palette trained on the first, middle and last frames, text drawn;
+    /// and those frames as drawn (no text yet), so that they are not drawn again.
     fn train_palette(
         &mut self,
         count: usize,
         scenes: &mut SceneSource<'_>,
         camera: &Camera,
-    ) -> Result<GifPalette> {
+    ) -> Result<(GifPalette, Vec<Job>)> {
         let mut picks = vec![0, count / 2, count.saturating_sub(1)];
         picks.dedup();
         let mut images = Vec::new();
-        for &k in picks.iter().filter(|&&k| k < count) {
-            let scene = scenes(k)?;
-            let mut img = self.render_raw(&scene, camera)?;
-            annotate(&mut img, &scene, camera);
-            images.push(img);
+        let mut drawn = Vec::new();
+        for &index in picks.iter().filter(|&&k| k < count) {
+            let scene = scenes(index)?;
+            let image = self.render_raw(&scene, camera)?;
+            let mut shown = image.clone();
+            annotate(&mut shown, &scene, camera);
+            images.push(shown);
+            drawn.push(Job {
+                index,
+                image,
+                scene,
+            });
         }
         let bg = self.opts.background;
         let background = [0, 1, 2].map(|i| (bg[i].clamp(0.0, 1.0) * 255.0).round() as u8);
-        Ok(GifPalette::train(
-            &images.iter().collect::<Vec<_>>(),
-            background,
-        ))
+        let palette = GifPalette::train(&images.iter().collect::<Vec<_>>(), background);
+        Ok((palette, drawn))
     }
 
-    /// Renders each scene and hands it to the encoders, calling `progress`;
-    /// stops at the first render error (returned) or when an encoder failed.
+    /// Renders each scene (taking those in `drawn`, already drawn, as they
+    /// are) and hands it to the encoders, calling `progress`; stops at the
+    /// first render error (returned) or when an encoder failed.
     ///
     /// Frame `i + 1` is made and submitted before frame `i` is read back, so
     /// the renderer's threads draw one while this thread reads the other
@@ -377,33 +403,39 @@ impl Renderer {
         count: usize,
         scenes: &mut SceneSource<'_>,
         camera: &Camera,
-        jobs: &mpsc::SyncSender<Job>,
-        failed: &AtomicBool,
+        drawn: &mut Vec<Job>,
+        (jobs, failed): (&mpsc::SyncSender<Job>, &AtomicBool),
         progress: &mut impl FnMut(usize) -> ControlFlow<()>,
     ) -> Option<RenderError> {
-        let mut drawing: Option<(usize, Scene, crate::gpu::InFlight)> = None;
+        let mut drawing: Option<(usize, Scene, Drawing)> = None;
         for i in 0..=count {
             if failed.load(Ordering::Relaxed) {
                 return None;
             }
-            // `submit_raw` validates the scene.
-            let next = (i < count)
-                .then(|| {
-                    scenes(i).and_then(|scene| {
-                        let frame = self.submit_raw(&scene, camera)?;
-                        Ok((i, scene, frame))
-                    })
+            let next = if i == count {
+                Ok(None)
+            } else if let Some(at) = drawn.iter().position(|job| job.index == i) {
+                let job = drawn.swap_remove(at);
+                Ok(Some((i, job.scene, Drawing::Done(job.image))))
+            } else {
+                // `submit_raw` validates the scene.
+                scenes(i).and_then(|scene| {
+                    let frame = self.submit_raw(&scene, camera)?;
+                    Ok(Some((i, scene, Drawing::InFlight(frame))))
                 })
-                .transpose();
+            };
             // A bad next scene still lets the frame before it be written, as without the overlap.
             let (next, error) = match next {
                 Ok(next) => (next, None),
                 Err(e) => (None, Some(e)),
             };
             if let Some((index, scene, frame)) = std::mem::replace(&mut drawing, next) {
-                let image = match self.read_raw(frame) {
-                    Ok(image) => image,
-                    Err(e) => return Some(e),
+                let image = match frame {
+                    Drawing::Done(image) => image,
+                    Drawing::InFlight(frame) => match self.read_raw(frame) {
+                        Ok(image) => image,
+                        Err(e) => return Some(e),
+                    },
                 };
                 if jobs
                     .send(Job {

@@ -250,6 +250,45 @@ fn each_frame_of_a_sequence_is_its_own_scene_drawn_alone() {
 }
 
 #[test]
+fn with_a_gif_each_scene_is_made_and_drawn_once_and_each_frame_is_its_own() {
+    // The GIF's palette learns from the first, middle and last frames, drawn
+    // before the others: they are written as drawn then, not made again.
+    let dir = tempfile::tempdir().unwrap();
+    let mut r = renderer(80, 60);
+    let (scenes, cam) = moving_scenes(7);
+    let mut made = [0; 7];
+    let opts = SequenceOptions {
+        gif: Some(dir.path().join("anim.gif")),
+        ..SequenceOptions::new(dir.path().join("frames"))
+    };
+    let mut seen = Vec::new();
+    let out = r
+        .render_sequence_from(
+            7,
+            |k| {
+                made[k] += 1;
+                Ok(scenes[k].clone())
+            },
+            &cam,
+            &opts,
+            |n| {
+                seen.push(n);
+                std::ops::ControlFlow::Continue(())
+            },
+        )
+        .unwrap();
+    assert_eq!(made, [1; 7]);
+    assert_eq!(seen, (1..=7).collect::<Vec<_>>());
+    for (k, file) in out.frames.iter().enumerate() {
+        let written = rprkin_render::Image::load_png(file).unwrap();
+        assert!(
+            written.rgba == r.render(&scenes[k], &cam).unwrap().rgba,
+            "frame {k} differs from its scene"
+        );
+    }
+}
+
+#[test]
 fn a_scene_that_fails_midway_still_lets_the_frames_before_it_be_written() {
     let dir = tempfile::tempdir().unwrap();
     let mut r = renderer(40, 30);
