@@ -490,8 +490,8 @@ struct Blank {
 /// rather than from a clear: on a CPU adapter through Vulkan (lavapipe). Its
 /// rasteriser clears each 64-pixel row of each tile with its own `rep stos`,
 /// whose start-up cost dominates on some CPUs: on the 2-core 2.0 GHz Xeon
-/// clearing a 1280 × 960 colour and depth target took 6.1–6.4 ms of CPU a
-/// frame, copying both from cleared textures about 3.0 ms
+/// clearing a 1280 × 960 colour and depth target took 6.0–6.5 ms of CPU a
+/// frame, copying both from cleared textures 2.9–3.1 ms
 /// (`docs/benchmarks-history.md`, eighth session). The copy gives the same
 /// bits as the clear it was made by. On a GPU a clear is nearly free and a
 /// copy is not, and wgpu's GL backend copies depth textures in ways that
