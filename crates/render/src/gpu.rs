@@ -192,8 +192,8 @@ pub(crate) fn padded_bytes_per_row(width: u32) -> u32 {
 pub(crate) const SUPERSAMPLE: u32 = 2;
 
 /// The largest frame, in pixels, drawn supersampled (1920 × 1080 and
-/// below): beyond it 4× MSAA, whose targets take less memory (19 frames'
-/// worth against 32 with the cleared copies a CPU adapter starts from,
+/// below): beyond it 4× MSAA, whose targets take less memory (22 frames'
+/// worth against 35 with the cleared copies a CPU adapter starts from,
 /// [`crate::memory::renderer_bytes`]; at 2048 × 2048 the
 /// larger frame did not fit a 1.5 GB `ulimit -v` on lavapipe, where MSAA did).
 const SUPERSAMPLED_PIXELS: u64 = 1 << 21;

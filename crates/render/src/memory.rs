@@ -67,11 +67,12 @@ pub(crate) fn renderer_bytes(width: u32, height: u32, samples: u32) -> u64 {
 
 /// Of [`renderer_bytes`], what is allocated on the CPU as frames are drawn
 /// and written (the frame read back, a copy being annotated or encoded, one
-/// frame per encoding thread, and the GIF palette's middle and last frames,
-/// kept from the start until they are written): 8 frames of 4 bytes a
-/// pixel, and 64 MiB for the encoders' own buffers and the threads' stacks.
+/// frame per encoding thread, the GIF palette's middle and last frames,
+/// kept from the start until they are written, and the three it learns
+/// from, kept until it has learnt): 11 frames of 4 bytes a pixel, and 64
+/// MiB for the encoders' own buffers and the threads' stacks.
 pub(crate) fn working_bytes(width: u32, height: u32) -> u64 {
-    u64::from(width) * u64::from(height) * 4 * 8 + (64 << 20)
+    u64::from(width) * u64::from(height) * 4 * 11 + (64 << 20)
 }
 
 #[cfg(test)]
@@ -84,11 +85,11 @@ mod tests {
         if cfg!(target_os = "linux") {
             assert!(a.is_some_and(|b| b > 1 << 20), "{a:?}");
         }
-        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 32 + (64 << 20));
+        assert_eq!(renderer_bytes(640, 480, 4), 640 * 480 * 4 * 35 + (64 << 20));
         assert_eq!(
             renderer_bytes(4096, 2048, 4),
-            4096 * 2048 * 4 * 19 + (64 << 20)
+            4096 * 2048 * 4 * 22 + (64 << 20)
         );
-        assert_eq!(renderer_bytes(640, 480, 1), 640 * 480 * 4 * 15 + (64 << 20));
+        assert_eq!(renderer_bytes(640, 480, 1), 640 * 480 * 4 * 18 + (64 << 20));
     }
 }

@@ -6,7 +6,7 @@ use std::borrow::Cow;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, mpsc};
+use std::sync::{Arc, Mutex, OnceLock, mpsc};
 
 use crate::error::{RenderError, Result};
 use crate::image::{Image, PngCompression};
@@ -287,20 +287,23 @@ impl Renderer {
         } else {
             std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
         };
-        // The palette's frames, drawn first, are kept to be written in turn.
-        let (palette, mut drawn) = match gif_path {
+        // The palette's frames, drawn first, are kept to be written in turn;
+        // the palette learns from them on a thread of its own while the
+        // other frames are drawn, and what needs it waits for it.
+        let (learn_from, mut drawn) = match gif_path {
             Some(_) => {
-                let (palette, drawn) = self.train_palette(count, scenes, camera)?;
-                (Some(palette), drawn)
+                let (shown, drawn) = self.palette_frames(count, scenes, camera)?;
+                (Some(shown), drawn)
             }
             None => (None, Vec::new()),
         };
+        let palette = OnceLock::new();
         let encoder = FrameEncoder {
             count,
             camera,
             dir,
             png: opts.png,
-            gif: palette.as_ref().map(|p| (opts.fps, p)),
+            gif: learn_from.is_some().then_some((opts.fps, &palette)),
             video: opts.video.is_some(),
         };
         let mut video = match &opts.video {
@@ -312,20 +315,28 @@ impl Renderer {
             )?),
             None => None,
         };
-        let mut gif = match (gif_path, &palette) {
-            (Some(path), Some(p)) => Some(GifWriter::create(
-                path,
-                p,
-                self.opts.width,
-                self.opts.height,
-            )?),
-            _ => None,
+        let gif = match gif_path {
+            Some(path) => Some(GifTarget::open(path, self.opts.width, self.opts.height)?),
+            None => None,
         };
+        let bg = self.opts.background;
+        let background = [0, 1, 2].map(|i| (bg[i].clamp(0.0, 1.0) * 255.0).round() as u8);
         let failed = AtomicBool::new(false);
         let (job_tx, job_rx) = mpsc::sync_channel::<Job>(2 * workers);
         let job_rx = Arc::new(Mutex::new(job_rx));
         let (done_tx, done_rx) = mpsc::channel::<Result<Done>>();
         std::thread::scope(|s| -> Result<()> {
+            if let Some(shown) = learn_from {
+                let palette = &palette;
+                s.spawn(move || {
+                    // Set whatever happens, so that nothing waits for ever:
+                    // `None` if training panicked.
+                    let trained = std::panic::catch_unwind(|| {
+                        GifPalette::train(&shown.iter().collect::<Vec<_>>(), background)
+                    });
+                    let _ = palette.set(trained.ok());
+                });
+            }
             for _ in 0..workers {
                 let (job_rx, done_tx) = (Arc::clone(&job_rx), done_tx.clone());
                 let (failed, encoder) = (&failed, &encoder);
@@ -334,7 +345,8 @@ impl Renderer {
             drop(done_tx);
             // The GIF is written as frames arrive, in order (its memory stays
             // flat in the number of frames); a writer thread takes them.
-            let writer = s.spawn(|| collect(done_rx, gif.as_mut(), video.as_mut(), &failed));
+            let gif = gif.map(|target| (target, &palette));
+            let writer = s.spawn(|| collect(done_rx, gif, video.as_mut(), &failed));
             let render_error = self.feed(
                 count,
                 scenes,
@@ -352,23 +364,21 @@ impl Renderer {
                 (None, Ok(())) => Ok(()),
             }
         })?;
-        if let Some(g) = gif {
-            g.finish()?;
-        }
         if let Some(v) = video {
             v.finish()?;
         }
         Ok(())
     }
 
-    /// A palette trained on the first, middle and last frames, text drawn;
-    /// and those frames as drawn (no text yet), so that they are not drawn again.
-    fn train_palette(
+    /// The first, middle and last frames, for the GIF's palette to learn
+    /// from: with their text, and as drawn (no text yet), to be written in
+    /// turn rather than drawn again.
+    fn palette_frames(
         &mut self,
         count: usize,
         scenes: &mut SceneSource<'_>,
         camera: &Camera,
-    ) -> Result<(GifPalette, Vec<Job>)> {
+    ) -> Result<(Vec<Image>, Vec<Job>)> {
         let mut picks = vec![0, count / 2, count.saturating_sub(1)];
         picks.dedup();
         let mut images = Vec::new();
@@ -385,10 +395,7 @@ impl Renderer {
                 scene,
             });
         }
-        let bg = self.opts.background;
-        let background = [0, 1, 2].map(|i| (bg[i].clamp(0.0, 1.0) * 255.0).round() as u8);
-        let palette = GifPalette::train(&images.iter().collect::<Vec<_>>(), background);
-        Ok((palette, drawn))
+        Ok((images, drawn))
     }
 
     /// Renders each scene (taking those in `drawn`, already drawn, as they
@@ -465,8 +472,9 @@ struct FrameEncoder<'a> {
     camera: &'a Camera,
     dir: &'a Path,
     png: PngCompression,
-    /// The GIF's frame rate, frames/s, and palette, when a GIF is written.
-    gif: Option<(f64, &'a GifPalette)>,
+    /// The GIF's frame rate, frames/s, and palette (`None` if training it
+    /// failed; set before long), when a GIF is written.
+    gif: Option<(f64, &'a OnceLock<Option<GifPalette>>)>,
     /// Whether frames go on to the video.
     video: bool,
 }
@@ -506,27 +514,48 @@ impl FrameEncoder<'_> {
         let file = std::fs::File::create(&path).map_err(|e| RenderError::io(&path, e))?;
         job.image
             .write_png(std::io::BufWriter::new(file), self.png)?;
-        let gif = self.gif.map(|(fps, palette)| GifFrame {
-            indices: palette.indices(&job.image, cache),
-            delay: gif_delay(job.index, fps),
-        });
+        let gif = match self.gif {
+            Some((fps, palette)) => Some(GifFrame {
+                indices: trained(palette)?.indices(&job.image, cache),
+                delay: gif_delay(job.index, fps),
+            }),
+            None => None,
+        };
         let image = self.video.then_some(job.image);
         Ok((job.index, gif, image))
     }
 }
 
-/// Takes the encoders' results; hands GIF frames to `gif` (and images to `video`) in frame order as
+/// The GIF's palette, once trained (waiting for it until then).
+fn trained(palette: &OnceLock<Option<GifPalette>>) -> Result<&GifPalette> {
+    palette.wait().as_ref().ok_or_else(|| RenderError::Encode {
+        what: "GIF",
+        message: "training its palette failed".into(),
+    })
+}
+
+/// Takes the encoders' results; hands GIF frames to `gif` (its file and
+/// its palette, once trained) and images to `video` in frame order as
 /// they become ready (a few wait at most: the encoders run a few frames
-/// ahead). The first error wins; an error sets `failed` so the renderer stops.
+/// ahead), and finishes the GIF. The first error wins; an error sets
+/// `failed` so the renderer stops.
 fn collect(
     done: mpsc::Receiver<Result<Done>>,
-    mut gif: Option<&mut GifWriter>,
+    gif: Option<(GifTarget, &OnceLock<Option<GifPalette>>)>,
     mut video: Option<&mut crate::video::VideoWriter>,
     failed: &AtomicBool,
 ) -> Result<()> {
+    let gif = gif.map(|(target, palette)| trained(palette).and_then(|p| target.start(p)));
+    let (mut gif, mut first_error) = match gif {
+        Some(Ok(g)) => (Some(g), None),
+        Some(Err(e)) => {
+            failed.store(true, Ordering::Relaxed);
+            (None, Some(e))
+        }
+        None => (None, None),
+    };
     let mut waiting = std::collections::BTreeMap::new();
     let mut next = 0usize;
-    let mut first_error = None;
     for r in done {
         match r {
             Ok((i, f, img)) => {
@@ -534,7 +563,7 @@ fn collect(
                 while let Some((f, img)) = waiting.remove(&next) {
                     if first_error.is_none() {
                         let step = || -> Result<()> {
-                            if let (Some(g), Some(f)) = (gif.as_deref_mut(), f) {
+                            if let (Some(g), Some(f)) = (gif.as_mut(), f) {
                                 g.write(f)?;
                             }
                             if let (Some(v), Some(img)) = (video.as_deref_mut(), img) {
@@ -555,9 +584,63 @@ fn collect(
             }
         }
     }
-    match first_error {
-        Some(e) => Err(e),
-        None => Ok(()),
+    match (first_error, gif) {
+        (Some(e), _) => Err(e),
+        (None, Some(g)) => g.finish(),
+        (None, None) => Ok(()),
+    }
+}
+
+/// A GIF's file, made before the frames are drawn (so that a GIF that
+/// cannot be written stops the run first), and its size; its header, which
+/// holds the palette, is written once the palette is trained.
+struct GifTarget {
+    file: std::fs::File,
+    path: PathBuf,
+    width: u32,
+    height: u32,
+}
+
+impl GifTarget {
+    fn open(path: &Path, width: u32, height: u32) -> Result<Self> {
+        if width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
+            return Err(RenderError::Encode {
+                what: "GIF",
+                message: format!("{width} × {height} px exceeds GIF's 65535 px sides"),
+            });
+        }
+        let file = std::fs::File::create(path).map_err(|e| RenderError::io(path, e))?;
+        Ok(GifTarget {
+            file,
+            path: path.to_path_buf(),
+            width,
+            height,
+        })
+    }
+
+    /// Writes the header with `palette`: the GIF, ready for its frames.
+    fn start(self, palette: &GifPalette) -> Result<GifWriter> {
+        let GifTarget {
+            file,
+            path,
+            width,
+            height,
+        } = self;
+        let mut enc = gif::Encoder::new(
+            std::io::BufWriter::new(file),
+            width as u16,
+            height as u16,
+            &palette.rgb,
+        )
+        .map_err(gif_err)?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        Ok(GifWriter {
+            enc,
+            path,
+            width: width as usize,
+            height: height as usize,
+            shown: None,
+        })
     }
 }
 
@@ -579,31 +662,6 @@ fn gif_err(e: gif::EncodingError) -> RenderError {
 }
 
 impl GifWriter {
-    fn create(path: &Path, palette: &GifPalette, width: u32, height: u32) -> Result<Self> {
-        if width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
-            return Err(RenderError::Encode {
-                what: "GIF",
-                message: format!("{width} × {height} px exceeds GIF's 65535 px sides"),
-            });
-        }
-        let file = std::fs::File::create(path).map_err(|e| RenderError::io(path, e))?;
-        let mut enc = gif::Encoder::new(
-            std::io::BufWriter::new(file),
-            width as u16,
-            height as u16,
-            &palette.rgb,
-        )
-        .map_err(gif_err)?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
-        Ok(GifWriter {
-            enc,
-            path: path.to_path_buf(),
-            width: width as usize,
-            height: height as usize,
-            shown: None,
-        })
-    }
-
     /// Writes `frame` as the part of it that differs from what is on screen
     /// (see [`changed_part`]), each frame kept on screen under the next.
     fn write(&mut self, frame: GifFrame) -> Result<()> {
