@@ -673,8 +673,12 @@ impl eframe::App for GuiApp {
         {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
+        let was_playing = self.session.playback.playing;
         self.keyboard(&ctx);
-        self.session.advance(dt);
+        // The time before Play was pressed is not playback time: playing
+        // started by this frame's key starts from the frame it was pressed
+        // on, however long the frame before took.
+        self.session.advance(if was_playing { dt } else { 0.0 });
         if self.session.playback.playing {
             ctx.request_repaint();
         }

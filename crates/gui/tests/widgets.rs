@@ -207,9 +207,13 @@ fn animate_then_scrub_to_the_end_reaches_the_final_point() {
     h.key_press(egui::Key::ArrowLeft);
     h.run_steps(1);
     assert_eq!(h.state().session.playback.frame, n - 2);
+    // A slow frame before the key (a loaded machine) must not carry playback
+    // past the last frame on the frame that starts it.
+    std::thread::sleep(std::time::Duration::from_millis(150));
     h.key_press(egui::Key::Space);
     h.run_steps(1);
     assert!(h.state().session.playback.playing);
+    assert_eq!(h.state().session.playback.frame, n - 2);
     h.key_press(egui::Key::Home);
     h.run_steps(1);
     assert_eq!(h.state().session.joints(), &Rpr::default().neutral()[..]);
