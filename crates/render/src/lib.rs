@@ -29,6 +29,7 @@
 mod error;
 mod gpu;
 mod image;
+mod lzw;
 mod memory;
 mod mesh;
 mod scene;

@@ -640,6 +640,7 @@ impl GifTarget {
             width: width as usize,
             height: height as usize,
             shown: None,
+            lzw: crate::lzw::Lzw::new(),
         })
     }
 }
@@ -652,6 +653,8 @@ struct GifWriter {
     height: usize,
     /// The indices on screen after the frames written so far.
     shown: Option<Vec<u8>>,
+    /// The compressor, kept with its table from frame to frame.
+    lzw: crate::lzw::Lzw,
 }
 
 fn gif_err(e: gif::EncodingError) -> RenderError {
@@ -676,7 +679,12 @@ impl GifWriter {
         };
         out.delay = frame.delay;
         out.dispose = gif::DisposalMethod::Keep;
-        self.enc.write_frame(&out).map_err(gif_err)?;
+        let mut data = Vec::new();
+        self.lzw.encode(&out.buffer, &mut data);
+        out.buffer = Cow::Owned(data);
+        self.enc
+            .write_lzw_pre_encoded_frame(&out)
+            .map_err(gif_err)?;
         drop(out);
         self.shown = Some(frame.indices);
         Ok(())
