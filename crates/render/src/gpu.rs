@@ -637,23 +637,59 @@ impl Targets {
 }
 
 /// Finds an adapter, honouring `WGPU_BACKEND`.
+///
+/// Every backend is asked, so that a machine whose only GPU driver is GL
+/// gets that GPU. But on a Linux machine with no GPU device node
+/// ([`gpu_device_present`]) only Mesa's CPU drivers can answer, and lavapipe
+/// (Vulkan) ranks above llvmpipe through GL: there, with no `WGPU_BACKEND`,
+/// Vulkan is asked alone first, which spares starting the GL backend's EGL
+/// and llvmpipe only to rank them second (15–55 ms on the 2.0 GHz Xeon,
+/// `docs/benchmarks-history.md`). If Vulkan has no adapter there, every
+/// backend is asked, as elsewhere.
 fn open_adapter() -> Result<(wgpu::Adapter, AdapterSummary)> {
+    if wgpu::Backends::from_env().is_none() && !gpu_device_present() {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = wgpu::Backends::VULKAN;
+        if let Ok(adapter) = request_adapter(desc) {
+            let summary = summarise(&adapter);
+            return Ok((adapter, summary));
+        }
+    }
     let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     let backends = desc.backends;
-    let instance = wgpu::Instance::new(desc);
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-        power_preference: wgpu::PowerPreference::HighPerformance,
-        force_fallback_adapter: false,
-        compatible_surface: None,
-        apply_limit_buckets: false,
-    }))
-    .map_err(|e| RenderError::NoAdapter {
+    let adapter = request_adapter(desc).map_err(|e| RenderError::NoAdapter {
         backends: format!("{backends:?}"),
         cause: e.to_string(),
         remedy: remedy(),
     })?;
     let summary = summarise(&adapter);
     Ok((adapter, summary))
+}
+
+fn request_adapter(
+    desc: wgpu::InstanceDescriptor,
+) -> std::result::Result<wgpu::Adapter, wgpu::RequestAdapterError> {
+    let instance = wgpu::Instance::new(desc);
+    pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        force_fallback_adapter: false,
+        compatible_surface: None,
+        apply_limit_buckets: false,
+    }))
+}
+
+/// Whether this machine shows a GPU to programs: a DRM device (`/dev/dri`),
+/// NVIDIA's driver (`/dev/nvidiactl`, `/dev/nvidia0`) or WSL's GPU
+/// (`/dev/dxg`). Every GPU driver on Linux, Vulkan or GL, opens one of
+/// them. Elsewhere than Linux: always, so every backend is asked.
+fn gpu_device_present() -> bool {
+    if !cfg!(target_os = "linux") {
+        return true;
+    }
+    let dri = std::fs::read_dir("/dev/dri").is_ok_and(|mut d| d.next().is_some());
+    dri || ["/dev/nvidiactl", "/dev/nvidia0", "/dev/dxg"]
+        .iter()
+        .any(|p| std::path::Path::new(p).exists())
 }
 
 /// The adapter's name, backend, driver and type.

@@ -532,3 +532,44 @@ fn a_line_through_the_near_plane_is_drawn_up_to_it() {
         Point3::new(2.0, 2.5, 0.0),
     ));
 }
+
+/// Set in the child process that
+/// [`with_no_vulkan_driver_the_renderer_takes_gl`] starts.
+const NO_VULKAN_CHILD: &str = "RPRKIN_TEST_NO_VULKAN_CHILD";
+
+/// A machine with no Vulkan driver (the loader pointed at none) still gets
+/// an adapter, through GL, and draws: on a machine with no GPU device the
+/// renderer asks Vulkan alone first and must fall back to every backend
+/// when that finds nothing. Run in a child process, since the Vulkan loader
+/// reads its environment once per process.
+#[test]
+fn with_no_vulkan_driver_the_renderer_takes_gl() {
+    if std::env::var_os(NO_VULKAN_CHILD).is_some() {
+        let mut r = renderer(64, 48);
+        let (scene, cam) = half_scene();
+        let img = r.render(&scene, &cam).unwrap();
+        assert!(img.pixel(1, 24)[0] > 100, "the box is drawn");
+        println!("backend: {}", r.adapter().backend);
+        return;
+    }
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "with_no_vulkan_driver_the_renderer_takes_gl",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(NO_VULKAN_CHILD, "1")
+        .env_remove("WGPU_BACKEND")
+        .env("VK_DRIVER_FILES", "/nonexistent/rprkin-no-driver.json")
+        .env("VK_ICD_FILENAMES", "/nonexistent/rprkin-no-driver.json")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("backend: Gl"), "{stdout}");
+}
