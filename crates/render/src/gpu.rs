@@ -323,6 +323,9 @@ pub(crate) struct Gpu {
     depth_view: wgpu::TextureView,
     /// Whether frames start from a [`Blank`] copy rather than a clear (see [`clears_by_copy`]).
     clear_by_copy: bool,
+    /// Frames submitted for reading back (for tests: which device drew).
+    #[cfg(test)]
+    pub(crate) submitted: usize,
     /// The cleared targets each frame is copied from, where it does.
     blank: Option<Blank>,
     /// [`COLOR_FORMAT`] for frames read back, [`SHOWN_FORMAT`] for a shown texture.
@@ -987,6 +990,8 @@ impl Gpu {
             depth,
             depth_view,
             clear_by_copy,
+            #[cfg(test)]
+            submitted: 0,
             blank,
             color_format,
             readback,
@@ -1099,6 +1104,10 @@ impl Gpu {
         }
         let slot = self.next_slot;
         self.next_slot = (slot + 1) % self.readback.len();
+        #[cfg(test)]
+        {
+            self.submitted += 1;
+        }
         let submission = self.encode_and_submit(globals, batches, lines, background, Some(slot));
         Ok(InFlight { slot, submission })
     }

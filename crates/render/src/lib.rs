@@ -41,7 +41,7 @@ pub use error::{RenderError, Result};
 pub use gpu::AdapterSummary;
 pub use image::{Image, PngCompression};
 pub use scene::{Axes, Camera, Grid, Rgba, Scene, Solid, SolidShape, TriMesh};
-pub use sequence::{SequenceOptions, SequenceOutput};
+pub use sequence::{SECOND_DEVICE_FRAMES, SequenceOptions, SequenceOutput};
 pub use video::{VideoFormat, VideoOptions, check_ffmpeg};
 
 use nalgebra::Vector3;
@@ -142,6 +142,10 @@ impl RenderOptions {
 /// An off-screen renderer for one image size.
 pub struct Renderer {
     gpu: gpu::Gpu,
+    /// A second device on the same adapter, drawing every other frame of a
+    /// sequence (see [`SequenceOptions::devices`]); opened by the first
+    /// sequence that wants it and kept.
+    second: Option<gpu::Gpu>,
     opts: RenderOptions,
     light: Vector3<f64>,
     scratch: Vec<u8>,
@@ -186,6 +190,7 @@ impl Renderer {
         }
         Ok(Renderer {
             gpu,
+            second: None,
             opts,
             light,
             scratch: Vec::new(),
@@ -201,6 +206,12 @@ impl Renderer {
     /// the supersampled frame nor 4× MSAA).
     pub fn samples(&self) -> u32 {
         self.gpu.samples()
+    }
+
+    /// Devices open for drawing: 1, or 2 once a sequence has opened a second
+    /// ([`SequenceOptions::devices`]).
+    pub fn devices(&self) -> usize {
+        1 + usize::from(self.second.is_some())
     }
 
     /// The options this renderer was made with.
@@ -228,26 +239,48 @@ impl Renderer {
     /// Checks `scene` and `camera`, then draws the 3-D part of a frame and
     /// submits it; [`read_raw`](Renderer::read_raw) waits for it. The frame
     /// before may still be drawing (at most [`gpu::READBACK_SLOTS`] in flight).
-    fn submit_raw(&mut self, scene: &Scene, camera: &Camera) -> Result<gpu::InFlight> {
+    fn submit_raw(&mut self, scene: &Scene, camera: &Camera) -> Result<Submitted> {
+        self.submit_raw_on(false, scene, camera)
+    }
+
+    /// As [`submit_raw`](Renderer::submit_raw), on the second device when
+    /// `second` and one is open.
+    fn submit_raw_on(&mut self, second: bool, scene: &Scene, camera: &Camera) -> Result<Submitted> {
         let (w, h) = (self.opts.width, self.opts.height);
         let frame = Frame::new(&self.opts, &self.light, scene, camera, (w, h), false)?;
-        self.gpu.submit(
+        let (gpu, on_second) = match (&mut self.second, second) {
+            (Some(gpu), true) => (gpu, true),
+            _ => (&mut self.gpu, false),
+        };
+        let frame = gpu.submit(
             &frame.globals,
             &frame.batches,
             &frame.lines,
             frame.background,
-        )
+        )?;
+        Ok(Submitted { frame, on_second })
     }
 
     /// Waits for a frame from [`submit_raw`](Renderer::submit_raw) and reads it back.
-    fn read_raw(&mut self, frame: gpu::InFlight) -> Result<Image> {
-        self.gpu.read(frame, &mut self.scratch)?;
+    fn read_raw(&mut self, submitted: Submitted) -> Result<Image> {
+        let gpu = match (&self.second, submitted.on_second) {
+            (Some(gpu), true) => gpu,
+            _ => &self.gpu,
+        };
+        gpu.read(submitted.frame, &mut self.scratch)?;
         Ok(Image {
             width: self.opts.width,
             height: self.opts.height,
             rgba: std::mem::take(&mut self.scratch),
         })
     }
+}
+
+/// A frame submitted to one of a renderer's devices, not read back yet.
+#[must_use = "a submitted frame is read with `Renderer::read_raw`"]
+struct Submitted {
+    frame: gpu::InFlight,
+    on_second: bool,
 }
 
 /// What one frame uploads: uniforms, instance batches, line vertices and the clear colour.

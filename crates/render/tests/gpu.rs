@@ -321,6 +321,115 @@ fn a_scene_that_fails_midway_still_lets_the_frames_before_it_be_written() {
 }
 
 #[test]
+fn on_two_devices_a_scene_that_fails_midway_still_lets_the_frames_before_it_be_written() {
+    // Two frames are in flight when the fourth scene fails: both are read and written.
+    let dir = tempfile::tempdir().unwrap();
+    let mut r = renderer(40, 30);
+    let (scenes, cam) = moving_scenes(8);
+    let opts = SequenceOptions {
+        devices: 2,
+        ..SequenceOptions::new(dir.path())
+    };
+    let mut seen = Vec::new();
+    let e = r
+        .render_sequence_from(
+            8,
+            |k| {
+                if k == 4 {
+                    Err(RenderError::Cancelled)
+                } else {
+                    Ok(scenes[k].clone())
+                }
+            },
+            &cam,
+            &opts,
+            |n| {
+                seen.push(n);
+                std::ops::ControlFlow::Continue(())
+            },
+        )
+        .unwrap_err();
+    assert!(matches!(e, RenderError::Cancelled), "{e}");
+    assert_eq!(r.devices(), 2);
+    assert_eq!(seen, [1, 2, 3, 4]);
+    let mut names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "frame_0000.png",
+            "frame_0001.png",
+            "frame_0002.png",
+            "frame_0003.png"
+        ]
+    );
+    for (k, name) in names.iter().enumerate() {
+        let written = rprkin_render::Image::load_png(dir.path().join(name)).unwrap();
+        assert!(
+            written.rgba == r.render(&scenes[k], &cam).unwrap().rgba,
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn a_second_device_opens_by_itself_only_on_a_cpu_adapter_through_vulkan_for_long_sequences() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scenes, cam) = moving_scenes(rprkin_render::SECOND_DEVICE_FRAMES);
+    let mut r = renderer(40, 30);
+    let adapter = r.adapter().clone();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let short = SequenceOptions::new(dir.path().join("short"));
+    r.render_sequence(
+        &scenes[..rprkin_render::SECOND_DEVICE_FRAMES - 1],
+        &cam,
+        &short,
+        |_| std::ops::ControlFlow::Continue(()),
+    )
+    .unwrap();
+    assert_eq!(r.devices(), 1, "{adapter:?}");
+    let one = SequenceOptions {
+        devices: 1,
+        ..SequenceOptions::new(dir.path().join("one"))
+    };
+    r.render_sequence(&scenes, &cam, &one, |_| std::ops::ControlFlow::Continue(()))
+        .unwrap();
+    assert_eq!(r.devices(), 1, "{adapter:?}");
+    let long = SequenceOptions::new(dir.path().join("long"));
+    r.render_sequence(
+        &scenes,
+        &cam,
+        &long,
+        |_| std::ops::ControlFlow::Continue(()),
+    )
+    .unwrap();
+    let lavapipe = adapter.device_type == "Cpu" && adapter.backend == "Vulkan";
+    assert_eq!(
+        r.devices(),
+        if lavapipe && cores >= 2 { 2 } else { 1 },
+        "{adapter:?}, {cores} cores"
+    );
+    let three = SequenceOptions {
+        devices: 3,
+        ..SequenceOptions::new(dir.path().join("three"))
+    };
+    let e = r
+        .render_sequence(&scenes, &cam, &three, |_| {
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap_err();
+    assert!(
+        matches!(&e, RenderError::InvalidScene { what, value, .. } if what == "devices" && *value == 3.0),
+        "{e}"
+    );
+    assert!(e.to_string().contains("1 or 2"), "{e}");
+    assert!(!dir.path().join("three").exists());
+}
+
+#[test]
 fn a_failing_sequence_leaves_the_earlier_output_alone() {
     let dir = tempfile::tempdir().unwrap();
     let frames_dir = dir.path().join("frames");
