@@ -533,6 +533,10 @@ fn bad_views_and_zooms_are_input_errors() {
             vec!["animate", "--msaa", "2"],
             "invalid value '2' for '--msaa <MSAA>'",
         ),
+        (
+            vec!["animate", "--devices", "3"],
+            "invalid value '3' for '--devices <DEVICES>'",
+        ),
     ] {
         let out = rprkin(&args, dir.path());
         assert_eq!(out.status.code(), Some(2), "{args:?}");
@@ -736,4 +740,46 @@ fn gcode_under_joint_limits_slows_down_and_says_where() {
     let out = run(args(&["--max-velocity", "10,10"]));
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--max-velocity has 2 values"));
+}
+
+#[test]
+fn frames_drawn_on_one_device_or_two_are_the_same_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut sets = Vec::new();
+    for devices in ["1", "2"] {
+        let out = format!("on{devices}");
+        let args = [
+            "animate",
+            "--frames",
+            "20",
+            "--size",
+            "96x72",
+            "--no-mcap",
+            "--no-plot",
+            "--devices",
+            devices,
+            "--out",
+            &out,
+        ];
+        let run = rprkin(&args, dir.path());
+        assert!(
+            run.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let mut files: Vec<_> = std::fs::read_dir(dir.path().join(&out).join("rpr_frames"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        files.push(dir.path().join(&out).join("rpr.gif"));
+        sets.push(
+            files
+                .iter()
+                .map(|f| std::fs::read(f).unwrap())
+                .collect::<Vec<_>>(),
+        );
+    }
+    assert_eq!(sets[0].len(), 21);
+    assert!(sets[0] == sets[1], "one device and two wrote other files");
 }

@@ -200,6 +200,11 @@ pub(super) struct AnimateArgs {
     /// times faster on a software adapter such as llvmpipe).
     #[arg(long, default_value_t = 4, value_parser = PossibleValuesParser::new(["1", "4"]).try_map(|s| s.parse::<u32>()))]
     pub msaa: u32,
+    /// Devices drawing the frames, each every other frame: 0 lets the
+    /// renderer choose (two on a CPU adapter through Vulkan, such as
+    /// lavapipe, for 16 frames or more: faster, for more memory), 1 or 2.
+    #[arg(long, default_value_t = 0, value_parser = PossibleValuesParser::new(["0", "1", "2"]).try_map(|s| s.parse::<usize>()))]
+    pub devices: usize,
     /// Draw every link frame's x, y, z axes (red, green, blue).
     #[arg(long)]
     pub triads: bool,
@@ -568,6 +573,7 @@ impl AnimateArgs {
             angles: self.view.parse::<ViewAngles>()?,
             zoom: self.zoom,
             msaa: self.msaa,
+            devices: self.devices,
             decorations: Decorations {
                 path: !self.no_path,
                 markers: !self.no_path,

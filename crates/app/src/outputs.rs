@@ -116,6 +116,11 @@ pub struct OutputRequest {
     /// Samples per pixel: 4 (default, anti-aliased edges) or 1 (jagged
     /// edges, about three times faster on a software adapter such as llvmpipe).
     pub msaa: u32,
+    /// Devices drawing the frames, each every other frame: 0 (default)
+    /// lets the renderer choose (two on a CPU adapter through Vulkan for 16
+    /// frames or more: faster, and more memory), 1 or 2
+    /// ([`rprkin_render::SequenceOptions::devices`]).
+    pub devices: usize,
 }
 
 impl OutputRequest {
@@ -137,6 +142,7 @@ impl OutputRequest {
             zoom: 1.0,
             decorations: Decorations::default(),
             msaa: 4,
+            devices: 0,
         }
     }
 }
@@ -178,6 +184,13 @@ pub fn write_outputs(
             "msaa",
             req.msaa,
             "1 or 4 samples per pixel",
+        ));
+    }
+    if req.devices > 2 {
+        return Err(AppError::option(
+            "devices",
+            req.devices,
+            "0 (chosen by the renderer), 1 or 2 devices",
         ));
     }
     if video.is_some() {
@@ -302,6 +315,7 @@ fn render_frames(
         gif,
         fps: plan.fps,
         video,
+        devices: req.devices,
         ..SequenceOptions::new(frames_dir)
     };
     let n = anim.len();

@@ -33,12 +33,14 @@ fn plan_for(arm: &PyArm, trajectory: &PyTrajectory, fps: Option<f64>) -> Result<
 /// with `zoom`; `path` draws the tool path and start/target markers, `triads` every link frame's axes;
 /// `plot` also writes the joint plot out_dir/NAME_joints.png, `video` ("mp4" or "webm") a video through
 /// ffmpeg (on the PATH; a RenderError saying how to get it when missing); `msaa` is the samples per
-/// pixel, 4 (anti-aliased) or 1 (jagged edges, about three times faster on a software adapter).
+/// pixel, 4 (anti-aliased) or 1 (jagged edges, about three times faster on a software adapter);
+/// `devices` the devices drawing the frames in turn, 0 (the renderer chooses: two on a CPU adapter
+/// through Vulkan for 16 frames or more, faster and taking more memory), 1 or 2.
 #[pyfunction]
 #[pyo3(
-    signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true, video=None, msaa=Count(4)),
+    signature = (arm, trajectory, out_dir, *, size=None, gif=true, fps=None, view="iso", zoom=1.0, path=true, triads=false, plot=true, video=None, msaa=Count(4), devices=Count(0)),
     // Written out: the default of a `Count` would read `...`.
-    text_signature = "(arm, trajectory, out_dir, *, size=None, gif=True, fps=None, view='iso', zoom=1.0, path=True, triads=False, plot=True, video=None, msaa=4)"
+    text_signature = "(arm, trajectory, out_dir, *, size=None, gif=True, fps=None, view='iso', zoom=1.0, path=True, triads=False, plot=True, video=None, msaa=4, devices=0)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn render(
@@ -56,6 +58,7 @@ pub(crate) fn render(
     plot: bool,
     video: Option<&str>,
     msaa: Count,
+    devices: Count,
 ) -> Result<Vec<String>> {
     let video = match video {
         None => None,
@@ -96,6 +99,7 @@ pub(crate) fn render(
         },
         // Too large a count saturates; the renderer then names the value and the choices.
         msaa: u32::try_from(msaa.0).unwrap_or(u32::MAX),
+        devices: usize::try_from(devices.0).unwrap_or(usize::MAX),
     };
     let written = py.detach(|| write_outputs(&a.robot, &plan, &req, |_, _| {}))?;
     let mut paths = Vec::new();

@@ -205,6 +205,23 @@ def test_render_and_record(tmp_path):
     assert not (tmp_path / "msaa").exists()
 
 
+def test_one_device_or_two_draw_the_same_files(tmp_path):
+    # 20 frames: enough for the renderer to open a second device by itself
+    # on lavapipe; 2 asks for one anywhere, 1 keeps to one.
+    arm = rprkin.Rpr()
+    tr = rprkin.joint_trajectory(arm, [0, 1, 0], [1, 2, 0.5], frames=20)
+    files = {}
+    for devices in (0, 1, 2):
+        out = rprkin.render(arm, tr, tmp_path / f"on{devices}", size=(96, 72), plot=False, devices=devices)
+        assert len(out) == 21
+        files[devices] = [Path(p).read_bytes() for p in out]
+    assert files[0] == files[1] == files[2]
+    assert files[1][0] != files[1][19]
+    with pytest.raises(ValueError, match="devices = 3 is invalid: 0 \\(chosen by the renderer\\), 1 or 2 devices"):
+        rprkin.render(arm, tr, tmp_path / "three", devices=3)
+    assert not (tmp_path / "three").exists()
+
+
 def test_threads_share_arms():
     arm = rprkin.Rpr()
     qs = random_q(arm, 20_000, seed=5)

@@ -268,6 +268,7 @@ def render(
     plot: bool = True,
     video: Optional[str] = None,
     msaa: int = 4,
+    devices: int = 0,
 ) -> list[str]: ...
 def plot_joints(
     arm: _Arm,
