@@ -290,88 +290,60 @@ fn with_a_gif_each_scene_is_made_and_drawn_once_and_each_frame_is_its_own() {
 
 #[test]
 fn a_scene_that_fails_midway_still_lets_the_frames_before_it_be_written() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut r = renderer(40, 30);
-    let (scenes, cam) = moving_scenes(5);
-    let e = r
-        .render_sequence_from(
-            5,
-            |k| {
-                if k == 3 {
-                    Err(RenderError::Cancelled)
-                } else {
-                    Ok(scenes[k].clone())
-                }
-            },
-            &cam,
-            &SequenceOptions::new(dir.path()),
-            |_| std::ops::ControlFlow::Continue(()),
-        )
-        .unwrap_err();
-    assert!(matches!(e, RenderError::Cancelled), "{e}");
-    let mut names: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .collect();
-    names.sort();
-    assert_eq!(
-        names,
-        ["frame_0000.png", "frame_0001.png", "frame_0002.png"]
-    );
-}
-
-#[test]
-fn on_two_devices_a_scene_that_fails_midway_still_lets_the_frames_before_it_be_written() {
-    // Two frames are in flight when the fourth scene fails: both are read and written.
-    let dir = tempfile::tempdir().unwrap();
-    let mut r = renderer(40, 30);
-    let (scenes, cam) = moving_scenes(8);
-    let opts = SequenceOptions {
-        devices: 2,
-        ..SequenceOptions::new(dir.path())
-    };
-    let mut seen = Vec::new();
-    let e = r
-        .render_sequence_from(
-            8,
-            |k| {
-                if k == 4 {
-                    Err(RenderError::Cancelled)
-                } else {
-                    Ok(scenes[k].clone())
-                }
-            },
-            &cam,
-            &opts,
-            |n| {
-                seen.push(n);
-                std::ops::ControlFlow::Continue(())
-            },
-        )
-        .unwrap_err();
-    assert!(matches!(e, RenderError::Cancelled), "{e}");
-    assert_eq!(r.devices(), 2);
-    assert_eq!(seen, [1, 2, 3, 4]);
-    let mut names: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .collect();
-    names.sort();
-    assert_eq!(
-        names,
-        [
-            "frame_0000.png",
-            "frame_0001.png",
-            "frame_0002.png",
-            "frame_0003.png"
-        ]
-    );
-    for (k, name) in names.iter().enumerate() {
-        let written = rprkin_render::Image::load_png(dir.path().join(name)).unwrap();
-        assert!(
-            written.rgba == r.render(&scenes[k], &cam).unwrap().rgba,
-            "{name}"
+    // On one device one frame is in flight when the fifth scene fails, on
+    // two devices two: each is still read and written.
+    for devices in [1, 2] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut r = renderer(40, 30);
+        let (scenes, cam) = moving_scenes(8);
+        let opts = SequenceOptions {
+            devices,
+            ..SequenceOptions::new(dir.path())
+        };
+        let mut seen = Vec::new();
+        let e = r
+            .render_sequence_from(
+                8,
+                |k| {
+                    if k == 4 {
+                        Err(RenderError::Cancelled)
+                    } else {
+                        Ok(scenes[k].clone())
+                    }
+                },
+                &cam,
+                &opts,
+                |n| {
+                    seen.push(n);
+                    std::ops::ControlFlow::Continue(())
+                },
+            )
+            .unwrap_err();
+        assert!(matches!(e, RenderError::Cancelled), "{e}");
+        assert_eq!(r.devices(), devices);
+        assert_eq!(seen, [1, 2, 3, 4], "{devices} devices");
+        let mut names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "frame_0000.png",
+                "frame_0001.png",
+                "frame_0002.png",
+                "frame_0003.png"
+            ],
+            "{devices} devices"
         );
+        for (k, name) in names.iter().enumerate() {
+            let written = rprkin_render::Image::load_png(dir.path().join(name)).unwrap();
+            assert!(
+                written.rgba == r.render(&scenes[k], &cam).unwrap().rgba,
+                "{name}, {devices} devices"
+            );
+        }
     }
 }
 
