@@ -39,9 +39,10 @@ pub struct SequenceOptions {
     /// to its rasteriser threads from one queue thread, one submission at a
     /// time, so one device leaves the cores idle part of each frame; a
     /// second device, with its own queue thread, draws beside it. On the
-    /// 2-core Xeon of `README.md`'s benchmarks that made 600 frames at
-    /// 640 × 480 11–17 % faster, for 40 MB more memory (about 220 MB more
-    /// at 1920 × 1080). The second device opens on a thread of its own
+    /// 2-core Xeon of `README.md`'s benchmarks that cut the time of 600
+    /// frames at 640 × 480 by 11–14 % (17–21 % with the GIF) and of 200 at
+    /// 1920 × 1080 by 16–19 %, for about 39 MB more memory (228 MB at
+    /// 1920 × 1080). The second device opens on a thread of its own
     /// while the GIF palette's frames are drawn, and stays open for the
     /// renderer's later sequences. The frames are the same bits either
     /// way. On a GPU one device is already fast and a second only takes memory.
