@@ -323,6 +323,9 @@ pub(crate) struct Gpu {
     depth_view: wgpu::TextureView,
     /// Whether frames start from a [`Blank`] copy rather than a clear (see [`clears_by_copy`]).
     clear_by_copy: bool,
+    /// Whether the adapter is a CPU one through Vulkan (lavapipe): what
+    /// [`clears_by_copy`] decided when the device was opened.
+    cpu_vulkan: bool,
     /// Frames submitted for reading back (for tests: which device drew).
     #[cfg(test)]
     pub(crate) submitted: usize,
@@ -932,16 +935,18 @@ impl Gpu {
     }
 
     /// The shader, pipelines, built-in shapes and targets on an open device,
-    /// for frames of `width` × `height` drawn `scale` times as large, read
-    /// back (or shown) and started from a copy of cleared targets (or cleared).
+    /// for frames of `width` × `height` drawn `scale` times as large and read
+    /// back (or shown), on a CPU adapter through Vulkan (or another): frames
+    /// there start from a copy of cleared targets, elsewhere from a clear.
     fn build(
         device: wgpu::Device,
         queue: wgpu::Queue,
         summary: AdapterSummary,
         (width, height): (u32, u32),
         (samples, scale): (u32, u32),
-        (readback, clear_by_copy): (bool, bool),
+        (readback, cpu_vulkan): (bool, bool),
     ) -> Self {
+        let clear_by_copy = cpu_vulkan;
         let (globals, bind_group, layout) = globals_binding(&device);
         let base = PipelineBase {
             device: &device,
@@ -990,6 +995,7 @@ impl Gpu {
             depth,
             depth_view,
             clear_by_copy,
+            cpu_vulkan,
             #[cfg(test)]
             submitted: 0,
             blank,
@@ -1062,6 +1068,13 @@ impl Gpu {
 
     pub fn summary(&self) -> &AdapterSummary {
         &self.summary
+    }
+
+    /// Whether the adapter is a CPU one through Vulkan (lavapipe), where
+    /// frames start from cleared copies and a second device pays (see
+    /// [`clears_by_copy`]).
+    pub(crate) fn cpu_vulkan(&self) -> bool {
+        self.cpu_vulkan
     }
 
     /// Samples a pixel of a frame: the targets' MSAA count, or the
@@ -1321,6 +1334,17 @@ impl Gpu {
                 depth_or_array_layers: 1,
             },
         );
+    }
+
+    /// Waits for `frame` without reading it back.
+    pub fn wait(&self, frame: InFlight) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(frame.submission),
+                timeout: None,
+            })
+            .map(drop)
+            .map_err(|e| RenderError::Device(format!("waiting for the frame: {e}")))
     }
 
     /// Waits for `frame` (not for frames submitted after it), maps its

@@ -276,6 +276,47 @@ impl Renderer {
     }
 }
 
+/// Draws a small scene of the kinds every frame has (a built-in solid, the
+/// grid and axes' lines) on `gpu` and reads it back, so that the driver
+/// builds its shader variants for them now: lavapipe builds them at a
+/// device's first draw, 50–100 ms on the 2.0 GHz Xeon even from its shader
+/// cache. A second device does this on its own thread while the first draws
+/// the GIF palette's frames, not in the sequence's first frames. What it
+/// drew is not read back.
+pub(crate) fn warm_up(
+    gpu: &mut gpu::Gpu,
+    opts: &RenderOptions,
+    light: &Vector3<f64>,
+) -> Result<()> {
+    let scene = Scene {
+        solids: vec![Solid::in_frame(
+            &nalgebra::Isometry3::identity(),
+            [0.0, 0.0, 0.5],
+            [0.5, 0.5, 1.0],
+            [0.6, 0.6, 0.6, 1.0],
+        )],
+        grid: Some(Grid::default()),
+        axes: Some(Axes::default()),
+        ..Scene::default()
+    };
+    let (w, h) = (opts.width, opts.height);
+    let camera = Camera::framing(
+        nalgebra::Point3::new(-1.0, -1.0, 0.0),
+        nalgebra::Point3::new(1.0, 1.0, 1.0),
+        f64::from(w) / f64::from(h),
+        -0.55,
+        0.45,
+    );
+    let frame = Frame::new(opts, light, &scene, &camera, (w, h), false)?;
+    let drawn = gpu.submit(
+        &frame.globals,
+        &frame.batches,
+        &frame.lines,
+        frame.background,
+    )?;
+    gpu.wait(drawn)
+}
+
 /// A frame submitted to one of a renderer's devices, not read back yet.
 #[must_use = "a submitted frame is read with `Renderer::read_raw`"]
 struct Submitted {

@@ -209,6 +209,9 @@ struct Job {
     scene: Scene,
 }
 
+/// A second device opening on a thread of its own (see `Renderer::open_second`).
+type Opening = std::thread::JoinHandle<Result<crate::gpu::Gpu>>;
+
 /// A frame on its way: submitted and not read back yet, or already drawn
 /// (a frame of the GIF's palette).
 enum Drawing {
@@ -329,7 +332,19 @@ impl Renderer {
             Some(_) => self.palette_frames(count, scenes, camera).map(Some),
             None => Ok(None),
         };
-        self.take_second(opening, opts.devices)?;
+        // Asked for, the second device is waited for (its error is the
+        // run's). Left to the renderer, one still opening takes its turns
+        // from the frame after it is open, and the first device draws until
+        // then (without a GIF there are no palette frames to open beside).
+        let mut opening = match opening {
+            Some(handle)
+                if opts.devices == 2 || handle.is_finished() || palette_frames.is_err() =>
+            {
+                self.take_second(Some(handle), opts.devices)?;
+                None
+            }
+            opening => opening,
+        };
         let (learn_from, mut drawn) = match palette_frames? {
             Some((shown, drawn)) => (Some(shown), drawn),
             None => (None, Vec::new()),
@@ -363,7 +378,7 @@ impl Renderer {
         let (job_tx, job_rx) = mpsc::sync_channel::<Job>(2 * workers);
         let job_rx = Arc::new(Mutex::new(job_rx));
         let (done_tx, done_rx) = mpsc::channel::<Result<Done>>();
-        std::thread::scope(|s| -> Result<()> {
+        let written = std::thread::scope(|s| -> Result<()> {
             if let Some(shown) = learn_from {
                 let palette = &palette;
                 s.spawn(move || {
@@ -386,7 +401,7 @@ impl Renderer {
             let gif = gif.map(|target| (target, &palette));
             let writer = s.spawn(|| collect(done_rx, gif, video.as_mut(), &failed));
             let render_error = self.feed(
-                (count, both),
+                (count, both, &mut opening),
                 scenes,
                 camera,
                 &mut drawn,
@@ -401,7 +416,11 @@ impl Renderer {
                 (Some(e), _) | (None, Err(e)) => Err(e),
                 (None, Ok(())) => Ok(()),
             }
-        })?;
+        });
+        // One still opening when the frames ran out is kept for later
+        // sequences (left to the renderer, a failure only means one device).
+        self.take_second(opening, 0)?;
+        written?;
         if let Some(v) = video {
             v.finish()?;
         }
@@ -444,11 +463,7 @@ impl Renderer {
     /// # Errors
     /// [`RenderError::OutOfMemory`] when one is asked for and the memory
     /// a renderer needs is not available.
-    fn open_second(
-        &self,
-        count: usize,
-        devices: usize,
-    ) -> Result<Option<std::thread::JoinHandle<Result<crate::gpu::Gpu>>>> {
+    fn open_second(&self, count: usize, devices: usize) -> Result<Option<Opening>> {
         if self.second.is_some() || !matches!(devices, 0 | 2) {
             return Ok(None);
         }
@@ -456,11 +471,9 @@ impl Renderer {
         let needed = crate::memory::renderer_bytes(width, height, msaa);
         let available = crate::memory::available_bytes();
         if devices == 0 {
-            let adapter = self.gpu.summary();
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let wanted = count >= SECOND_DEVICE_FRAMES
-                && adapter.device_type == "Cpu"
-                && adapter.backend == "Vulkan"
+                && self.gpu.cpu_vulkan()
                 && cores >= 2
                 && available.is_none_or(|a| a / 4 >= needed);
             if !wanted {
@@ -476,20 +489,27 @@ impl Renderer {
                 available,
             });
         }
+        let (opts, light) = (self.opts, self.light);
+        // A device of its own instance, not a second device on the first
+        // one's adapter: lavapipe's devices on one adapter queue their frames
+        // to one rasteriser (llvmpipe's, one a screen), where each instance
+        // has its own. On the 2.0 GHz Xeon 600 frames took 7.76–7.95 s on
+        // one adapter, 6.80–7.14 s on two instances.
         Ok(Some(std::thread::spawn(move || {
-            crate::gpu::Gpu::new(width, height, msaa)
+            let mut gpu = crate::gpu::Gpu::new(width, height, msaa)?;
+            // Only to build the driver's shaders: a device that cannot draw
+            // this fails at its first frame of the sequence, with that error.
+            let _ = crate::warm_up(&mut gpu, &opts, &light);
+            Ok(gpu)
         })))
     }
 
-    /// Keeps the device [`open_second`](Renderer::open_second) opened if it
-    /// is the same adapter drawing the same samples. When it failed, or is
-    /// another, the error is returned if a second device was asked for
-    /// (`devices` 2); otherwise the frames are drawn on one device.
-    fn take_second(
-        &mut self,
-        opening: Option<std::thread::JoinHandle<Result<crate::gpu::Gpu>>>,
-        devices: usize,
-    ) -> Result<()> {
+    /// Keeps the device [`open_second`](Renderer::open_second) opened
+    /// (waiting for it) if it is the same adapter drawing the same samples.
+    /// When it failed, or is another, the error is returned if a second
+    /// device was asked for (`devices` 2); otherwise the frames are drawn on
+    /// one device.
+    fn take_second(&mut self, opening: Option<Opening>, devices: usize) -> Result<()> {
         let Some(opening) = opening else {
             return Ok(());
         };
@@ -532,10 +552,11 @@ impl Renderer {
     /// the renderer's threads draw one while this thread reads the other
     /// and makes the next scene. With `both` devices, frames go to each in
     /// turn and frame `i` is read once frame `i + 2` is submitted: each
-    /// device then has a frame to draw while this thread reads.
+    /// device then has a frame to draw while this thread reads. A second
+    /// device still `opening` joins once it is open.
     fn feed(
         &mut self,
-        (count, both): (usize, bool),
+        (count, mut both, opening): (usize, bool, &mut Option<Opening>),
         scenes: &mut SceneSource<'_>,
         camera: &Camera,
         drawn: &mut Vec<Job>,
@@ -543,13 +564,24 @@ impl Renderer {
         progress: &mut impl FnMut(usize) -> ControlFlow<()>,
     ) -> Option<RenderError> {
         // Frames in flight while the oldest is read: one a device, and one
-        // more on the first (each device has two readback slots).
-        let ahead = if both { 2 } else { 1 };
-        let mut drawing: VecDeque<(usize, Scene, Drawing)> = VecDeque::with_capacity(ahead + 1);
+        // more on the first (each device has two readback slots). This
+        // relies on the frames going to the devices in turn.
+        let mut ahead = if both { 2 } else { 1 };
+        let mut drawing: VecDeque<(usize, Scene, Drawing)> = VecDeque::with_capacity(3);
         let mut on_second = false;
         for i in 0..=count {
             if failed.load(Ordering::Relaxed) {
                 return None;
+            }
+            if opening.as_ref().is_some_and(|h| h.is_finished()) {
+                // Left to the renderer: an error only means one device.
+                let _ = self.take_second(opening.take(), 0);
+                if self.second.is_some() {
+                    // The first device drew every frame so far and has at
+                    // most one in flight, so either may take the next: the
+                    // second, which has none.
+                    (both, ahead, on_second) = (true, 2, true);
+                }
             }
             let next = if i == count {
                 Ok(None)
@@ -954,9 +986,14 @@ mod tests {
             assert_eq!(seen, (1..=20).collect::<Vec<_>>());
             assert_eq!(r.devices(), devices);
             // The GIF palette's three frames are drawn first, on the first
-            // device; the other 17 in turn, the first device first.
+            // device, while the second opens and draws its warm-up frame;
+            // the other 17 in turn, the first device first.
             let second = r.second.as_ref().map_or(0, |g| g.submitted);
-            let expected = if devices == 1 { (20, 0) } else { (3 + 9, 8) };
+            let expected = if devices == 1 {
+                (20, 0)
+            } else {
+                (3 + 9, 1 + 8)
+            };
             assert_eq!((r.gpu.submitted, second), expected);
             written.push((
                 files(&out.join("frames")),
@@ -970,6 +1007,63 @@ mod tests {
         );
         // Each frame is its own: no two in a row the same.
         assert!(written[0].0.windows(2).all(|w| w[0].1 != w[1].1));
+    }
+
+    #[test]
+    fn left_to_the_renderer_a_second_device_joins_while_the_first_draws() {
+        // Without a GIF there are no palette frames to open the second
+        // device beside: the first draws until it is open. The scenes come
+        // slowly (5 ms each), so that it is open well before the last.
+        let size = RenderOptions {
+            width: 96,
+            height: 64,
+            ..RenderOptions::default()
+        };
+        let n = 60;
+        let (scenes, cam) = moving(n);
+        let dir = tempfile::tempdir().unwrap();
+        let mut written = Vec::new();
+        for devices in [1, 0] {
+            let mut r = Renderer::new(size).unwrap();
+            let out = dir.path().join(format!("on{devices}"));
+            let opts = SequenceOptions {
+                devices,
+                ..SequenceOptions::new(out.clone())
+            };
+            let mut seen = Vec::new();
+            r.render_sequence_from(
+                n,
+                |k| {
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                    Ok(scenes[k].clone())
+                },
+                &cam,
+                &opts,
+                |k| {
+                    seen.push(k);
+                    ControlFlow::Continue(())
+                },
+            )
+            .unwrap();
+            assert_eq!(seen, (1..=n).collect::<Vec<_>>());
+            let second = r.second.as_ref().map_or(0, |g| g.submitted);
+            let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+            if devices == 0 && r.gpu.cpu_vulkan() && cores >= 2 {
+                // Every frame once, on one device or the other, and the
+                // second's warm-up frame; it stays open.
+                assert_eq!(r.devices(), 2);
+                assert_eq!(r.gpu.submitted + second, n + 1);
+                println!("first {}, second {second}", r.gpu.submitted);
+            } else {
+                assert_eq!((r.devices(), r.gpu.submitted, second), (1, n, 0));
+            }
+            written.push(files(&out));
+        }
+        assert_eq!(written[0].len(), n);
+        assert!(
+            written[0] == written[1],
+            "the second device wrote other files"
+        );
     }
 
     #[test]
