@@ -760,6 +760,7 @@ fn frames_drawn_on_one_device_or_two_are_the_same_files() {
             devices,
             "--out",
             &out,
+            "--json",
         ];
         let run = rprkin(&args, dir.path());
         assert!(
@@ -767,6 +768,8 @@ fn frames_drawn_on_one_device_or_two_are_the_same_files() {
             "{args:?}: {}",
             String::from_utf8_lossy(&run.stderr)
         );
+        let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        assert_eq!(report["devices"].to_string(), devices, "{report}");
         let mut files: Vec<_> = std::fs::read_dir(dir.path().join(&out).join("rpr_frames"))
             .unwrap()
             .map(|e| e.unwrap().path())

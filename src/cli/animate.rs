@@ -235,7 +235,14 @@ fn summary(arm: &(impl Kinematics + ?Sized), r: &AnimateReport) -> String {
         let _ = writeln!(s, "wrote {}", f.display());
     }
     if let Some(ad) = &r.adapter {
-        let _ = writeln!(s, "rendered on {ad}");
+        match r.devices {
+            Some(n) if n > 1 => {
+                let _ = writeln!(s, "rendered on {ad}, {n} devices drawing in turn");
+            }
+            _ => {
+                let _ = writeln!(s, "rendered on {ad}");
+            }
+        }
     }
     let _ = writeln!(s, "wall time {:.3} s", r.wall_s);
     s

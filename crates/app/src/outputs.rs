@@ -154,6 +154,9 @@ pub struct Written {
     pub files: Vec<PathBuf>,
     /// The adapter that rendered, if anything was rendered.
     pub adapter: Option<String>,
+    /// How many devices on it drew the frames in turn (1 or 2; see
+    /// [`OutputRequest::devices`]), if anything was rendered.
+    pub devices: Option<usize>,
 }
 
 /// Writes the outputs of a planned run, all of them or none: the recording,
@@ -238,9 +241,9 @@ pub fn write_outputs(
         }
         Ok(())
     };
-    let adapter = std::thread::scope(|s| -> Result<Option<String>> {
+    let rendered = std::thread::scope(|s| -> Result<Option<(String, usize)>> {
         let recorded = frames_dir.is_some().then(|| s.spawn(records));
-        let adapter = match frames_dir {
+        let rendered = match frames_dir {
             None => {
                 records()?;
                 None
@@ -268,20 +271,23 @@ pub fn write_outputs(
                 .join()
                 .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
         }
-        adapter.transpose()
+        rendered.transpose()
     })?;
-    if adapter.is_some() && !frames {
+    if rendered.is_some() && !frames {
         writer.discard(&frames_name);
     }
     req.cancel.check()?;
+    let (adapter, devices) = rendered.unzip();
     Ok(Written {
         files: writer.commit()?,
         adapter,
+        devices,
     })
 }
 
 /// Renders every sample of `plan` into `frames_dir` (and the GIF), the camera
-/// fitted to the whole motion; returns the adapter's name.
+/// fitted to the whole motion; returns the adapter's name and how many
+/// devices on it drew.
 fn render_frames(
     robot: &Robot,
     plan: &Plan,
@@ -290,7 +296,7 @@ fn render_frames(
     gif: Option<PathBuf>,
     video: Option<VideoOptions>,
     progress: &mut impl FnMut(usize, usize) -> ControlFlow<()>,
-) -> Result<String> {
+) -> Result<(String, usize)> {
     let view = View::around_motion(robot, &plan.trajectory.q).looking(req.angles, req.zoom)?;
     let anim = Animation::new(
         robot,
@@ -338,7 +344,7 @@ fn render_frames(
         return Err(e.into());
     }
     rendered?;
-    Ok(renderer.adapter().name.clone())
+    Ok((renderer.adapter().name.clone(), renderer.devices()))
 }
 
 /// What an animation run did.
@@ -364,6 +370,8 @@ pub struct AnimateReport {
     pub files: Vec<PathBuf>,
     /// Adapter that rendered, if any.
     pub adapter: Option<String>,
+    /// Devices on it that drew the frames in turn (1 or 2), if any.
+    pub devices: Option<usize>,
     /// Wall time of the run, seconds.
     pub wall_s: f64,
     /// What could not be drawn or recorded as the URDF describes it (a mesh
@@ -412,6 +420,7 @@ pub fn animate_plan(
         q_end: traj.q.last().cloned().unwrap_or_default(),
         files: written.files,
         adapter: written.adapter,
+        devices: written.devices,
         wall_s: started.elapsed().as_secs_f64(),
         warnings: robot.visuals().warnings.clone(),
     })
