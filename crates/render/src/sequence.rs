@@ -1013,7 +1013,9 @@ mod tests {
     fn left_to_the_renderer_a_second_device_joins_while_the_first_draws() {
         // Without a GIF there are no palette frames to open the second
         // device beside: the first draws until it is open. The scenes come
-        // slowly (5 ms each), so that it is open well before the last.
+        // slowly (5 ms each), so that it opens during the sequence; how
+        // many frames each device drew depends on the machine's speed, so
+        // it is printed, not asserted.
         let size = RenderOptions {
             width: 96,
             height: 64,
