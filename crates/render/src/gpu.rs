@@ -657,19 +657,18 @@ fn open_adapter() -> Result<(wgpu::Adapter, AdapterSummary)> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         desc.backends = wgpu::Backends::VULKAN;
         if let Ok(adapter) = request_adapter(desc) {
-            let summary = summarise(&adapter);
-            return Ok((adapter, summary));
+            return Ok(summarised(adapter));
         }
     }
     let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
     let backends = desc.backends;
-    let adapter = request_adapter(desc).map_err(|e| RenderError::NoAdapter {
-        backends: format!("{backends:?}"),
-        cause: e.to_string(),
-        remedy: remedy(),
-    })?;
-    let summary = summarise(&adapter);
-    Ok((adapter, summary))
+    request_adapter(desc)
+        .map(summarised)
+        .map_err(|e| RenderError::NoAdapter {
+            backends: format!("{backends:?}"),
+            cause: e.to_string(),
+            remedy: remedy(),
+        })
 }
 
 fn request_adapter(
@@ -696,6 +695,12 @@ fn gpu_device_present() -> bool {
     dri || ["/dev/nvidiactl", "/dev/nvidia0", "/dev/dxg"]
         .iter()
         .any(|p| std::path::Path::new(p).exists())
+}
+
+/// An adapter with its [`summarise`]d name, backend, driver and type.
+fn summarised(adapter: wgpu::Adapter) -> (wgpu::Adapter, AdapterSummary) {
+    let summary = summarise(&adapter);
+    (adapter, summary)
 }
 
 /// The adapter's name, backend, driver and type.

@@ -277,12 +277,13 @@ impl Renderer {
 }
 
 /// Draws a small scene of the kinds every frame has (a built-in solid, the
-/// grid and axes' lines) on `gpu` and reads it back, so that the driver
+/// grid and axes' lines) on `gpu` and waits for it, so that the driver
 /// builds its shader variants for them now: lavapipe builds them at a
-/// device's first draw, 50–100 ms on the 2.0 GHz Xeon even from its shader
-/// cache. A second device does this on its own thread while the first draws
-/// the GIF palette's frames, not in the sequence's first frames. What it
-/// drew is not read back.
+/// device's first draw (on the 2.0 GHz Xeon a device's first frame took
+/// 97–117 ms, the next ones about 10, with Mesa's shader cache warm). A
+/// second device does this on its own thread while the first draws the GIF
+/// palette's frames, not in the sequence's first frames. What it drew is
+/// not read back.
 pub(crate) fn warm_up(
     gpu: &mut gpu::Gpu,
     opts: &RenderOptions,

@@ -811,6 +811,7 @@ impl GifTarget {
             height: height as usize,
             shown: None,
             lzw: crate::lzw::Lzw::new(),
+            encoded: Vec::new(),
         })
     }
 }
@@ -825,6 +826,8 @@ struct GifWriter {
     shown: Option<Vec<u8>>,
     /// The compressor, kept with its table from frame to frame.
     lzw: crate::lzw::Lzw,
+    /// A frame's compressed data, its buffer kept from frame to frame.
+    encoded: Vec<u8>,
 }
 
 fn gif_err(e: gif::EncodingError) -> RenderError {
@@ -849,9 +852,9 @@ impl GifWriter {
         };
         out.delay = frame.delay;
         out.dispose = gif::DisposalMethod::Keep;
-        let mut data = Vec::new();
-        self.lzw.encode(&out.buffer, &mut data);
-        out.buffer = Cow::Owned(data);
+        self.encoded.clear();
+        self.lzw.encode(&out.buffer, &mut self.encoded);
+        out.buffer = Cow::Borrowed(&self.encoded);
         self.enc
             .write_lzw_pre_encoded_frame(&out)
             .map_err(gif_err)?;
