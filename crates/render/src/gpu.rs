@@ -1341,7 +1341,8 @@ impl Gpu {
         );
     }
 
-    /// Waits for `frame` without reading it back.
+    /// Waits for `frame` (not for frames submitted after it) without
+    /// reading it back.
     pub fn wait(&self, frame: InFlight) -> Result<()> {
         self.device
             .poll(wgpu::PollType::Wait {
@@ -1352,20 +1353,15 @@ impl Gpu {
             .map_err(|e| RenderError::Device(format!("waiting for the frame: {e}")))
     }
 
-    /// Waits for `frame` (not for frames submitted after it), maps its
-    /// readback slot and unpads its rows into `out`.
+    /// Waits for `frame` ([`Gpu::wait`]), maps its readback slot and
+    /// unpads its rows into `out`.
     pub fn read(&self, frame: InFlight, out: &mut Vec<u8>) -> Result<()> {
         let readback = &self.readback[frame.slot];
         let (tx, rx) = mpsc::channel();
         readback.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = tx.send(r);
         });
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(frame.submission),
-                timeout: None,
-            })
-            .map_err(|e| RenderError::Device(format!("waiting for the frame: {e}")))?;
+        self.wait(frame)?;
         rx.recv()
             .map_err(|_| RenderError::Device("the readback callback never ran".into()))?
             .map_err(|e| RenderError::Device(format!("mapping the readback buffer: {e}")))?;

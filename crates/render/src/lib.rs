@@ -252,12 +252,7 @@ impl Renderer {
             (Some(gpu), true) => (gpu, true),
             _ => (&mut self.gpu, false),
         };
-        let frame = gpu.submit(
-            &frame.globals,
-            &frame.batches,
-            &frame.lines,
-            frame.background,
-        )?;
+        let frame = frame.submit(gpu)?;
         Ok(Submitted { frame, on_second })
     }
 
@@ -309,12 +304,7 @@ pub(crate) fn warm_up(
         0.45,
     );
     let frame = Frame::new(opts, light, &scene, &camera, (w, h), false)?;
-    let drawn = gpu.submit(
-        &frame.globals,
-        &frame.batches,
-        &frame.lines,
-        frame.background,
-    )?;
+    let drawn = frame.submit(gpu)?;
     gpu.wait(drawn)
 }
 
@@ -379,6 +369,12 @@ impl<'a> Frame<'a> {
             lines,
             background,
         })
+    }
+
+    /// Draws the frame on `gpu` and copies it into a readback slot
+    /// ([`gpu::Gpu::submit`]).
+    fn submit(&self, gpu: &mut gpu::Gpu) -> Result<gpu::InFlight> {
+        gpu.submit(&self.globals, &self.batches, &self.lines, self.background)
     }
 }
 

@@ -948,6 +948,30 @@ mod tests {
         (scenes, cam)
     }
 
+    /// `f`'s result, run on a thread of its own; a panic if it has not
+    /// finished in two minutes. A mistake in how far ahead `feed` reads
+    /// (more frames in flight on a device than it has readback slots)
+    /// hangs instead of failing, so the tests of two devices watch the
+    /// time: each takes a second or two here.
+    fn within<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let run = std::thread::spawn(move || {
+            let _ = tx.send(f());
+        });
+        match rx.recv_timeout(std::time::Duration::from_secs(120)) {
+            Ok(v) => v,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                panic!(
+                    "the sequence did not finish in 120 s: more frames in flight than readback slots?"
+                )
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => match run.join() {
+                Err(panic) => std::panic::resume_unwind(panic),
+                Ok(()) => unreachable!("the thread ended without sending its result"),
+            },
+        }
+    }
+
     /// Every file of a folder, by name.
     fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
         let mut all: Vec<_> = std::fs::read_dir(dir)
@@ -973,19 +997,23 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let mut written = Vec::new();
         for devices in [1, 2] {
-            let mut r = Renderer::new(size).unwrap();
             let out = dir.path().join(format!("on{devices}"));
             let opts = SequenceOptions {
                 gif: Some(out.join("anim.gif")),
                 devices,
                 ..SequenceOptions::new(out.join("frames"))
             };
-            let mut seen = Vec::new();
-            r.render_sequence(&scenes, &cam, &opts, |n| {
-                seen.push(n);
-                ControlFlow::Continue(())
-            })
-            .unwrap();
+            let scenes = scenes.clone();
+            let (r, seen) = within(move || {
+                let mut r = Renderer::new(size).unwrap();
+                let mut seen = Vec::new();
+                r.render_sequence(&scenes, &cam, &opts, |n| {
+                    seen.push(n);
+                    ControlFlow::Continue(())
+                })
+                .unwrap();
+                (r, seen)
+            });
             assert_eq!(seen, (1..=20).collect::<Vec<_>>());
             assert_eq!(r.devices(), devices);
             // The GIF palette's three frames are drawn first, on the first
@@ -1029,27 +1057,31 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let mut written = Vec::new();
         for devices in [1, 0] {
-            let mut r = Renderer::new(size).unwrap();
             let out = dir.path().join(format!("on{devices}"));
             let opts = SequenceOptions {
                 devices,
                 ..SequenceOptions::new(out.clone())
             };
-            let mut seen = Vec::new();
-            r.render_sequence_from(
-                n,
-                |k| {
-                    std::thread::sleep(std::time::Duration::from_millis(5));
-                    Ok(scenes[k].clone())
-                },
-                &cam,
-                &opts,
-                |k| {
-                    seen.push(k);
-                    ControlFlow::Continue(())
-                },
-            )
-            .unwrap();
+            let scenes = scenes.clone();
+            let (r, seen) = within(move || {
+                let mut r = Renderer::new(size).unwrap();
+                let mut seen = Vec::new();
+                r.render_sequence_from(
+                    n,
+                    |k| {
+                        std::thread::sleep(std::time::Duration::from_millis(5));
+                        Ok(scenes[k].clone())
+                    },
+                    &cam,
+                    &opts,
+                    |k| {
+                        seen.push(k);
+                        ControlFlow::Continue(())
+                    },
+                )
+                .unwrap();
+                (r, seen)
+            });
             assert_eq!(seen, (1..=n).collect::<Vec<_>>());
             let second = r.second.as_ref().map_or(0, |g| g.submitted);
             let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
