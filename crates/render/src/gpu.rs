@@ -486,10 +486,35 @@ struct Targets {
 /// A cleared colour and depth target of the frame's size, copied into the
 /// targets at the start of each frame instead of clearing them (see
 /// [`clears_by_copy`]), and the background it was cleared to (none yet).
+///
+/// Where two frames in a row draw the same lines with the same uniforms (a
+/// camera that stays where it is, as through a whole sequence), the lines
+/// are drawn into the blank too, and the frames after it draw only their
+/// solids: on lavapipe the grid's 26 long thin quads cost about as much as
+/// the copy (on the 2.0 GHz Xeon 10.2 ms a frame with them, 7.6 ms
+/// without; `docs/benchmarks-history.md`, twelfth session). The frame is
+/// the same, bit for bit: the lines are drawn first either way, onto the
+/// same cleared targets, and a copy keeps every bit of colour and depth.
 struct Blank {
     colour: wgpu::Texture,
     depth: wgpu::Texture,
     holds: Option<[f64; 4]>,
+    /// The lines drawn on the blank: [`lines_key`] of them (empty: none).
+    lines: Vec<u8>,
+    /// [`lines_key`] of the frame before's lines.
+    before: Vec<u8>,
+    /// A buffer for the next frame's key (the key before the frame before's).
+    spare: Vec<u8>,
+}
+
+/// What decides a frame's lines: its uniforms and its line vertices, as
+/// bytes (empty for no lines). Two frames with the same key draw the same lines.
+fn lines_key(key: &mut Vec<u8>, globals: &Globals, lines: &[LineVertex]) {
+    key.clear();
+    if !lines.is_empty() {
+        key.extend_from_slice(bytemuck::bytes_of(globals));
+        key.extend_from_slice(bytemuck::cast_slice(lines));
+    }
 }
 
 /// Whether frames on `adapter` should start from a copy of cleared targets
@@ -618,6 +643,9 @@ impl Targets {
             colour: texture("blank colour", format, 1, attachment | copy_src),
             depth: texture("blank depth", DEPTH_FORMAT, 1, attachment | copy_src),
             holds: None,
+            lines: Vec::new(),
+            before: Vec::new(),
+            spare: Vec::new(),
         });
         let slots = if readback { READBACK_SLOTS } else { 0 };
         let readback = (0..slots)
@@ -1060,6 +1088,12 @@ impl Gpu {
         self.blank.is_some()
     }
 
+    /// Whether the copies frames start from hold lines drawn on them.
+    #[cfg(test)]
+    pub(crate) fn blank_holds_lines(&self) -> bool {
+        self.blank.as_ref().is_some_and(|b| !b.lines.is_empty())
+    }
+
     /// The resolved colour (for egui's `register_native_texture`): `Rgba8Unorm`
     /// holding sRGB-encoded colour on a renderer made [`Gpu::on_device`].
     pub fn shown_view(&self) -> &wgpu::TextureView {
@@ -1157,8 +1191,10 @@ impl Gpu {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        let from_blank = self.start_from_blank(&mut encoder, background);
-        self.draw(&mut encoder, &draws, lines.len(), background, from_blank);
+        let (from_blank, lines_drawn) =
+            self.start_from_blank(&mut encoder, background, globals, lines);
+        let lines = if lines_drawn { 0 } else { lines.len() };
+        self.draw(&mut encoder, &draws, lines, background, from_blank);
         if let Some(slot) = slot {
             self.copy_to_readback(&mut encoder, &self.readback[slot]);
         }
@@ -1218,27 +1254,44 @@ impl Gpu {
     }
 
     /// With a [`Blank`]: copies it into the colour and depth targets (first
-    /// clearing it to `background` if it holds another), and returns true:
-    /// the frame's pass then loads them rather than clearing them.
+    /// clearing it to `background` if it holds another, and drawing `lines`
+    /// on it when the frame before drew the same), and returns true and
+    /// whether the lines are in it: the frame's pass then loads the targets
+    /// rather than clearing them, and draws the lines only if they are not.
     fn start_from_blank(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
         background: [f64; 4],
-    ) -> bool {
-        let Some(blank) = &mut self.blank else {
-            return false;
+        globals: &Globals,
+        lines: &[LineVertex],
+    ) -> (bool, bool) {
+        let Some(mut blank) = self.blank.take() else {
+            return (false, false);
         };
-        if blank.holds != Some(background) {
+        let mut key = std::mem::take(&mut blank.spare);
+        lines_key(&mut key, globals, lines);
+        // A still camera: the frame before drew the same lines.
+        let still = !key.is_empty() && key == blank.before;
+        let cleared = blank.holds == Some(background);
+        let usable = cleared && (blank.lines == key || (blank.lines.is_empty() && !still));
+        if !usable {
             let colour = blank.colour.create_view(&Default::default());
             let depth = blank.depth.create_view(&Default::default());
             // The same clear a frame would have had, so the same bits.
-            drop(begin_pass(
+            let mut pass = begin_pass(
                 encoder,
                 "blank",
                 (&colour, None, &depth),
                 Start::Clear(background),
                 true,
-            ));
+            );
+            blank.lines.clear();
+            if still {
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                self.draw_lines(&mut pass, lines.len());
+                blank.lines.extend_from_slice(&key);
+            }
+            drop(pass);
             blank.holds = Some(background);
         }
         let whole = |texture| wgpu::TexelCopyTextureInfo {
@@ -1253,7 +1306,25 @@ impl Gpu {
             self.resolve.size(),
         );
         encoder.copy_texture_to_texture(whole(&blank.depth), whole(&self.depth), self.depth.size());
-        true
+        let lines_drawn = !key.is_empty() && blank.lines == key;
+        blank.spare = std::mem::replace(&mut blank.before, key);
+        self.blank = Some(blank);
+        (true, lines_drawn)
+    }
+
+    /// Draws the frame's `count` line vertices (uploaded by
+    /// [`upload`](Gpu::upload)) in `pass`, whose bind group is set.
+    fn draw_lines(&self, pass: &mut wgpu::RenderPass<'_>, count: usize) {
+        if count == 0 {
+            return;
+        }
+        pass.set_pipeline(&self.line_pipeline);
+        pass.set_vertex_buffer(0, self.lines.slice(..));
+        if self.scale > 1 {
+            pass.draw(0..6, 0..count as u32 / 2);
+        } else {
+            pass.draw(0..count as u32, 0..1);
+        }
     }
 
     /// The render pass: clear (or, `from_blank`, keep what
@@ -1279,15 +1350,7 @@ impl Gpu {
         let targets = (view, resolve_target, &self.depth_view);
         let mut pass = begin_pass(encoder, "frame", targets, start, false);
         pass.set_bind_group(0, &self.bind_group, &[]);
-        if lines > 0 {
-            pass.set_pipeline(&self.line_pipeline);
-            pass.set_vertex_buffer(0, self.lines.slice(..));
-            if self.scale > 1 {
-                pass.draw(0..6, 0..lines as u32 / 2);
-            } else {
-                pass.draw(0..lines as u32, 0..1);
-            }
-        }
+        self.draw_lines(&mut pass, lines);
         let size = std::mem::size_of::<Instance>() as u64;
         let mut culled = None;
         for (buffer, count, range) in draws {

@@ -607,4 +607,57 @@ mod tests {
         r.gpu.set_clear_by_copy(false).unwrap();
         assert_eq!(differing(&r.render_raw(&here, &cam).unwrap(), &dark), 0);
     }
+
+    #[test]
+    fn lines_drawn_on_the_copies_for_a_still_camera_give_the_frames_drawn_in_full() {
+        let mut r = Renderer::new(RenderOptions {
+            width: 96,
+            height: 64,
+            ..RenderOptions::default()
+        })
+        .unwrap();
+        let a = r.adapter();
+        let copies = a.device_type == "Cpu" && a.backend == "Vulkan";
+        let (mut here, _) = one_box(-1.0);
+        here.grid = Some(Grid::default());
+        let (mut there, _) = one_box(1.5);
+        there.grid = Some(Grid::default());
+        let bare = one_box(-1.0).0;
+        let cam = Camera::look_at(Point3::new(4.0, -8.0, 3.0), Point3::origin());
+        let moved = Camera::look_at(Point3::new(-4.0, -8.0, 3.0), Point3::origin());
+        let dark = [0.2, 0.3, 0.4, 1.0];
+        let light = RenderOptions::default().background;
+        // (scene, camera, background, lines on the copies after it): the
+        // camera still, moved, back and still, no grid, another background.
+        let steps = [
+            (&here, &cam, light, false),
+            (&there, &cam, light, true),
+            (&here, &cam, light, true),
+            (&there, &moved, light, false),
+            (&here, &cam, light, false),
+            (&here, &moved, light, false),
+            (&there, &moved, light, true),
+            (&bare, &moved, light, false),
+            (&bare, &moved, light, false),
+            (&here, &moved, dark, false),
+            (&there, &moved, dark, true),
+            (&here, &moved, light, true),
+            (&here, &moved, light, true),
+        ];
+        let mut frames = Vec::new();
+        for (i, (scene, camera, background, lines)) in steps.iter().enumerate() {
+            r.opts.background = *background;
+            frames.push(r.render_raw(scene, camera).unwrap());
+            assert_eq!(r.gpu.blank_holds_lines(), copies && *lines, "step {i}");
+        }
+        // The grid shows, and the box moves over it.
+        assert!(differing(&frames[7], &frames[5]) > 200);
+        assert!(differing(&frames[0], &frames[1]) > 100);
+        r.gpu.set_clear_by_copy(false).unwrap();
+        for (i, (scene, camera, background, _)) in steps.iter().enumerate() {
+            r.opts.background = *background;
+            let full = r.render_raw(scene, camera).unwrap();
+            assert_eq!(differing(&full, &frames[i]), 0, "step {i}");
+        }
+    }
 }
