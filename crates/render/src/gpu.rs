@@ -491,7 +491,7 @@ struct Targets {
 /// camera that stays where it is, as through a whole sequence), the lines
 /// are drawn into the blank too, and the frames after it draw only their
 /// solids: on lavapipe the grid's 26 long thin quads cost about as much as
-/// the copy (on the 2.0 GHz Xeon 10.2 ms a frame with them, 7.6 ms
+/// the copy (on the 2.0 GHz Xeon 9.9–10.7 ms a frame with them, 7.4–7.8
 /// without; `docs/benchmarks-history.md`, twelfth session). The frame is
 /// the same, bit for bit: the lines are drawn first either way, onto the
 /// same cleared targets, and a copy keeps every bit of colour and depth.
