@@ -577,9 +577,10 @@ mod tests {
             .count()
     }
 
-    #[test]
-    fn frames_started_from_cleared_copies_are_the_frames_a_clear_gives() {
-        let mut r = Renderer::new(RenderOptions {
+    /// A 96 × 64 renderer, and whether its frames start from cleared
+    /// copies (on a CPU adapter through Vulkan).
+    fn small() -> (Renderer, bool) {
+        let r = Renderer::new(RenderOptions {
             width: 96,
             height: 64,
             ..RenderOptions::default()
@@ -588,6 +589,12 @@ mod tests {
         let a = r.adapter();
         let copies = a.device_type == "Cpu" && a.backend == "Vulkan";
         assert_eq!(r.gpu.starts_from_blank(), copies, "{a:?}");
+        (r, copies)
+    }
+
+    #[test]
+    fn frames_started_from_cleared_copies_are_the_frames_a_clear_gives() {
+        let (mut r, copies) = small();
         let (here, cam) = one_box(-1.0);
         let (there, _) = one_box(1.5);
         let first = r.render_raw(&here, &cam).unwrap();
@@ -610,14 +617,7 @@ mod tests {
 
     #[test]
     fn lines_drawn_on_the_copies_for_a_still_camera_give_the_frames_drawn_in_full() {
-        let mut r = Renderer::new(RenderOptions {
-            width: 96,
-            height: 64,
-            ..RenderOptions::default()
-        })
-        .unwrap();
-        let a = r.adapter();
-        let copies = a.device_type == "Cpu" && a.backend == "Vulkan";
+        let (mut r, copies) = small();
         let (mut here, _) = one_box(-1.0);
         here.grid = Some(Grid::default());
         let (mut there, _) = one_box(1.5);
