@@ -503,8 +503,6 @@ struct Blank {
     lines: Vec<u8>,
     /// [`lines_key`] of the frame before's lines.
     before: Vec<u8>,
-    /// A buffer for the next frame's key (the key before the frame before's).
-    spare: Vec<u8>,
 }
 
 /// What decides a frame's lines: its uniforms and its line vertices, as
@@ -515,6 +513,15 @@ fn lines_key(key: &mut Vec<u8>, globals: &Globals, lines: &[LineVertex]) {
         key.extend_from_slice(bytemuck::bytes_of(globals));
         key.extend_from_slice(bytemuck::cast_slice(lines));
     }
+}
+
+/// Whether `key` is [`lines_key`] of these uniforms and lines.
+fn is_lines_key(key: &[u8], globals: &Globals, lines: &[LineVertex]) -> bool {
+    if lines.is_empty() {
+        return key.is_empty();
+    }
+    let (g, l) = key.split_at(key.len().min(std::mem::size_of::<Globals>()));
+    g == bytemuck::bytes_of(globals) && l == bytemuck::cast_slice::<_, u8>(lines)
 }
 
 /// Whether frames on `adapter` should start from a copy of cleared targets
@@ -645,7 +652,6 @@ impl Targets {
             holds: None,
             lines: Vec::new(),
             before: Vec::new(),
-            spare: Vec::new(),
         });
         let slots = if readback { READBACK_SLOTS } else { 0 };
         let readback = (0..slots)
@@ -1268,12 +1274,14 @@ impl Gpu {
         let Some(mut blank) = self.blank.take() else {
             return (false, false);
         };
-        let mut key = std::mem::take(&mut blank.spare);
-        lines_key(&mut key, globals, lines);
         // A still camera: the frame before drew the same lines.
-        let still = !key.is_empty() && key == blank.before;
+        let still = !lines.is_empty() && is_lines_key(&blank.before, globals, lines);
+        if !still {
+            lines_key(&mut blank.before, globals, lines);
+        }
         let cleared = blank.holds == Some(background);
-        let usable = cleared && (blank.lines == key || (blank.lines.is_empty() && !still));
+        let in_blank = is_lines_key(&blank.lines, globals, lines);
+        let usable = cleared && (in_blank || (blank.lines.is_empty() && !still));
         if !usable {
             let colour = blank.colour.create_view(&Default::default());
             let depth = blank.depth.create_view(&Default::default());
@@ -1289,7 +1297,7 @@ impl Gpu {
             if still {
                 pass.set_bind_group(0, &self.bind_group, &[]);
                 self.draw_lines(&mut pass, lines.len());
-                blank.lines.extend_from_slice(&key);
+                blank.lines.extend_from_slice(&blank.before);
             }
             drop(pass);
             blank.holds = Some(background);
@@ -1306,8 +1314,12 @@ impl Gpu {
             self.resolve.size(),
         );
         encoder.copy_texture_to_texture(whole(&blank.depth), whole(&self.depth), self.depth.size());
-        let lines_drawn = !key.is_empty() && blank.lines == key;
-        blank.spare = std::mem::replace(&mut blank.before, key);
+        // Rebuilt, the blank holds the lines if the camera is still.
+        let lines_drawn = if usable {
+            in_blank && !lines.is_empty()
+        } else {
+            still
+        };
         self.blank = Some(blank);
         (true, lines_drawn)
     }
