@@ -146,36 +146,61 @@ impl GifPalette {
 
     /// Palette indices of `img`: each pixel's colour cell looked up in
     /// `cache` (filled on first use: one nearest-entry search per cell), the
-    /// background exact.
+    /// background exact. Four pixels of background side by side (most of a
+    /// frame) are recognised at once, and a pixel of the colour of the one before
+    /// (a face, a line) takes its index without the cache.
     fn indices(&self, img: &Image, cache: &mut Vec<u16>) -> Vec<u8> {
         let cells = 1usize << (3 * CELL_BITS);
         if cache.len() != cells {
             *cache = vec![UNSET; cells];
         }
         let shift = 8 - CELL_BITS;
-        img.rgba
-            .chunks_exact(4)
-            .map(|px| {
-                let c = [px[0], px[1], px[2]];
-                if c == self.background {
-                    return Self::BACKGROUND;
-                }
-                let cell = ((usize::from(c[0] >> shift) << (2 * CELL_BITS))
-                    | (usize::from(c[1] >> shift) << CELL_BITS))
-                    | usize::from(c[2] >> shift);
+        let low = (1u32 << CELL_BITS) - 1;
+        let [r, g, b] = self.background;
+        // Colours as little-endian words, alpha masked off.
+        let background = u32::from_le_bytes([r, g, b, 0]);
+        let mut before = (background, Self::BACKGROUND);
+        let mut one = |px: &[u8; 4]| {
+            let c = u32::from_le_bytes(*px) & 0x00FF_FFFF;
+            if c == before.0 {
+                return before.1;
+            }
+            let k = if c == background {
+                Self::BACKGROUND
+            } else {
+                // Red's cell bits highest, then green's, then blue's.
+                let cell = (((c >> shift) & low) << (2 * CELL_BITS))
+                    | (((c >> (8 + shift)) & low) << CELL_BITS)
+                    | ((c >> (16 + shift)) & low);
+                let cell = cell as usize;
                 match cache[cell] {
                     UNSET => {
                         // The cell's centre stands for every colour in it.
                         let half = 1u8 << (shift - 1);
-                        let centre = c.map(|v| ((v >> shift) << shift) | half);
+                        let centre = [px[0], px[1], px[2]].map(|v| ((v >> shift) << shift) | half);
                         let k = self.nearest(centre);
                         cache[cell] = u16::from(k);
                         k
                     }
                     k => k as u8,
                 }
-            })
-            .collect()
+            };
+            before = (c, k);
+            k
+        };
+        let four = |w: u32| u128::from(w) * 0x0000_0001_0000_0001_0000_0001_0000_0001;
+        let (background4, mask4) = (four(background), four(0x00FF_FFFF));
+        let mut out = Vec::with_capacity(img.rgba.len() / 4);
+        let (quads, rest) = img.rgba.as_chunks::<16>();
+        for quad in quads {
+            if u128::from_le_bytes(*quad) & mask4 == background4 {
+                out.extend_from_slice(&[Self::BACKGROUND; 4]);
+            } else {
+                out.extend(quad.as_chunks::<4>().0.iter().map(&mut one));
+            }
+        }
+        out.extend(rest.as_chunks::<4>().0.iter().map(&mut one));
+        out
     }
 }
 
@@ -1138,6 +1163,62 @@ mod tests {
         }
         let mean = err as f64 / (3.0 * f64::from(w * h));
         assert!(mean < 1.5, "mean channel error {mean}");
+    }
+
+    /// Each pixel's index is its colour cell's centre's nearest entry (the
+    /// background its own), however the colours run: alone, in runs, the
+    /// background between them and in stretches, one cell's colours side by side.
+    #[test]
+    fn indices_are_each_colour_cells_nearest_entry() {
+        let bg = [250u8, 249, 246];
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u8
+        };
+        let mut rgba = Vec::new();
+        // Not a multiple of four pixels.
+        for i in 0..39_999usize {
+            // Stretches of the background alone, aligned and not.
+            let c = match i % 7 {
+                _ if i < 999 || (i / 13) % 5 == 0 => bg,
+                // And of a colour one off it.
+                _ if (i / 11) % 9 == 4 => [bg[0], bg[1], bg[2] ^ 1],
+                0 | 1 => bg,
+                2 => [next(), next(), next()],
+                // A run of one colour, then its cell's neighbour, then one off the background.
+                3 | 4 => [40, 90, 200],
+                5 => [41, 91, 201],
+                _ => [bg[0], bg[1], bg[2] ^ 1],
+            };
+            rgba.extend_from_slice(&[c[0], c[1], c[2], next()]);
+        }
+        let img = Image {
+            width: 3,
+            height: 13_333,
+            rgba,
+        };
+        let p = GifPalette::train(&[&img], bg);
+        let shift = 8 - CELL_BITS;
+        let half = 1u8 << (shift - 1);
+        let expected: Vec<u8> = img
+            .rgba
+            .chunks_exact(4)
+            .map(|px| {
+                if px[..3] == bg {
+                    GifPalette::BACKGROUND
+                } else {
+                    p.nearest([px[0], px[1], px[2]].map(|v| ((v >> shift) << shift) | half))
+                }
+            })
+            .collect();
+        let mut cache = Vec::new();
+        assert_eq!(p.indices(&img, &mut cache), expected);
+        // Again with the cache filled.
+        assert_eq!(p.indices(&img, &mut cache), expected);
+        assert!(expected.iter().any(|&k| k != GifPalette::BACKGROUND));
     }
 
     /// Drawn over the frame before, the changed part shows the next frame
