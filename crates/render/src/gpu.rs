@@ -1590,13 +1590,7 @@ mod tests {
         assert!((encode(0.5) - 187.5).abs() < 0.6);
         // Random blocks (a fixed LCG): every channel as the reference rounds it,
         // but where the exact mean lies within 1e-3 of a rounding boundary (f32 sums).
-        let mut state = 0x2545_F491_4F6C_DD1Du64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 33) as u8
-        };
+        let mut next = crate::test_bytes(0x2545_F491_4F6C_DD1D);
         let (w, h) = (64u32, 64u32);
         let texels: Vec<[u8; 4]> = (0..4 * w * h)
             .map(|_| [next(), next(), next(), next()])

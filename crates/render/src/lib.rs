@@ -547,6 +547,19 @@ fn annotate(img: &mut Image, scene: &Scene, camera: &Camera) {
     }
 }
 
+/// A fixed pseudo-random byte sequence for tests: the top bits of Knuth's
+/// MMIX linear congruential generator from `seed`.
+#[cfg(test)]
+pub(crate) fn test_bytes(seed: u64) -> impl FnMut() -> u8 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 33) as u8
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)] // tests fail loudly

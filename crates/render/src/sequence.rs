@@ -1171,13 +1171,7 @@ mod tests {
     #[test]
     fn indices_are_each_colour_cells_nearest_entry() {
         let bg = [250u8, 249, 246];
-        let mut state = 12345u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 33) as u8
-        };
+        let mut next = crate::test_bytes(12345);
         let mut rgba = Vec::new();
         // Not a multiple of four pixels.
         for i in 0..39_999usize {
