@@ -62,6 +62,42 @@ fn closed_form(c: &mut Criterion) {
             b.iter(|| arm.fk_points_into(black_box(&qs), &mut out))
         });
     }
+    // Batch IK (`ik_batch` in Python, one core): 10,000 exact targets of
+    // random in-limit poses, one at a time and four to a lane group.
+    let mut rng = SmallRng::seed_from_u64(9);
+    let (mut points, mut pitches) = (Vec::new(), Vec::new());
+    for _ in 0..10_000 {
+        let q: Vec<f64> = arm4
+            .joints()
+            .iter()
+            .map(|j| rng.random_range(j.limits.lower.max(-3.0)..=j.limits.upper.min(3.0)))
+            .collect();
+        let q = [q[0], q[1], q[2], q[3]];
+        let p = arm4.tool_point(&q);
+        points.push([p.x, p.y, p.z]);
+        pitches.push(Arm4::pitch(&q));
+    }
+    let current = [0.0, 1.5, 0.0, 0.0];
+    let (mut out, mut found) = (vec![[0.0; 4]; 10_000], vec![false; 10_000]);
+    c.bench_function("arm4/ik_all_into + nearest, 10000 targets", |b| {
+        b.iter(|| {
+            for ((p, pitch), q) in points.iter().zip(&pitches).zip(&mut out) {
+                let target = Point3::from(*black_box(p));
+                if arm4
+                    .ik_all_into(&target, *pitch, current[0], &mut reused)
+                    .is_ok()
+                    && let Some(best) = reused.nearest(&current)
+                {
+                    *q = best;
+                }
+            }
+        })
+    });
+    c.bench_function("arm4/ik_nearest_rows, 10000 targets", |b| {
+        b.iter(|| {
+            arm4.ik_nearest_rows(black_box(&points), &pitches, &current, &mut out, &mut found)
+        })
+    });
     c.bench_function("arm4/jacobian_fixed", |b| {
         b.iter(|| arm4.jacobian_fixed(black_box(&q4)))
     });

@@ -18,22 +18,23 @@
 //! `atan2(ny, nx) ∓ atan2(l3 s3, l2 + l3 c3)`, the same angle up to 2π, so
 //! that both elbows share their two `atan2` calls.
 
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 
 use nalgebra::{
     Isometry3, Matrix6xX, Point3, Quaternion, SMatrix, Translation3, Unit, UnitQuaternion, Vector3,
 };
 
 use crate::closed::{
-    ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
-    nearest_violation, positive_length, push_branch, retain_on_target,
+    ClosedFormTolerances, DUPLICATE_EPS, IkSolution, IkSolutions, check_closed_form_limits,
+    check_target, nearest_violation, on_target, positive_length, push_branch, retain_on_target,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::{IkSolutionSet, JointPlacement, Kinematics, Parameter};
 use crate::numeric::IkTarget;
+use crate::simd::Lanes;
 use crate::simd::{Base, Level};
-use crate::trig::{atan2_n, reduced_in_lanes, sin_cos, sin_cos_n};
+use crate::trig::{atan2_n, atan2_x4, reduced_in_lanes, sin_cos, sin_cos_n, sin_cos_x4};
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
 use crate::visual::{LinkVisual, PALETTE};
 
@@ -356,12 +357,25 @@ impl Arm4 {
         out: &mut IkSolutions<4>,
     ) {
         let (branches, n, _) = self.raw_branches(simd, target, pitch, free_t1, &mut out.free_joint);
-        for raw in &branches[..n] {
-            push_branch(&self.joints, *raw, self.tol.limit, &mut out.solutions);
+        self.solutions_of(&branches[..n], target, &mut out.solutions);
+    }
+
+    /// Every in-limit representation of the limit-free `branches`, checked
+    /// against `target`, into `solutions` (empty on entry): the step after
+    /// `raw_branches`, shared by the one-target and the batch paths.
+    #[inline(always)]
+    fn solutions_of(
+        &self,
+        branches: &[[f64; 4]],
+        target: &Point3<f64>,
+        solutions: &mut Vec<[f64; 4]>,
+    ) {
+        for raw in branches {
+            push_branch(&self.joints, *raw, self.tol.limit, solutions);
         }
         retain_on_target(
             &self.joints,
-            &mut out.solutions,
+            solutions,
             target,
             self.tol.reach,
             // `Vec::retain` compiles this closure out of line, where AVX2
@@ -369,6 +383,294 @@ impl Arm4 {
             // which give the same bits.
             |q| self.tool_point_in(Base, q),
         );
+    }
+
+    /// IK of a batch of targets, each answered with its in-limit solution
+    /// nearest `current` (a free t1 takes `current[0]`).
+    ///
+    /// Row `k` is `points[k]` (metres) with pitch `pitches[k]` (radians).
+    /// Where it has a solution, `found[k]` is true and `out[k]` has the bits
+    /// of `ik_all_with_free(points[k], pitches[k], current[0])` followed by
+    /// [`nearest(current)`](IkSolutions::nearest); elsewhere (unreachable,
+    /// outside the limits, or a NaN or infinite value in the row) `found[k]`
+    /// is false and `out[k]` is NaN. Returns the number of rows found.
+    ///
+    /// Four rows at a time share their SIMD lanes (one lane a row): one
+    /// batch of sines and cosines for four pitches and seven of `atan2` for
+    /// four rows' eight angles each, where one row alone fills a lane group
+    /// of sines and cosines with a single pitch. A group with a value beyond
+    /// 1e100 m or a pitch beyond the lanes' 1e5 rad goes row by row, the
+    /// path a lone target takes.
+    ///
+    /// ```
+    /// use rprkin_kin::{Arm4, Kinematics};
+    /// let arm = Arm4::default();
+    /// let q = [0.4, 1.0, -0.6, 0.3];
+    /// let p = arm.tool_point(&q);
+    /// let points = [[p.x, p.y, p.z], [5.0, 0.0, 0.0]]; // the second out of reach
+    /// let pitches = [Arm4::pitch(&q), 0.0];
+    /// let (mut out, mut found) = ([[0.0; 4]; 2], [false; 2]);
+    /// let n = arm.ik_nearest_rows(&points, &pitches, &q, &mut out, &mut found)?;
+    /// assert_eq!((n, found), (1, [true, false]));
+    /// assert!(out[0].iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9));
+    /// assert!(out[1].iter().all(|v| v.is_nan()));
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// The errors of [`Kinematics::validate`] for `current`;
+    /// [`KinError::InvalidParameter`] when `pitches`, `out` or `found` does
+    /// not have one entry a point.
+    pub fn ik_nearest_rows(
+        &self,
+        points: &[[f64; 3]],
+        pitches: &[f64],
+        current: &[f64; 4],
+        out: &mut [[f64; 4]],
+        found: &mut [bool],
+    ) -> Result<usize> {
+        validate_joints(&self.joints, current)?;
+        for (name, len) in [
+            ("pitches", pitches.len()),
+            ("out", out.len()),
+            ("found", found.len()),
+        ] {
+            if len != points.len() {
+                return Err(KinError::parameter(
+                    format!("{name}.len()"),
+                    len as f64,
+                    format!("one entry a point: {} points", points.len()),
+                ));
+            }
+        }
+        Ok(simd_dispatch!(|s| self.ik_nearest_rows_in(
+            s, points, pitches, current, out, found
+        )))
+    }
+
+    /// The work of [`ik_nearest_rows`](Arm4::ik_nearest_rows) on checked
+    /// lengths, compiled for `simd`.
+    #[inline(always)]
+    fn ik_nearest_rows_in<S: Level>(
+        &self,
+        simd: S,
+        points: &[[f64; 3]],
+        pitches: &[f64],
+        current: &[f64; 4],
+        out: &mut [[f64; 4]],
+        found: &mut [bool],
+    ) -> usize {
+        let mut solutions = IkSolutions::default();
+        let mut count = 0;
+        // The path of a lone target, for a group the lanes do not take and
+        // for the rows after the last whole group.
+        let one = |solutions: &mut IkSolutions<4>, p: &[f64; 3], pitch: f64| {
+            self.ik_all_into(&Point3::from(*p), pitch, current[0], solutions)
+                .ok()
+                .and_then(|()| solutions.nearest(current))
+        };
+        let mut put = |nearest: Option<[f64; 4]>, q: &mut [f64; 4], f: &mut bool| {
+            *q = nearest.unwrap_or([f64::NAN; 4]);
+            *f = nearest.is_some();
+            count += usize::from(*f);
+        };
+        let mut groups = points.chunks_exact(LANE_ROWS);
+        let mut rest = pitches.chunks_exact(LANE_ROWS);
+        let mut qs = out.chunks_exact_mut(LANE_ROWS);
+        let mut fs = found.chunks_exact_mut(LANE_ROWS);
+        for (((p, pitch), q), f) in (&mut groups).zip(&mut rest).zip(&mut qs).zip(&mut fs) {
+            let p: &[[f64; 3]; LANE_ROWS] = p.try_into().expect("chunks of LANE_ROWS");
+            let pitch: &[f64; LANE_ROWS] = pitch.try_into().expect("chunks of LANE_ROWS");
+            let in_lanes = p.as_flattened().iter().all(|v| v.abs() < LANE_COORD_LIMIT)
+                && pitch.iter().all(|v| reduced_in_lanes(*v));
+            if !in_lanes {
+                for k in 0..LANE_ROWS {
+                    put(one(&mut solutions, &p[k], pitch[k]), &mut q[k], &mut f[k]);
+                }
+                continue;
+            }
+            let lanes = self.raw_branches_x4(simd, p, pitch, current);
+            for k in 0..LANE_ROWS {
+                let target = Point3::from(p[k]);
+                if lanes.second[k] {
+                    let (branches, n) = lanes.row(k);
+                    solutions.solutions.clear();
+                    self.solutions_of(&branches[..n], &target, &mut solutions.solutions);
+                    put(solutions.nearest(current), &mut q[k], &mut f[k]);
+                } else {
+                    put(
+                        self.nearest_in_lanes(&lanes, k, &target),
+                        &mut q[k],
+                        &mut f[k],
+                    );
+                }
+            }
+        }
+        for (((p, pitch), q), f) in groups
+            .remainder()
+            .iter()
+            .zip(rest.remainder())
+            .zip(qs.into_remainder())
+            .zip(fs.into_remainder())
+        {
+            put(one(&mut solutions, p, *pitch), q, f);
+        }
+        count
+    }
+
+    /// Row `k`'s solution nearest the current pose from what
+    /// [`raw_branches_x4`](Arm4::raw_branches_x4) worked out in its lanes
+    /// (for a row without `second`): the branches `push_branch` would add,
+    /// in its order and without its duplicates, kept as `retain_on_target`
+    /// keeps them, and the first of the nearest as
+    /// [`nearest`](IkSolutions::nearest) takes it.
+    #[inline(always)]
+    fn nearest_in_lanes(
+        &self,
+        lanes: &RawBranchesX4,
+        k: usize,
+        target: &Point3<f64>,
+    ) -> Option<[f64; 4]> {
+        let mut pushed = [[0.0; 4]; 4];
+        let mut n = 0;
+        let mut best: Option<(f64, [f64; 4])> = None;
+        for j in 0..4 {
+            if !lanes.keep[j][k] {
+                continue;
+            }
+            let q = lanes.value[j].map(|v| v[k]);
+            let same = |s: &[f64; 4]| {
+                s.iter()
+                    .zip(&q)
+                    .all(|(a, b)| (a - b).abs() <= DUPLICATE_EPS)
+            };
+            if pushed[..n].iter().any(same) {
+                continue;
+            }
+            pushed[n] = q;
+            n += 1;
+            if lanes.on_bound[j][k]
+                && !on_target(&self.tool_point_in(Base, &q), target, self.tol.reach)
+            {
+                continue;
+            }
+            let d = lanes.distance[j][k];
+            if best.is_none_or(|(b, _)| d < b) {
+                best = Some((d, q));
+            }
+        }
+        best.map(|(_, q)| q)
+    }
+
+    /// [`raw_branches`](Arm4::raw_branches) of four rows, one SIMD lane a
+    /// row: every lane does the operations of `raw_branches` in its order,
+    /// so each row has the bits the one-target path gives it. Then, also in
+    /// the lanes, what `push_branch` and `nearest` work out from them: each
+    /// joint's first in-limit representation (the operations of
+    /// `angle_representations`), whether a branch has one for every joint,
+    /// whether it sits on a bound, and its squared distance from `current`.
+    /// The inputs must be finite, under [`LANE_COORD_LIMIT`] m and the
+    /// lanes' reduction limit in pitch (then no intermediate overflows and
+    /// no lane leaves the kernels' range).
+    #[inline(always)]
+    fn raw_branches_x4<S: Level>(
+        &self,
+        simd: S,
+        p: &[[f64; 3]; LANE_ROWS],
+        phi: &[f64; LANE_ROWS],
+        current: &[f64; 4],
+    ) -> RawBranchesX4 {
+        let free_t1 = current[0];
+        let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
+        let column = |i: usize| simd.lanes([p[0][i], p[1][i], p[2][i], p[3][i]]);
+        let phi = simd.lanes(*phi);
+        let sp = |v: f64| phi.splat(v);
+        let minus = |v: S::F| v ^ sp(-0.0);
+        let px = column(0) + sp(l1);
+        let py = column(1);
+        let r = (px * px + py * py).sqrt();
+        let (sphi, cphi) = sin_cos_x4(phi);
+        let ny = column(2) - sp(d1) - sp(l4) * sphi;
+        let nx = [r - sp(l4) * cphi, minus(r) - sp(l4) * cphi];
+        let k = 2.0 * l2 * l3;
+        let mut reached = [sp(0.0); 2];
+        let mut t3 = [sp(0.0); 2];
+        let mut beta = [sp(0.0); 2];
+        let mut gamma = [sp(0.0); 2];
+        for b in 0..2 {
+            let d2 = nx[b] * nx[b] + ny * ny;
+            let dist = d2.sqrt();
+            let outside = (dist - sp(l2 + l3)).fast_max(sp((l2 - l3).abs()) - dist);
+            reached[b] = sp(self.tol.reach).simd_ge(outside);
+            let c = (d2 - sp(l2 * l2) - sp(l3 * l3))
+                .fast_max(sp(-k))
+                .fast_min(sp(k));
+            let s = ((sp(k) - c) * (sp(k) + c)).sqrt();
+            let s = sp(STRAIGHT_ELBOW * k).simd_ge(s).select(sp(0.0), s);
+            t3[b] = atan2_x4(s, c);
+            beta[b] = atan2_x4(s, sp(2.0 * l2 * l2) + c);
+            gamma[b] = atan2_x4(ny, nx[b]);
+        }
+        let free = sp(self.tol.axis).simd_ge(r);
+        let t1 = free.select(sp(free_t1), atan2_x4(py, px));
+        let t1_back = t1.simd_gt(sp(0.0)).select(t1 - sp(PI), t1 + sp(PI));
+        let lanes = |v: S::F| v.to_array();
+        let set = |m: S::F| m.to_array().map(|v| v.to_bits() != 0);
+        let none = sp(0.0);
+        let mut out = RawBranchesX4 {
+            branch: [[[0.0; 4]; LANE_ROWS]; 4],
+            reached: [set(reached[0]), set(reached[1])],
+            value: [[[0.0; LANE_ROWS]; 4]; 4],
+            keep: [[false; LANE_ROWS]; 4],
+            on_bound: [[false; LANE_ROWS]; 4],
+            distance: [[0.0; LANE_ROWS]; 4],
+            second: [false; LANE_ROWS],
+        };
+        let mut second = none;
+        for (b, t1b) in [t1, t1_back].into_iter().enumerate() {
+            let (down, up) = (gamma[b] - beta[b], gamma[b] + beta[b]);
+            let rows = [
+                [t1b, down, t3[b], phi - down - t3[b]],
+                [t1b, up, minus(t3[b]), phi - up + t3[b]],
+            ];
+            for (e, row) in rows.into_iter().enumerate() {
+                let j = 2 * b + e;
+                let mut all = reached[b];
+                let (mut two, mut bound, mut distance) = (none, none, none);
+                for (i, angle) in row.into_iter().enumerate() {
+                    // `angle_representations`' operations: the smallest
+                    // angle + 2πk ≥ lo (a value in [lo, lo + 2π) kept as it
+                    // is), in the limits when ≤ hi; a second when 2π more
+                    // is ≤ hi too (such a row goes through `push_branch`).
+                    // (All four joints are revolute: `push_branch` takes
+                    // this path for each.)
+                    let JointLimits { lower, upper } = self.joints[i].limits;
+                    let (lo, hi) = (lower - self.tol.limit, upper + self.tol.limit);
+                    let shifted = angle + sp(TAU) * ((sp(lo) - angle) / sp(TAU)).ceil();
+                    let shifted = shifted.simd_lt(sp(lo)).select(shifted + sp(TAU), shifted);
+                    let inside = angle.simd_ge(sp(lo)) & angle.simd_lt(sp(lo + TAU));
+                    let a = inside.select(angle, shifted);
+                    all = all & sp(hi).simd_ge(a);
+                    two = two | sp(hi).simd_ge(a + sp(TAU));
+                    let v = a.fast_max(sp(lower)).fast_min(sp(upper));
+                    bound = bound | v.simd_eq(sp(lower)) | v.simd_eq(sp(upper));
+                    // `dist2`'s sum, in its order.
+                    let d = v - sp(current[i]);
+                    distance = if i == 0 { d * d } else { distance + d * d };
+                    out.value[j][i] = lanes(v);
+                }
+                second = second | (all & two);
+                out.keep[j] = set(all);
+                out.on_bound[j] = set(bound);
+                out.distance[j] = lanes(distance);
+                let row = row.map(lanes);
+                for (k, q) in out.branch[j].iter_mut().enumerate() {
+                    *q = [row[0][k], row[1][k], row[2][k], row[3][k]];
+                }
+            }
+        }
+        out.second = set(second);
+        out
     }
 
     /// The in-limit solution nearest `current`; a free t1 keeps its current value.
@@ -542,6 +844,52 @@ impl Arm4 {
     }
 }
 
+/// Rows of an IK batch in one group of SIMD lanes, one lane a row.
+const LANE_ROWS: usize = 4;
+
+/// |coordinate| (metres) under which a batch row takes the SIMD lanes: its
+/// squares cannot overflow (the one-target path hands the `atan2` of a row
+/// with an infinite intermediate, beyond about 1e154 m, to `f64::atan2`).
+const LANE_COORD_LIMIT: f64 = 1e100;
+
+/// The limit-free branches of four rows, from
+/// [`raw_branches_x4`](Arm4::raw_branches_x4): `branch[j][k]` is branch `j`
+/// of row `k` (t1 elbow down, t1 elbow up, t1 + π elbow down, t1 + π elbow
+/// up), `reached[b][k]` whether row `k` reaches the wrist for t1 (b = 0) or
+/// t1 + π (b = 1).
+///
+/// Then, for a branch `j`, joint `i` and row `k`: `value[j][i][k]`, the
+/// joint's first in-limit representation (clamped onto the limits);
+/// `keep[j][k]`, whether the branch reaches and every joint has one;
+/// `on_bound[j][k]`, whether a value lies on a bound; `distance[j][k]`, the
+/// squared distance of the values from the current pose; `second[k]`,
+/// whether a kept branch of the row has a second representation of a joint
+/// (then the row goes through `push_branch`).
+struct RawBranchesX4 {
+    branch: [[[f64; 4]; LANE_ROWS]; 4],
+    reached: [[bool; LANE_ROWS]; 2],
+    value: [[[f64; LANE_ROWS]; 4]; 4],
+    keep: [[bool; LANE_ROWS]; 4],
+    on_bound: [[bool; LANE_ROWS]; 4],
+    distance: [[f64; LANE_ROWS]; 4],
+    second: [bool; LANE_ROWS],
+}
+
+impl RawBranchesX4 {
+    /// Row `k`'s branches that reach, in `raw_branches`' order, and their count.
+    #[inline(always)]
+    fn row(&self, k: usize) -> ([[f64; 4]; 4], usize) {
+        let mut out = [[0.0; 4]; 4];
+        let mut n = 0;
+        for b in 0..2 {
+            out[n] = self.branch[2 * b][k];
+            out[n + 1] = self.branch[2 * b + 1][k];
+            n += 2 * usize::from(self.reached[b][k]);
+        }
+        (out, n)
+    }
+}
+
 /// Rows of a batch worked on together by `fk_points_into`. Criterion, 10,000
 /// rows: 202–214 µs with eight, 204–210 with sixteen, 225–227 with four,
 /// 259–266 with two.
@@ -707,5 +1055,208 @@ impl Kinematics for Arm4 {
 
     fn urdf(&self) -> Option<String> {
         Some(self.to_urdf())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::rngs::SmallRng;
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+
+    /// Rows of every kind: exact targets of in-limit poses (some with a
+    /// straight elbow, some with the pitch shifted by 2π), random points
+    /// (most out of reach), targets on and beside joint 1's axis (t1 free),
+    /// in the plane y = 0 (t1 on a bound of a full turn), poses on and just
+    /// beyond a bound, and rows
+    /// the lanes do not take (NaN, infinity, 1e120 m, a pitch of 2e5 rad),
+    /// 4,003 in all so that the last rows are no whole group.
+    fn rows(arm: &Arm4, rng: &mut SmallRng) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let (mut points, mut pitches) = (Vec::new(), Vec::new());
+        for k in 0..4003 {
+            let q: [f64; 4] = std::array::from_fn(|i| {
+                let l = arm.joints[i].limits;
+                rng.random_range(l.lower..=l.upper)
+            });
+            // A straight elbow, and one just beyond STRAIGHT_ELBOW.
+            let mut q = match k % 17 {
+                0 => [q[0], q[1], 0.0, q[3]],
+                1 => [q[0], q[1], 1e-5, q[3]],
+                _ => q,
+            };
+            // A pitch joint on a bound, or up to 2 mrad beyond it (inside
+            // a tolerance of 1e-3 rad, a solution clamped onto the bound
+            // that misses the target, or one that does not).
+            let i = 1 + k % 3;
+            let l = arm.joints[i].limits;
+            match k % 19 {
+                2 => q[i] = l.lower,
+                3 => q[i] = l.upper,
+                4 => q[i] = l.lower - rng.random_range(0.0..2e-3),
+                5 => q[i] = l.upper + rng.random_range(0.0..2e-3),
+                _ => {}
+            }
+            let p = arm.tool_point(&q);
+            let (mut point, mut pitch) = ([p.x, p.y, p.z], Arm4::pitch(&q));
+            match k % 13 {
+                1 => point = std::array::from_fn(|_| rng.random_range(-0.7..0.7)),
+                2 => pitch += TAU_SHIFTS[k % 3],
+                3 => (point[0], point[1]) = (-arm.dims.l1, 0.0),
+                // Within the axis tolerance (1e-12 m) of joint 1's axis, not on it.
+                4 => (point[0], point[1]) = (-arm.dims.l1 + 4e-13, 3e-13),
+                // t1 = 0 or π, on the bounds of a full turn: two representations.
+                5 => point[1] = 0.0,
+                _ => {}
+            }
+            match k % 401 {
+                5 => point[0] = f64::NAN,
+                6 => pitch = f64::INFINITY,
+                7 => point[2] = 1e120,
+                8 => pitch = 2e5,
+                9 => point[1] = -1e300,
+                _ => {}
+            }
+            points.push(point);
+            pitches.push(pitch);
+        }
+        (points, pitches)
+    }
+
+    const TAU_SHIFTS: [f64; 3] = [std::f64::consts::TAU, -std::f64::consts::TAU, 4.0 * PI];
+
+    /// One target at a time: `ik_all_with_free`, then `nearest`.
+    fn one_at_a_time(
+        arm: &Arm4,
+        points: &[[f64; 3]],
+        pitches: &[f64],
+        current: &[f64; 4],
+    ) -> Vec<Option<[f64; 4]>> {
+        points
+            .iter()
+            .zip(pitches)
+            .map(|(p, &pitch)| {
+                arm.ik_all_with_free(&Point3::from(*p), pitch, current[0])
+                    .ok()
+                    .and_then(|all| all.nearest(current))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn batch_has_the_bits_of_one_target_at_a_time() {
+        let mut rng = SmallRng::seed_from_u64(4);
+        let narrow = Arm4::default()
+            .with_limits([
+                deg(-90.0, 170.0),
+                deg(10.0, 120.0),
+                deg(-150.0, 0.0),
+                deg(-60.0, 60.0),
+            ])
+            .expect("limits");
+        let loose = Arm4::default()
+            .with_tolerances(ClosedFormTolerances {
+                limit: 1e-3,
+                ..ClosedFormTolerances::default()
+            })
+            .expect("tolerances");
+        for arm in [Arm4::default(), narrow, loose] {
+            let (points, pitches) = rows(&arm, &mut rng);
+            let n = points.len();
+            for current in [arm.mid(), [0.3, 0.4, -0.5, 0.2]] {
+                let expected = one_at_a_time(&arm, &points, &pitches, &current);
+                let solved = expected.iter().filter(|e| e.is_some()).count();
+                assert!(solved > n / 2 && solved < n, "{solved} of {n} solved");
+                let (mut out, mut found) = (vec![[0.0; 4]; n], vec![false; n]);
+                let count = arm
+                    .ik_nearest_rows(&points, &pitches, &current, &mut out, &mut found)
+                    .expect("valid input");
+                assert_eq!(count, solved);
+                let (mut base, mut base_found) = (vec![[0.0; 4]; n], vec![false; n]);
+                let base_count = arm.ik_nearest_rows_in(
+                    Base,
+                    &points,
+                    &pitches,
+                    &current,
+                    &mut base,
+                    &mut base_found,
+                );
+                assert_eq!(base_count, solved);
+                for k in 0..n {
+                    for (what, q, f) in [
+                        ("dispatched", out[k], found[k]),
+                        ("baseline", base[k], base_found[k]),
+                    ] {
+                        match expected[k] {
+                            Some(e) => {
+                                assert!(f, "{what} row {k}: not found");
+                                assert_eq!(
+                                    q.map(f64::to_bits),
+                                    e.map(f64::to_bits),
+                                    "{what} row {k}"
+                                );
+                            }
+                            None => {
+                                assert!(
+                                    !f && q.iter().all(|v| v.is_nan()),
+                                    "{what} row {k}: {q:?}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    impl Arm4 {
+        fn mid(&self) -> [f64; 4] {
+            std::array::from_fn(|i| {
+                0.5 * (self.joints[i].limits.lower + self.joints[i].limits.upper)
+            })
+        }
+    }
+
+    #[test]
+    fn batch_errors_name_the_input() {
+        let arm = Arm4::default();
+        let points = [[0.3, 0.0, 0.2]; 3];
+        let (mut out, mut found) = ([[0.0; 4]; 3], [false; 3]);
+        let err = arm
+            .ik_nearest_rows(
+                &points,
+                &[0.0; 2],
+                &[0.0, 1.0, 0.0, 0.0],
+                &mut out,
+                &mut found,
+            )
+            .expect_err("two pitches for three points");
+        assert_eq!(
+            err.to_string(),
+            "parameter \"pitches.len()\" = 2 is invalid: one entry a point: 3 points"
+        );
+        let err = arm
+            .ik_nearest_rows(
+                &points,
+                &[0.0; 3],
+                &[0.0, 1.0, 0.0, 0.0],
+                &mut out[..1],
+                &mut found,
+            )
+            .expect_err("one output row for three points");
+        assert!(err.to_string().contains("\"out.len()\" = 1"), "{err}");
+        let err = arm
+            .ik_nearest_rows(
+                &points,
+                &[0.0; 3],
+                &[0.0, -1.0, 0.0, 0.0],
+                &mut out,
+                &mut found,
+            )
+            .expect_err("current outside the limits");
+        assert!(
+            matches!(err, KinError::JointLimit { index: 1, .. }),
+            "{err}"
+        );
     }
 }

@@ -145,9 +145,14 @@ pub(crate) fn retain_on_target<const N: usize>(
             .zip(joints)
             .any(|(v, j)| *v == j.limits.lower || *v == j.limits.upper)
     };
-    // (The tolerance's square root only for a solution that needs it.)
-    let tol = || reach + 16.0 * f64::EPSILON * (1.0 + target.coords.norm());
-    solutions.retain(|q| !on_bound(q) || (fk(q) - target).norm() <= tol());
+    solutions.retain(|q| !on_bound(q) || on_target(&fk(q), target, reach));
+}
+
+/// Whether a tool point lies within `reach` of `target`, plus rounding:
+/// [`retain_on_target`]'s test of a solution on a bound.
+#[inline]
+pub(crate) fn on_target(point: &Point3<f64>, target: &Point3<f64>, reach: f64) -> bool {
+    (point - target).norm() <= reach + 16.0 * f64::EPSILON * (1.0 + target.coords.norm())
 }
 
 /// Two solutions closer than this (in every joint, radians or metres) are one.

@@ -61,6 +61,10 @@ pub(crate) trait Lanes:
     fn from_bits(b: Self::Bits) -> Self;
     /// |x|: the sign bits cleared.
     fn abs(self) -> Self;
+    /// √x, correctly rounded (`sqrtpd`, the bits of `f64::sqrt`).
+    fn sqrt(self) -> Self;
+    /// The smallest integer ≥ x (the value of `f64::ceil`).
+    fn ceil(self) -> Self;
     /// `self < b ? self : b` (`minpd`: the minimum, for finite lanes).
     fn fast_min(self, b: Self) -> Self;
     /// `self > b ? self : b` (`maxpd`: the maximum, for finite lanes).
@@ -71,6 +75,8 @@ pub(crate) trait Lanes:
     fn simd_gt(self, b: Self) -> Self;
     /// The mask of `self >= b`.
     fn simd_ge(self, b: Self) -> Self;
+    /// The mask of `self == b`.
+    fn simd_eq(self, b: Self) -> Self;
     /// The mask of the lanes whose sign bit is set.
     fn is_sign_negative(self) -> Self;
     /// With `self` a mask: `t` where it is set, `f` where it is clear.
@@ -124,6 +130,14 @@ impl Lanes for wide::f64x4 {
         wide::f64x4::abs(self)
     }
     #[inline(always)]
+    fn sqrt(self) -> Self {
+        wide::f64x4::sqrt(self)
+    }
+    #[inline(always)]
+    fn ceil(self) -> Self {
+        wide::f64x4::ceil(self)
+    }
+    #[inline(always)]
     fn fast_min(self, b: Self) -> Self {
         wide::f64x4::fast_min(self, b)
     }
@@ -142,6 +156,10 @@ impl Lanes for wide::f64x4 {
     #[inline(always)]
     fn simd_ge(self, b: Self) -> Self {
         wide::f64x4::simd_ge(self, b)
+    }
+    #[inline(always)]
+    fn simd_eq(self, b: Self) -> Self {
+        wide::f64x4::simd_eq(self, b)
     }
     #[inline(always)]
     fn is_sign_negative(self) -> Self {
@@ -251,6 +269,14 @@ mod avx2 {
             F(self.0, self.0.abs_f64x4(self.1))
         }
         #[inline(always)]
+        fn sqrt(self) -> F {
+            F(self.0, self.0.sqrt_f64x4(self.1))
+        }
+        #[inline(always)]
+        fn ceil(self) -> F {
+            F(self.0, self.0.ceil_f64x4(self.1))
+        }
+        #[inline(always)]
         fn fast_min(self, b: F) -> F {
             F(self.0, self.0.min_f64x4(self.1, b.1))
         }
@@ -269,6 +295,10 @@ mod avx2 {
         #[inline(always)]
         fn simd_ge(self, b: F) -> F {
             self.mask(self.0.cmp_ge_f64x4(self.1, b.1))
+        }
+        #[inline(always)]
+        fn simd_eq(self, b: F) -> F {
+            self.mask(self.0.cmp_eq_f64x4(self.1, b.1))
         }
         #[inline(always)]
         fn is_sign_negative(self) -> F {

@@ -135,7 +135,7 @@ const SIGN: u64 = 1 << 63;
 
 /// `(sin x, cos x)` of four lanes with |x| < [`REDUCE_LIMIT`].
 #[inline(always)]
-fn sin_cos_x4<L: Lanes>(x: L) -> (L, L) {
+pub(crate) fn sin_cos_x4<L: Lanes>(x: L) -> (L, L) {
     let sp = |v| x.splat(v);
     // Round to nearest by the 1.5·2⁵² trick (no rounding instruction on
     // baseline x86-64); the quadrant is then in the low bits of `t`.
@@ -165,7 +165,7 @@ fn sin_cos_x4<L: Lanes>(x: L) -> (L, L) {
 
 /// `atan2(y, x)` of four lanes of finite values.
 #[inline(always)]
-fn atan2_x4<L: Lanes>(y: L, x: L) -> L {
+pub(crate) fn atan2_x4<L: Lanes>(y: L, x: L) -> L {
     let sp = |v| x.splat(v);
     let (ax, ay) = (x.abs(), y.abs());
     let swap = ay.simd_gt(ax);

@@ -13,7 +13,8 @@ use rprkin_kin::{
 };
 
 use crate::convert::{
-    BatchError, Count, Input, batch, ik_rows, limits_arg, mat2, point3, pose_rows, shape_str, vec1,
+    BatchError, Count, Input, batch, ik_chunks, ik_rows, limits_arg, mat2, point3, pose_rows,
+    shape_str, vec1,
 };
 use crate::errors::{Error, Result, row_error};
 
@@ -537,16 +538,19 @@ impl PyArm4 {
         self.arm.validate(&c)?;
         let c = [c[0], c[1], c[2], c[3]];
         let arm = &self.arm;
-        let result = py.detach(|| {
-            ik_rows(rows, 4, |s: &mut IkSolutions<4>, k, out| {
-                let p = Point3::new(flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]);
-                let found = arm
-                    .ik_all_into(&p, pitch[k], c[0], s)
-                    .ok()
-                    .and_then(|()| s.nearest(&c));
-                found.map(|q| out.copy_from_slice(&q)).is_some()
+        // `Arm4::ik_nearest_rows` a chunk at a time: four rows to a group
+        // of SIMD lanes.
+        let result = py
+            .detach(|| {
+                ik_chunks(rows, 4, |first, qc, okc| {
+                    let end = first + okc.len();
+                    let (points, _) = flat[3 * first..3 * end].as_chunks::<3>();
+                    let (out, _) = qc.as_chunks_mut::<4>();
+                    arm.ik_nearest_rows(points, &pitch[first..end], &c, out, okc)
+                        .map(drop)
+                })
             })
-        });
+            .map_err(Error::from)?;
         ik_batch_result(py, result, 4)
     }
 }

@@ -267,26 +267,47 @@ where
     S: Default,
     F: Fn(&mut S, usize, &mut [f64]) -> bool + Sync,
 {
+    let chunk = |first: usize, qc: &mut [f64], okc: &mut [bool]| {
+        let mut scratch = S::default();
+        for (r, (out, flag)) in qc.chunks_exact_mut(n).zip(okc.iter_mut()).enumerate() {
+            if !solve(&mut scratch, first + r, out) {
+                out.fill(f64::NAN);
+            } else {
+                *flag = true;
+            }
+        }
+        Ok::<(), std::convert::Infallible>(())
+    };
+    match ik_chunks(rows, n, chunk) {
+        Ok(result) => result,
+        Err(never) => match never {},
+    }
+}
+
+/// Solves `rows` IK problems on all cores, a chunk of rows at a time:
+/// `solve(first, q, ok)` is given the chunk's first row, its `n` values a
+/// row (NaN) and its flags (false) to fill. The first error of a chunk is
+/// the result.
+pub(crate) fn ik_chunks<E, F>(
+    rows: usize,
+    n: usize,
+    solve: F,
+) -> std::result::Result<(Vec<f64>, Vec<bool>), E>
+where
+    E: Send,
+    F: Fn(usize, &mut [f64], &mut [bool]) -> std::result::Result<(), E> + Sync,
+{
     use rayon::prelude::*;
     // Filled on all cores, as in `zeros`.
     let mut q = Vec::with_capacity(rows * n);
     q.par_extend(rayon::iter::repeat_n(f64::NAN, rows * n));
     let mut ok = vec![false; rows];
     if n == 0 {
-        return (q, ok);
+        return Ok((q, ok));
     }
-    q.par_chunks_mut(BATCH_CHUNK * n.max(1))
+    q.par_chunks_mut(BATCH_CHUNK * n)
         .zip(ok.par_chunks_mut(BATCH_CHUNK))
         .enumerate()
-        .for_each(|(chunk, (qc, okc))| {
-            let mut scratch = S::default();
-            for (r, (out, flag)) in qc.chunks_exact_mut(n).zip(okc.iter_mut()).enumerate() {
-                if !solve(&mut scratch, chunk * BATCH_CHUNK + r, out) {
-                    out.fill(f64::NAN);
-                } else {
-                    *flag = true;
-                }
-            }
-        });
-    (q, ok)
+        .try_for_each(|(chunk, (qc, okc))| solve(chunk * BATCH_CHUNK, qc, okc))?;
+    Ok((q, ok))
 }

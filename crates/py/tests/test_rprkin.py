@@ -86,6 +86,33 @@ def test_arm4_branches_and_pitch():
     np.testing.assert_allclose(Q[0], q, atol=1e-9)
 
 
+def test_arm4_ik_batch_has_the_bits_of_one_call_a_row():
+    """The four-joint batch (four rows to a group of SIMD lanes) against
+    `ik` row by row: the same bits where a row has a solution, NaN and False
+    where `ik` raises (out of reach, outside the limits, a NaN target)."""
+    arm = rprkin.Arm4()
+    rng = np.random.default_rng(13)
+    qs = random_q(arm, 3001, seed=13)
+    pts = arm.fk_batch(qs)
+    pitches = qs[:, 1] + qs[:, 2] + qs[:, 3]
+    pts[::7] = rng.uniform(-0.7, 0.7, size=pts[::7].shape)  # most out of reach
+    pts[5::11, 1] = 0.0  # t1 = 0 or pi: on the bounds of a full turn
+    pitches[3::13] += 2 * math.pi
+    pts[100, 0] = np.nan
+    current = np.array([0.3, 0.4, -0.5, 0.2])
+    Q, ok = arm.ik_batch(pts, pitches, current=current)
+    assert Q.shape == (3001, 4) and ok.dtype == bool
+    assert 1500 < ok.sum() < 3001
+    for k in range(len(pts)):
+        try:
+            want = arm.ik(pts[k], pitches[k], current=current)
+        except ValueError:
+            assert not ok[k] and np.isnan(Q[k]).all(), k
+            continue
+        assert ok[k], k
+        assert Q[k].tobytes() == want.tobytes(), (k, Q[k], want)
+
+
 def test_urdf_arm_and_numeric_ik():
     chain = rprkin.SerialChain.from_urdf(str(IIWA))
     assert chain.dof == 7
