@@ -25,8 +25,8 @@ use nalgebra::{
 };
 
 use crate::closed::{
-    ClosedFormTolerances, DUPLICATE_EPS, IkSolution, IkSolutions, check_closed_form_limits,
-    check_target, nearest_violation, on_target, positive_length, push_branch, retain_on_target,
+    ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
+    nearest_violation, on_target, positive_length, push_branch, retain_on_target, same_solution,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -357,7 +357,44 @@ impl Arm4 {
         out: &mut IkSolutions<4>,
     ) {
         let (branches, n, _) = self.raw_branches(simd, target, pitch, free_t1, &mut out.free_joint);
-        self.solutions_of(&branches[..n], target, &mut out.solutions);
+        // The representations of the (up to) four branches in one lane
+        // group a joint, lane j branch j; `solutions_of` (`push_branch`
+        // joint by joint) only when a branch has a second one.
+        let set_bits = f64::from_bits(u64::MAX);
+        let mut keep = simd.lanes([0, 1, 2, 3].map(|j| if j < n { set_bits } else { 0.0 }));
+        let (mut second, mut bound) = (keep.splat(0.0), keep.splat(0.0));
+        let mut value = [[0.0; 4]; 4];
+        for (i, v) in value.iter_mut().enumerate() {
+            let rep = self.representation(i, simd.lanes(branches.map(|b| b[i])));
+            keep = keep & rep.inside;
+            second = second | rep.second;
+            bound = bound | rep.on_bound;
+            *v = rep.value.to_array();
+        }
+        let set = |m: S::F| m.to_array().map(|v| v.to_bits() != 0);
+        if set(keep & second).contains(&true) {
+            self.solutions_of(&branches[..n], target, &mut out.solutions);
+            return;
+        }
+        let (keep, bound) = (set(keep), set(bound));
+        let solutions = &mut out.solutions;
+        let mut checked = [false; 4];
+        for j in 0..4 {
+            if !keep[j] {
+                continue;
+            }
+            let q = value.map(|v| v[j]);
+            if !solutions.iter().any(|s| same_solution(s, &q)) {
+                checked[solutions.len()] = bound[j];
+                solutions.push(q);
+            }
+        }
+        // `retain_on_target`'s check, of those on a bound.
+        let mut at = 0;
+        solutions.retain(|q| {
+            at += 1;
+            !checked[at - 1] || on_target(&self.tool_point_in(Base, q), target, self.tol.reach)
+        });
     }
 
     /// Every in-limit representation of the limit-free `branches`, checked
@@ -518,6 +555,30 @@ impl Arm4 {
         count
     }
 
+    /// Joint `i`'s first in-limit representation of each lane's `angle`,
+    /// by `angle_representations`' operations: the smallest angle + 2πk ≥
+    /// lo (a value in [lo, lo + 2π) kept as it is), in the limits when ≤ hi,
+    /// clamped onto them; a second when 2π more is ≤ hi too (a lane with
+    /// one goes through `push_branch`). All four joints are revolute, the
+    /// kind `push_branch` takes this path for.
+    #[inline(always)]
+    fn representation<L: Lanes>(&self, i: usize, angle: L) -> Representation<L> {
+        let sp = |v: f64| angle.splat(v);
+        let JointLimits { lower, upper } = self.joints[i].limits;
+        let (lo, hi) = (lower - self.tol.limit, upper + self.tol.limit);
+        let shifted = angle + sp(TAU) * ((sp(lo) - angle) / sp(TAU)).ceil();
+        let shifted = shifted.simd_lt(sp(lo)).select(shifted + sp(TAU), shifted);
+        let in_window = angle.simd_ge(sp(lo)) & angle.simd_lt(sp(lo + TAU));
+        let a = in_window.select(angle, shifted);
+        let value = a.fast_max(sp(lower)).fast_min(sp(upper));
+        Representation {
+            value,
+            inside: sp(hi).simd_ge(a),
+            second: sp(hi).simd_ge(a + sp(TAU)),
+            on_bound: value.simd_eq(sp(lower)) | value.simd_eq(sp(upper)),
+        }
+    }
+
     /// Row `k`'s solution nearest the current pose from what
     /// [`raw_branches_x4`](Arm4::raw_branches_x4) worked out in its lanes
     /// (for a row without `second`): the branches `push_branch` would add,
@@ -539,12 +600,7 @@ impl Arm4 {
                 continue;
             }
             let q = lanes.value[j].map(|v| v[k]);
-            let same = |s: &[f64; 4]| {
-                s.iter()
-                    .zip(&q)
-                    .all(|(a, b)| (a - b).abs() <= DUPLICATE_EPS)
-            };
-            if pushed[..n].iter().any(same) {
+            if pushed[..n].iter().any(|s| same_solution(s, &q)) {
                 continue;
             }
             pushed[n] = q;
@@ -638,22 +694,11 @@ impl Arm4 {
                 let mut all = reached[b];
                 let (mut two, mut bound, mut distance) = (none, none, none);
                 for (i, angle) in row.into_iter().enumerate() {
-                    // `angle_representations`' operations: the smallest
-                    // angle + 2πk ≥ lo (a value in [lo, lo + 2π) kept as it
-                    // is), in the limits when ≤ hi; a second when 2π more
-                    // is ≤ hi too (such a row goes through `push_branch`).
-                    // (All four joints are revolute: `push_branch` takes
-                    // this path for each.)
-                    let JointLimits { lower, upper } = self.joints[i].limits;
-                    let (lo, hi) = (lower - self.tol.limit, upper + self.tol.limit);
-                    let shifted = angle + sp(TAU) * ((sp(lo) - angle) / sp(TAU)).ceil();
-                    let shifted = shifted.simd_lt(sp(lo)).select(shifted + sp(TAU), shifted);
-                    let inside = angle.simd_ge(sp(lo)) & angle.simd_lt(sp(lo + TAU));
-                    let a = inside.select(angle, shifted);
-                    all = all & sp(hi).simd_ge(a);
-                    two = two | sp(hi).simd_ge(a + sp(TAU));
-                    let v = a.fast_max(sp(lower)).fast_min(sp(upper));
-                    bound = bound | v.simd_eq(sp(lower)) | v.simd_eq(sp(upper));
+                    let rep = self.representation(i, angle);
+                    let v = rep.value;
+                    all = all & rep.inside;
+                    two = two | rep.second;
+                    bound = bound | rep.on_bound;
                     // `dist2`'s sum, in its order.
                     let d = v - sp(current[i]);
                     distance = if i == 0 { d * d } else { distance + d * d };
@@ -842,6 +887,19 @@ impl Arm4 {
             o.copy_from_slice(&[p.x, p.y, p.z]);
         }
     }
+}
+
+/// [`Arm4::representation`] of a joint's angles, lane by lane (masks but
+/// for `value`).
+struct Representation<L> {
+    /// The first representation ≥ lo, clamped onto the limits.
+    value: L,
+    /// Whether it is ≤ hi: an in-limit value exists.
+    inside: L,
+    /// Whether 2π more is ≤ hi too: a second one exists.
+    second: L,
+    /// Whether `value` lies on a bound.
+    on_bound: L,
 }
 
 /// Rows of an IK batch in one group of SIMD lanes, one lane a row.
@@ -1207,6 +1265,53 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// `ik_all_with_free` (its representations in lanes) against
+    /// `push_branch` and `retain_on_target` joint by joint, on the same
+    /// limit-free branches.
+    #[test]
+    fn one_target_has_the_solutions_of_push_branch() {
+        let mut rng = SmallRng::seed_from_u64(5);
+        let loose = Arm4::default()
+            .with_tolerances(ClosedFormTolerances {
+                limit: 1e-3,
+                ..ClosedFormTolerances::default()
+            })
+            .expect("tolerances");
+        let (mut two, mut several) = (0, 0);
+        for arm in [Arm4::default(), loose] {
+            let (points, pitches) = rows(&arm, &mut rng);
+            for (p, &pitch) in points.iter().zip(&pitches) {
+                let target = Point3::from(*p);
+                let free = rng.random_range(-3.0..3.0);
+                let Ok(got) = arm.ik_all_with_free(&target, pitch, free) else {
+                    continue;
+                };
+                let mut want = IkSolutions::default();
+                let (branches, n, _) =
+                    arm.raw_branches(Base, &target, pitch, free, &mut want.free_joint);
+                arm.solutions_of(&branches[..n], &target, &mut want.solutions);
+                assert_eq!(got.free_joint, want.free_joint, "{p:?} {pitch}");
+                assert_eq!(
+                    got.solutions
+                        .as_flattened()
+                        .iter()
+                        .map(|v| v.to_bits())
+                        .collect::<Vec<_>>(),
+                    want.solutions
+                        .as_flattened()
+                        .iter()
+                        .map(|v| v.to_bits())
+                        .collect::<Vec<_>>(),
+                    "{p:?} {pitch}"
+                );
+                several += usize::from(got.len() > 1);
+                two += usize::from(got.len() > n);
+            }
+        }
+        // Rows with several branches, and with a second representation.
+        assert!(several > 1000 && two > 10, "{several} {two}");
     }
 
     impl Arm4 {

@@ -160,6 +160,12 @@ pub(crate) fn on_target(point: &Point3<f64>, target: &Point3<f64>, reach: f64) -
 /// coinciding branches (θB = ±π/2, s3 = 0) produce.
 pub(crate) const DUPLICATE_EPS: f64 = 1e-12;
 
+/// Whether two solutions are one: closer than [`DUPLICATE_EPS`] in every joint.
+#[inline(always)]
+pub(crate) fn same_solution<const N: usize>(a: &[f64; N], b: &[f64; N]) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= DUPLICATE_EPS)
+}
+
 /// Adds every in-limit representation of `raw` (one value per joint, before
 /// 2π shifts) to `out`, skipping duplicates.
 #[inline(always)]
@@ -204,12 +210,7 @@ pub(crate) fn push_branch<const N: usize>(
             q[i] = cands[i][code & bits];
             code >>= bits;
         }
-        let dup = out.iter().any(|s| {
-            s.iter()
-                .zip(&q)
-                .all(|(a, b)| (a - b).abs() <= DUPLICATE_EPS)
-        });
-        if !dup {
+        if !out.iter().any(|s| same_solution(s, &q)) {
             out.push(q);
         }
     }
