@@ -499,8 +499,9 @@ impl Arm4 {
     ) -> usize {
         let mut solutions = IkSolutions::default();
         let mut count = 0;
-        // The path of a lone target, for a group the lanes do not take and
-        // for the rows after the last whole group.
+        // The path of a lone target, for a group the lanes do not take, a
+        // row with a second representation, and the rows after the last
+        // whole group.
         let one = |solutions: &mut IkSolutions<4>, p: &[f64; 3], pitch: f64| {
             self.ik_all_into(&Point3::from(*p), pitch, current[0], solutions)
                 .ok()
@@ -528,19 +529,14 @@ impl Arm4 {
             }
             let lanes = self.raw_branches_x4(simd, p, pitch, current);
             for k in 0..LANE_ROWS {
-                let target = Point3::from(p[k]);
-                if lanes.second[k] {
-                    let (branches, n) = lanes.row(k);
-                    solutions.solutions.clear();
-                    self.solutions_of(&branches[..n], &target, &mut solutions.solutions);
-                    put(solutions.nearest(current), &mut q[k], &mut f[k]);
+                // A row with a second representation (rare: t1 on both
+                // bounds of a full turn) takes the lone target's path.
+                let nearest = if lanes.second[k] {
+                    one(&mut solutions, &p[k], pitch[k])
                 } else {
-                    put(
-                        self.nearest_in_lanes(&lanes, k, &target),
-                        &mut q[k],
-                        &mut f[k],
-                    );
-                }
+                    self.nearest_in_lanes(&lanes, k, &Point3::from(p[k]))
+                };
+                put(nearest, &mut q[k], &mut f[k]);
             }
         }
         for (((p, pitch), q), f) in groups
@@ -674,8 +670,6 @@ impl Arm4 {
         let set = |m: S::F| m.to_array().map(|v| v.to_bits() != 0);
         let none = sp(0.0);
         let mut out = RawBranchesX4 {
-            branch: [[[0.0; 4]; LANE_ROWS]; 4],
-            reached: [set(reached[0]), set(reached[1])],
             value: [[[0.0; LANE_ROWS]; 4]; 4],
             keep: [[false; LANE_ROWS]; 4],
             on_bound: [[false; LANE_ROWS]; 4],
@@ -708,10 +702,6 @@ impl Arm4 {
                 out.keep[j] = set(all);
                 out.on_bound[j] = set(bound);
                 out.distance[j] = lanes(distance);
-                let row = row.map(lanes);
-                for (k, q) in out.branch[j].iter_mut().enumerate() {
-                    *q = [row[0][k], row[1][k], row[2][k], row[3][k]];
-                }
             }
         }
         out.second = set(second);
@@ -910,42 +900,21 @@ const LANE_ROWS: usize = 4;
 /// with an infinite intermediate, beyond about 1e154 m, to `f64::atan2`).
 const LANE_COORD_LIMIT: f64 = 1e100;
 
-/// The limit-free branches of four rows, from
-/// [`raw_branches_x4`](Arm4::raw_branches_x4): `branch[j][k]` is branch `j`
-/// of row `k` (t1 elbow down, t1 elbow up, t1 + π elbow down, t1 + π elbow
-/// up), `reached[b][k]` whether row `k` reaches the wrist for t1 (b = 0) or
-/// t1 + π (b = 1).
-///
-/// Then, for a branch `j`, joint `i` and row `k`: `value[j][i][k]`, the
-/// joint's first in-limit representation (clamped onto the limits);
-/// `keep[j][k]`, whether the branch reaches and every joint has one;
-/// `on_bound[j][k]`, whether a value lies on a bound; `distance[j][k]`, the
-/// squared distance of the values from the current pose; `second[k]`,
-/// whether a kept branch of the row has a second representation of a joint
-/// (then the row goes through `push_branch`).
+/// What [`raw_branches_x4`](Arm4::raw_branches_x4) works out for four rows,
+/// branch `j` (t1 elbow down, t1 elbow up, t1 + π elbow down, t1 + π elbow
+/// up), joint `i` and row `k`: `value[j][i][k]`, the joint's first in-limit
+/// representation (clamped onto the limits); `keep[j][k]`, whether the
+/// branch reaches and every joint has one; `on_bound[j][k]`, whether a value
+/// lies on a bound; `distance[j][k]`, the squared distance of the values
+/// from the current pose; `second[k]`, whether a kept branch of the row has
+/// a second representation of a joint (then the row goes the one-target
+/// way).
 struct RawBranchesX4 {
-    branch: [[[f64; 4]; LANE_ROWS]; 4],
-    reached: [[bool; LANE_ROWS]; 2],
     value: [[[f64; LANE_ROWS]; 4]; 4],
     keep: [[bool; LANE_ROWS]; 4],
     on_bound: [[bool; LANE_ROWS]; 4],
     distance: [[f64; LANE_ROWS]; 4],
     second: [bool; LANE_ROWS],
-}
-
-impl RawBranchesX4 {
-    /// Row `k`'s branches that reach, in `raw_branches`' order, and their count.
-    #[inline(always)]
-    fn row(&self, k: usize) -> ([[f64; 4]; 4], usize) {
-        let mut out = [[0.0; 4]; 4];
-        let mut n = 0;
-        for b in 0..2 {
-            out[n] = self.branch[2 * b][k];
-            out[n + 1] = self.branch[2 * b + 1][k];
-            n += 2 * usize::from(self.reached[b][k]);
-        }
-        (out, n)
-    }
 }
 
 /// Rows of a batch worked on together by `fk_points_into`. Criterion, 10,000
