@@ -207,7 +207,11 @@ pub struct SerialChain {
     /// Whether any joint is a mimic joint (some `folded` entry is not `q[i]` itself).
     coupled: bool,
     mimics: Vec<MimicJoint>,
+    /// The fixed joints after the last movable one, folded into one transform.
     tip: Isometry3<f64>,
+    /// `tip * tool`: what the walk applies after the last movable joint (one
+    /// product a call instead of two).
+    end: Isometry3<f64>,
     /// Where the base link sits in the world (identity unless set).
     base: Isometry3<f64>,
     /// The tool frame in the tip link's frame (identity unless set).
@@ -371,6 +375,7 @@ impl SerialChain {
             coupled,
             mimics,
             tip: pending,
+            end: pending,
             base: Isometry3::identity(),
             tool: Isometry3::identity(),
             boxes: Vec::new(),
@@ -400,6 +405,7 @@ impl SerialChain {
     pub fn with_offsets(mut self, base: Isometry3<f64>, tool: Isometry3<f64>) -> Self {
         self.base = base;
         self.tool = tool;
+        self.end = self.tip * tool;
         self
     }
 
@@ -516,7 +522,7 @@ impl SerialChain {
                 }
             }
         }
-        Isometry3::from_parts(Translation3::from(pos), rot) * self.tip * self.tool
+        Isometry3::from_parts(Translation3::from(pos), rot) * self.end
     }
 
     /// The tool pose, compiled for `simd`.
@@ -538,10 +544,44 @@ impl SerialChain {
         q: &[f64],
         j: &mut Matrix6xX<f64>,
     ) -> Isometry3<f64> {
-        // Pass 1: joint axes and origins in the world; pass 2 needs the tool point.
-        if self.coupled {
-            j.fill(0.0);
+        if !self.coupled {
+            // Pass 1 keeps each joint's world axis in rows 3..6 of its column
+            // and its world origin in rows 0..3; pass 2, with the tool point,
+            // turns the origin into `axis × (p − origin)` for a revolute
+            // joint (a prismatic joint's column is its axis and zeros).
+            let tool = self.walk(simd, q, |i, rot, pos, seg| {
+                let a = rot * seg.axis.into_inner();
+                let mut c = j.column_mut(i);
+                c[0] = pos.x;
+                c[1] = pos.y;
+                c[2] = pos.z;
+                c[3] = a.x;
+                c[4] = a.y;
+                c[5] = a.z;
+            });
+            let p = tool.translation.vector;
+            for (i, seg) in self.folded.iter().enumerate() {
+                let mut c = j.column_mut(i);
+                let a = Vector3::new(c[3], c[4], c[5]);
+                let v = match seg.kind {
+                    JointKind::Prismatic => {
+                        c[3] = 0.0;
+                        c[4] = 0.0;
+                        c[5] = 0.0;
+                        a
+                    }
+                    _ => a.cross(&(p - Vector3::new(c[0], c[1], c[2]))),
+                };
+                c[0] = v.x;
+                c[1] = v.y;
+                c[2] = v.z;
+            }
+            return tool;
         }
+        // Mimic joints: pass 1 keeps the joint axes and origins in the
+        // world; pass 2 needs the tool point, and adds each joint's column
+        // into its leader's.
+        j.fill(0.0);
         let mut axes = [Vector3::zeros(); 16];
         let mut origins = [Vector3::zeros(); 16];
         let mut heap_axes = Vec::new();
@@ -570,13 +610,9 @@ impl SerialChain {
                     Vector6::new(v.x, v.y, v.z, a.x, a.y, a.z)
                 }
             };
-            if self.coupled {
-                // d(pose)/d(q[source]) sums the columns of every joint it moves, by the chain rule.
-                let mut c = j.column_mut(seg.source);
-                c.axpy(seg.multiplier, &col, 1.0);
-            } else {
-                j.set_column(i, &col);
-            }
+            // d(pose)/d(q[source]) sums the columns of every joint it moves, by the chain rule.
+            let mut c = j.column_mut(seg.source);
+            c.axpy(seg.multiplier, &col, 1.0);
         }
         tool
     }
