@@ -49,12 +49,14 @@ fn run(
     let mut times = Vec::with_capacity(cases.len());
     let mut ok = 0;
     let mut iters = Vec::new();
+    let mut attempts = 0;
     for (goal, start) in cases {
         let t = Instant::now();
         let r = arm.ik(&IkTarget::Pose(*goal), Some(start), opts);
         times.push(t.elapsed().as_secs_f64() * 1e6);
         if let Ok(sol) = r {
             ok += 1;
+            attempts += sol.attempts;
             iters.push(sol.iterations);
         }
     }
@@ -62,7 +64,7 @@ fn run(
     iters.sort_unstable();
     let mean = times.iter().sum::<f64>() / times.len() as f64;
     println!(
-        "iiwa numeric IK, full pose, tolerance {:.0e} m / {:.0e} rad: success {ok}/{}, median {:.1} µs, p90 {:.1} µs, mean {:.1} µs, max {:.0} µs; iterations median {}",
+        "iiwa numeric IK, full pose, tolerance {:.0e} m / {:.0e} rad: success {ok}/{}, median {:.1} µs, p90 {:.1} µs, mean {:.1} µs, max {:.0} µs; iterations median {}, p90 {}, mean {:.2}; attempts mean {:.2}",
         opts.position_tolerance,
         opts.orientation_tolerance,
         cases.len(),
@@ -71,5 +73,8 @@ fn run(
         mean,
         times[times.len() - 1],
         iters[iters.len() / 2],
+        iters[iters.len() * 9 / 10],
+        iters.iter().sum::<usize>() as f64 / iters.len().max(1) as f64,
+        attempts as f64 / ok.max(1) as f64,
     );
 }

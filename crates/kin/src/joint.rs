@@ -353,16 +353,13 @@ pub(crate) fn all_within(joints: &[Joint], qs: &[f64]) -> bool {
 }
 
 /// A uniformly random in-limit configuration (rotational joints over
-/// [`Joint::sampling_range`]) from `rng`.
-pub(crate) fn random_configuration(joints: &[Joint], rng: &mut impl rand::Rng) -> Vec<f64> {
+/// [`Joint::sampling_range`]) from `rng`, into `q` (one entry a joint).
+pub(crate) fn random_configuration_into(joints: &[Joint], rng: &mut impl rand::Rng, q: &mut [f64]) {
     use rand::RngExt as _;
-    joints
-        .iter()
-        .map(|j| {
-            let (lo, hi) = j.sampling_range();
-            rng.random_range(lo..=hi)
-        })
-        .collect()
+    for (v, j) in q.iter_mut().zip(joints) {
+        let (lo, hi) = j.sampling_range();
+        *v = rng.random_range(lo..=hi);
+    }
 }
 
 /// Wraps `angle` into `(-π, π]`.

@@ -4,7 +4,7 @@
 //!
 //! Each iteration solves `(J Jᵀ + λ I) y = e`, `Δq = Jᵀ y` (the damped
 //! least-squares step, equal to `(JᵀJ + λ I)⁻¹ Jᵀ e`, with a 6 × 6 or 3 × 3
-//! Cholesky solve whatever the number of joints), projects `q + Δq` onto the
+//! LDLᵀ solve whatever the number of joints), projects `q + Δq` onto the
 //! limits, and accepts it only if the error shrinks. The damping follows
 //! Sugihara (2011, "Solvability-unconcerned inverse kinematics by the
 //! Levenberg–Marquardt method"): `λ = b · (κ‖e‖² + w)` with `κ` =
@@ -21,6 +21,23 @@
 //! 19.5–25.3 µs to 17.6–18.7 µs (three seeds; median 5.5–5.8 µs both) and
 //! on the UR5 from 64–65 µs to 45–46 µs (two seeds; median 7.9 → 10.1 and
 //! 12.2 → 10.3 µs); 8 or 10 were slower on the iiwa.
+//!
+//! A random restart (not the seed's attempt, and not after the 40th) also
+//! ends when it stalls: its error no longer falls by a fifth over two
+//! iterations while it is still more than 1 cm plus 0.01 rad from the
+//! target (see `STALL_RATIO`). In `ik_stats` on the iiwa, 40 % of the
+//! attempts failed, and all but two of those spent their whole 12
+//! iterations: half of all the iterations. Stopping the restarts that stall
+//! cut a target's iterations from 16.9 to 15.9 on average and their 90th
+//! percentile from 33 to 28, with every target still solved. Stopping the
+//! seed's attempt too would have saved more (13.7 on average) but, when a
+//! moving target was followed from the last answer, it gave up on more
+//! seeds and so jumped to far-off solutions more often; and when every
+//! restart could stop, targets on the joint limits that only slow descents
+//! reach failed more often (6 of 20,000 against 1), until the attempts
+//! after the 40th ran their whole budget again (1). Over six such walks of
+//! 20,000 targets the rule as it stands failed 5 targets against 3 without
+//! it (`docs/benchmarks-history.md` has the runs).
 
 use nalgebra::{
     Isometry3, Matrix3, Matrix4, Matrix6xX, Point3, Rotation3, Translation3, UnitQuaternion,
@@ -150,7 +167,8 @@ pub struct NumericIkOptions {
     pub position_tolerance: f64,
     /// Success when the tool orientation is within this angle, radians (pose targets). Default `1e-9`.
     pub orientation_tolerance: f64,
-    /// Iterations per attempt. Default 12.
+    /// Iterations per attempt (a random restart that stalls stops sooner:
+    /// see the module docs). Default 12.
     pub max_iterations: usize,
     /// Attempts in all: the seed, then random restarts. Default 100.
     pub max_attempts: usize,
@@ -335,6 +353,7 @@ fn raw_error(target: &IkTarget, t: &Isometry3<f64>) -> Vector6<f64> {
 
 /// The damped step `Jᵀ (J Jᵀ + λ I)⁻¹ e` into `dq`, over the joints marked
 /// `active` (the others get 0): the position rows alone (3 × 3) or all six.
+#[inline(always)]
 fn damped_step(
     j: &Matrix6xX<f64>,
     e: &Vector6<f64>,
@@ -353,7 +372,7 @@ fn damped_step(
 /// [`damped_step`] on the first `R` rows of `j`, in fixed-size arrays: the
 /// solve is most of an iteration's arithmetic, and nalgebra's general
 /// Cholesky spent several times the flops' worth on it.
-#[inline]
+#[inline(always)]
 fn damped_step_rows<const R: usize>(
     j: &Matrix6xX<f64>,
     e: &[f64; R],
@@ -361,21 +380,25 @@ fn damped_step_rows<const R: usize>(
     active: &[bool],
     dq: &mut [f64],
 ) -> bool {
-    let column = |c: usize| -> [f64; R] { std::array::from_fn(|r| j[(r, c)]) };
-    // A = J Jᵀ + λ I over the active columns, lower triangle.
+    // Column-major: column c is data[6c..6c + 6].
+    let data = j.as_slice();
+    let column = |c: usize| -> [f64; R] { std::array::from_fn(|r| data[6 * c + r]) };
+    // A = J Jᵀ + λ I over the active columns, whole: each entry sums its
+    // products `v[r] · v[k]` in the order of the columns, and the loop over
+    // a row of A is one that vectorises. The solve reads the lower triangle.
     let mut a = [[0.0; R]; R];
     for (r, row) in a.iter_mut().enumerate() {
         row[r] = lambda;
     }
     for (c, _) in active.iter().enumerate().filter(|(_, on)| **on) {
         let v = column(c);
-        for r in 0..R {
-            for k in 0..=r {
-                a[r][k] += v[r] * v[k];
+        for (k, row) in a.iter_mut().enumerate() {
+            for (x, vr) in row.iter_mut().zip(v) {
+                *x += vr * v[k];
             }
         }
     }
-    let Some(y) = cholesky_solve(&a, e) else {
+    let Some(y) = ldlt_solve(&a, e) else {
         return false;
     };
     for (c, (d, on)) in dq.iter_mut().zip(active).enumerate() {
@@ -390,44 +413,54 @@ fn damped_step_rows<const R: usize>(
 }
 
 /// `A⁻¹ b` for a symmetric positive-definite `A` (its lower triangle is
-/// read) by Cholesky, `A = L Lᵀ`; `None` when a pivot is not positive (or
-/// not finite), which damping `λ > 0` rules out for finite Jacobians.
+/// read) by the LDLᵀ factorisation, `A = L D Lᵀ` with `L` unit lower
+/// triangular; `None` when a pivot `D[i]` is not positive (or not finite),
+/// which damping `λ > 0` rules out for finite Jacobians.
+///
+/// The solve is a chain of dependent operations, so its time is its
+/// latency: a pivot of the Cholesky form `L Lᵀ` waits for a square root and
+/// then a division, one of LDLᵀ for a division alone. On the 2-core Zen 4
+/// the 6 × 6 solve took about half the time (121–162 ns against 243–252 in
+/// one timing loop), and the iiwa's numeric IK spent the same iterations on the
+/// 1,000 targets of `ik_stats` with it.
 // Indices, as in the textbook formulas the loops follow.
 #[allow(clippy::needless_range_loop)]
-fn cholesky_solve<const R: usize>(a: &[[f64; R]; R], b: &[f64; R]) -> Option<[f64; R]> {
+#[inline]
+fn ldlt_solve<const R: usize>(a: &[[f64; R]; R], b: &[f64; R]) -> Option<[f64; R]> {
+    // Row i of L, and w[i][k] = L[i][k] · D[k] (reused by the later rows).
     let mut l = [[0.0; R]; R];
-    // 1 / L[k][k]: one division a pivot, multiplications after it.
-    let mut inv = [0.0; R];
+    let mut w = [[0.0; R]; R];
+    let mut d_inv = [0.0; R];
     for i in 0..R {
-        for k in 0..=i {
+        for k in 0..i {
             let mut v = a[i][k];
             for m in 0..k {
-                v -= l[i][m] * l[k][m];
+                v -= w[i][m] * l[k][m];
             }
-            if i == k {
-                if !(v > 0.0 && v.is_finite()) {
-                    return None;
-                }
-                l[i][i] = v.sqrt();
-                inv[i] = 1.0 / l[i][i];
-            } else {
-                l[i][k] = v * inv[k];
-            }
+            w[i][k] = v;
+            l[i][k] = v * d_inv[k];
         }
+        let mut d = a[i][i];
+        for m in 0..i {
+            d -= w[i][m] * l[i][m];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        d_inv[i] = 1.0 / d;
     }
-    // L z = b, then Lᵀ y = z.
+    // L z = b, then D Lᵀ y = z.
     let mut y = *b;
     for i in 0..R {
         for m in 0..i {
             y[i] -= l[i][m] * y[m];
         }
-        y[i] *= inv[i];
     }
     for i in (0..R).rev() {
+        y[i] *= d_inv[i];
         for m in i + 1..R {
             y[i] -= l[m][i] * y[m];
         }
-        y[i] *= inv[i];
     }
     Some(y)
 }
@@ -555,23 +588,48 @@ const MAX_EXTENSIONS: usize = 3;
 /// p90 85 iterations, against 33 with the cap; at 1e-9 nothing changes).
 const NEAR_CAP: f64 = 1e-3;
 
+/// A random restart stops as stalled when, after at least `STALL_AFTER`
+/// iterations and an accepted step, its error `pe + oe` (metres plus
+/// radians, weighted) is still above `STALL_RATIO` times what it was two
+/// iterations before, and above `STALL_FLOOR`: a descent that converges
+/// shrinks its error faster than that, one that is caught in a local minimum
+/// or on the limits shrinks it little, and a fresh random start is the
+/// better use of the iterations left. A rejected step is not counted
+/// against an attempt (it raises the damping, and `max_damping` ends an
+/// attempt that keeps failing), and neither is a descent within 1 cm plus
+/// 0.01 rad of the target, which is where damped least squares converges
+/// fastest.
+const STALL_AFTER: usize = 3;
+const STALL_RATIO: f64 = 0.8;
+const STALL_FLOOR: f64 = 1e-2;
+
+/// The attempts that may stop as stalled: the restarts up to this one. The
+/// first attempt (the seed, often the current pose) always runs its full
+/// budget, so that a solution near the seed is not traded for one from a
+/// random start; and attempts after this one do too, for the targets that
+/// only slow descents reach.
+const STALL_ATTEMPTS: usize = 40;
+
 fn near(pe: f64, oe: f64, opts: &NumericIkOptions) -> bool {
     pe <= (NEAR_FACTOR * opts.position_tolerance).min(NEAR_CAP)
         && oe <= (NEAR_FACTOR * opts.orientation_tolerance).min(NEAR_CAP)
 }
 
 /// One attempt: damped least-squares steps from `q` (updated in place) until
-/// the tolerances are met, the damping passes its ceiling or the iterations
-/// run out. Returns the position and orientation errors and the iterations spent.
+/// the tolerances are met, the damping passes its ceiling, the iterations
+/// run out, or (`may_stall`) it stalls. `goal` is the target and whether it
+/// is position-only. Returns the position and orientation errors and the
+/// iterations spent.
 fn descend(
     arm: &(impl Kinematics + ?Sized),
     joints: &[Joint],
-    target: &IkTarget,
-    position_only: bool,
+    goal: (&IkTarget, bool),
     opts: &NumericIkOptions,
     q: &mut Vec<f64>,
     s: &mut Scratch,
+    may_stall: bool,
 ) -> (f64, f64, usize) {
+    let (target, position_only) = goal;
     let converged =
         |pe: f64, oe: f64| pe <= opts.position_tolerance && oe <= opts.orientation_tolerance;
     let mut boost = 1.0;
@@ -583,10 +641,24 @@ fn descend(
     let mut iterations = 0;
     let mut budget = opts.max_iterations;
     let mut extensions = 0;
+    // pe + oe after the last two iterations (index: iterations % 2).
+    let mut recent = [f64::INFINITY; 2];
+    // Whether the last step was accepted (a rejected one raises the damping instead).
+    let mut accepted = false;
     while iterations < budget {
         if converged(pe, oe) {
             break;
         }
+        let now = pe + oe;
+        if may_stall
+            && accepted
+            && iterations >= STALL_AFTER
+            && now > STALL_RATIO * recent[iterations % 2]
+            && now > STALL_FLOOR
+        {
+            break;
+        }
+        recent[iterations % 2] = now;
         iterations += 1;
         if iterations == budget && extensions < MAX_EXTENSIONS && near(pe, oe, opts) {
             // Nearly there (within NEAR_FACTOR of the tolerances and NEAR_CAP): finish here
@@ -626,9 +698,11 @@ fn descend(
             std::mem::swap(q, &mut s.trial);
             std::mem::swap(&mut s.jac, &mut s.trial_jac);
             (e, pe, oe, cost) = (te, tpe, toe, tcost);
+            accepted = true;
             boost = (boost * 0.1).max(1.0);
             weigh_rows(&mut s.jac, &root_w, unit);
         } else {
+            accepted = false;
             boost *= 10.0;
             if lambda > opts.max_damping {
                 break;
@@ -721,21 +795,23 @@ pub fn solve_numeric<K: Kinematics + ?Sized>(
     let mut iterations = 0;
     for attempt in 1..=opts.max_attempts {
         if attempt > 1 {
-            q = crate::joint::random_configuration(joints, &mut rng);
+            crate::joint::random_configuration_into(joints, &mut rng, &mut q);
         }
         let (pe, oe, spent) = descend(
             arm,
             joints,
-            target,
-            position_only,
+            (target, position_only),
             opts,
             &mut q,
             &mut scratch,
+            (2..=STALL_ATTEMPTS).contains(&attempt),
         );
         iterations += spent;
         let score = pe / opts.position_tolerance + oe / opts.orientation_tolerance;
         if score < best.0 {
-            best = (score, q.clone(), pe, oe);
+            best.0 = score;
+            best.1.copy_from_slice(&q);
+            (best.2, best.3) = (pe, oe);
         }
         if pe <= opts.position_tolerance && oe <= opts.orientation_tolerance {
             for (v, j) in q.iter_mut().zip(arm.joints()) {
@@ -772,7 +848,7 @@ mod tests {
     /// The fixed-size solve against nalgebra's Cholesky on random damped
     /// normal matrices `J Jᵀ + λ I`, from well to badly conditioned.
     #[test]
-    fn cholesky_solve_agrees_with_nalgebra() {
+    fn ldlt_solve_agrees_with_nalgebras_cholesky() {
         let mut rng = SmallRng::seed_from_u64(13);
         for k in 0..2000 {
             let cols = 1 + k % 9;
@@ -783,7 +859,7 @@ mod tests {
             let b = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
             let want = a6.cholesky().unwrap().solve(&b);
             let rows: [[f64; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|c| a6[(r, c)]));
-            let got = cholesky_solve(&rows, &b.into()).unwrap();
+            let got = ldlt_solve(&rows, &b.into()).unwrap();
             // Both solves are backward stable: they may differ by a few
             // rounding errors times the condition number (largest over
             // smallest eigenvalue), relative to the solution's size.
@@ -804,7 +880,7 @@ mod tests {
             let b3 = nalgebra::Vector3::new(b[0], b[1], b[2]);
             let want3 = a3.cholesky().unwrap().solve(&b3);
             let rows3: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| a3[(r, c)]));
-            let got3 = cholesky_solve(&rows3, &[b[0], b[1], b[2]]).unwrap();
+            let got3 = ldlt_solve(&rows3, &[b[0], b[1], b[2]]).unwrap();
             let bound3 =
                 64.0 * f64::EPSILON * cond(a3.symmetric_eigenvalues().as_slice()) * want3.norm();
             for i in 0..3 {
@@ -835,14 +911,121 @@ mod tests {
     }
 
     #[test]
-    fn cholesky_solve_refuses_what_is_not_positive_definite() {
+    fn ldlt_solve_refuses_what_is_not_positive_definite() {
         let b = [1.0, 1.0];
-        assert!(cholesky_solve(&[[1.0, 0.0], [2.0, 1.0]], &b).is_none()); // indefinite
-        assert!(cholesky_solve(&[[0.0, 0.0], [0.0, 1.0]], &b).is_none()); // singular
-        assert!(cholesky_solve(&[[f64::NAN, 0.0], [0.0, 1.0]], &b).is_none());
-        assert!(cholesky_solve(&[[f64::INFINITY, 0.0], [0.0, 1.0]], &b).is_none());
-        let y = cholesky_solve(&[[4.0, 0.0], [2.0, 2.0]], &[2.0, 3.0]).unwrap();
+        assert!(ldlt_solve(&[[1.0, 0.0], [2.0, 1.0]], &b).is_none()); // indefinite
+        assert!(ldlt_solve(&[[0.0, 0.0], [0.0, 1.0]], &b).is_none()); // singular
+        assert!(ldlt_solve(&[[f64::NAN, 0.0], [0.0, 1.0]], &b).is_none());
+        assert!(ldlt_solve(&[[f64::INFINITY, 0.0], [0.0, 1.0]], &b).is_none());
+        let y = ldlt_solve(&[[4.0, 0.0], [2.0, 2.0]], &[2.0, 3.0]).unwrap();
         // [[4, 2], [2, 2]] y = [2, 3]: y = [-0.5, 2].
         assert!((y[0] + 0.5).abs() < 1e-15 && (y[1] - 2.0).abs() < 1e-15);
+    }
+
+    fn iiwa() -> SerialChain {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/iiwa14.urdf");
+        SerialChain::from_urdf_file(p, None).unwrap()
+    }
+
+    fn scratch(n: usize) -> Scratch {
+        Scratch {
+            jac: Matrix6xX::zeros(n),
+            trial_jac: Matrix6xX::zeros(n),
+            dq: vec![0.0; n],
+            trial: vec![0.0; n],
+            active: vec![true; n],
+        }
+    }
+
+    /// A descent towards a point out of reach stops making progress at the
+    /// edge of the workspace: a restart that may stall stops there, after
+    /// at least `STALL_AFTER` iterations, and the same descent that may not
+    /// runs its whole budget, for little more.
+    #[test]
+    fn a_restart_stops_when_it_stalls_and_the_seeds_attempt_does_not() {
+        let arm = iiwa();
+        let opts = NumericIkOptions::default();
+        let far = IkTarget::Position(Point3::new(3.0, 0.0, 0.5));
+        let start = arm.mid_configuration();
+        let run = |may_stall: bool| {
+            let mut q = start.clone();
+            let r = descend(
+                &arm,
+                arm.joints(),
+                (&far, true),
+                &opts,
+                &mut q,
+                &mut scratch(7),
+                may_stall,
+            );
+            (r, q)
+        };
+        let ((pe_full, _, spent_full), _) = run(false);
+        let ((pe_cut, _, spent_cut), _) = run(true);
+        assert_eq!(spent_full, opts.max_iterations);
+        assert!(
+            (STALL_AFTER..opts.max_iterations).contains(&spent_cut),
+            "{spent_cut}"
+        );
+        // The rest of the budget won 2.4 % (2.057 m against 2.106 m).
+        assert!(
+            pe_full > 1.5 && pe_cut >= pe_full && pe_cut < 1.05 * pe_full,
+            "{pe_cut} {pe_full}"
+        );
+        // Through `solve_numeric`: the seed's attempt runs its budget, the
+        // restarts stop early.
+        let opts = NumericIkOptions {
+            max_attempts: 4,
+            ..opts
+        };
+        match solve_numeric(&arm, &far, None, &opts).unwrap_err() {
+            KinError::NotConverged {
+                iterations,
+                attempts,
+                ..
+            } => {
+                assert_eq!(attempts, 4);
+                assert!(
+                    (opts.max_iterations + 3 * STALL_AFTER..4 * opts.max_iterations)
+                        .contains(&iterations),
+                    "{iterations}"
+                );
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    /// A descent that converges is not taken for a stalled one: from starts
+    /// within 0.3 rad of a solution, every restart that may stall reaches
+    /// the full pose in as many iterations as one that may not.
+    #[test]
+    fn a_converging_restart_does_not_stall() {
+        let arm = iiwa();
+        let opts = NumericIkOptions::default();
+        let mut rng = SmallRng::seed_from_u64(5);
+        for _ in 0..300 {
+            let q0: Vec<f64> = arm
+                .joints()
+                .iter()
+                .map(|j| rng.random_range(j.limits.lower + 0.3..=j.limits.upper - 0.3))
+                .collect();
+            let goal = IkTarget::Pose(arm.fk_pose_unchecked(&q0));
+            let start: Vec<f64> = q0.iter().map(|v| v + rng.random_range(-0.3..0.3)).collect();
+            let run = |may_stall: bool| {
+                let mut q = start.clone();
+                descend(
+                    &arm,
+                    arm.joints(),
+                    (&goal, false),
+                    &opts,
+                    &mut q,
+                    &mut scratch(7),
+                    may_stall,
+                )
+            };
+            let (pe, oe, spent) = run(true);
+            assert!(pe <= 1e-9 && oe <= 1e-9, "{pe} {oe} after {spent}");
+            assert_eq!(run(false).2, spent);
+        }
     }
 }
