@@ -1168,7 +1168,8 @@ impl PySerialChain {
     /// `position_only=True` takes a pose's position alone); tolerances apply to the weighted errors.
     /// `angular_margin` (rad) and `linear_margin` (m) keep revolute and prismatic joints that far inside
     /// their limits (iterates, restarts and the answer). `max_attempts` counts the seed's attempt and
-    /// every random restart.
+    /// every random restart; the seed's attempt runs its `max_iterations`, and a restart that stalls
+    /// far from the target stops sooner.
     #[pyo3(
         signature = (target, *, seed=None, position_only=false, orientation_only=false, position_tolerance=1e-9, orientation_tolerance=1e-9, max_iterations=Count(12), max_attempts=Count(100), rng_seed=Count(0), weights=None, angular_margin=0.0, linear_margin=0.0),
         text_signature = "(self, target, *, seed=None, position_only=False, orientation_only=False, position_tolerance=1e-09, orientation_tolerance=1e-09, max_iterations=12, max_attempts=100, rng_seed=0, weights=None, angular_margin=0.0, linear_margin=0.0)"
