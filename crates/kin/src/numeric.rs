@@ -380,9 +380,12 @@ fn damped_step_rows<const R: usize>(
     active: &[bool],
     dq: &mut [f64],
 ) -> bool {
-    // Column-major: column c is data[6c..6c + 6].
-    let data = j.as_slice();
-    let column = |c: usize| -> [f64; R] { std::array::from_fn(|r| data[6 * c + r]) };
+    // Column-major: the columns are the chunks of 6; their first R rows.
+    let columns = || {
+        j.as_slice()
+            .chunks_exact(6)
+            .map(|c| -> [f64; R] { std::array::from_fn(|r| c[r]) })
+    };
     // A = J Jᵀ + λ I over the active columns, whole: each entry sums its
     // products `v[r] · v[k]` in the order of the columns, and the loop over
     // a row of A is one that vectorises. The solve reads the lower triangle.
@@ -390,8 +393,7 @@ fn damped_step_rows<const R: usize>(
     for (r, row) in a.iter_mut().enumerate() {
         row[r] = lambda;
     }
-    for (c, _) in active.iter().enumerate().filter(|(_, on)| **on) {
-        let v = column(c);
+    for (v, _) in columns().zip(active).filter(|(_, on)| **on) {
         for (k, row) in a.iter_mut().enumerate() {
             for (x, vr) in row.iter_mut().zip(v) {
                 *x += vr * v[k];
@@ -401,9 +403,8 @@ fn damped_step_rows<const R: usize>(
     let Some(y) = ldlt_solve(&a, e) else {
         return false;
     };
-    for (c, (d, on)) in dq.iter_mut().zip(active).enumerate() {
+    for ((d, on), v) in dq.iter_mut().zip(active).zip(columns()) {
         *d = if *on {
-            let v = column(c);
             (0..R).map(|r| v[r] * y[r]).sum()
         } else {
             0.0
