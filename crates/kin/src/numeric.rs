@@ -535,6 +535,19 @@ struct Scratch {
     active: Vec<bool>,
 }
 
+impl Scratch {
+    /// Scratch space for an arm of `n` joints.
+    fn new(n: usize) -> Self {
+        Scratch {
+            jac: Matrix6xX::zeros(n),
+            trial_jac: Matrix6xX::zeros(n),
+            dq: vec![0.0; n],
+            trial: vec![0.0; n],
+            active: vec![true; n],
+        }
+    }
+}
+
 /// Checks the target: a kind numeric IK takes, every number finite; returns whether it is position-only.
 fn check_numeric_target(arm: &(impl Kinematics + ?Sized), target: &IkTarget) -> Result<bool> {
     let (position_only, finite) = match target {
@@ -784,13 +797,7 @@ pub fn solve_numeric<K: Kinematics + ?Sized>(
             .collect(),
     };
     let mut rng = SmallRng::seed_from_u64(opts.rng_seed);
-    let mut scratch = Scratch {
-        jac: Matrix6xX::zeros(n),
-        trial_jac: Matrix6xX::zeros(n),
-        dq: vec![0.0; n],
-        trial: vec![0.0; n],
-        active: vec![true; n],
-    };
+    let mut scratch = Scratch::new(n);
     let mut best: (f64, Vec<f64>, f64, f64) =
         (f64::INFINITY, q.clone(), f64::INFINITY, f64::INFINITY);
     let mut iterations = 0;
@@ -928,16 +935,6 @@ mod tests {
         SerialChain::from_urdf_file(p, None).unwrap()
     }
 
-    fn scratch(n: usize) -> Scratch {
-        Scratch {
-            jac: Matrix6xX::zeros(n),
-            trial_jac: Matrix6xX::zeros(n),
-            dq: vec![0.0; n],
-            trial: vec![0.0; n],
-            active: vec![true; n],
-        }
-    }
-
     /// A descent towards a point out of reach stops making progress at the
     /// edge of the workspace: a restart that may stall stops there, after
     /// at least `STALL_AFTER` iterations, and the same descent that may not
@@ -956,7 +953,7 @@ mod tests {
                 (&far, true),
                 &opts,
                 &mut q,
-                &mut scratch(7),
+                &mut Scratch::new(7),
                 may_stall,
             );
             (r, q)
@@ -1020,7 +1017,7 @@ mod tests {
                     (&goal, false),
                     &opts,
                     &mut q,
-                    &mut scratch(7),
+                    &mut Scratch::new(7),
                     may_stall,
                 )
             };
