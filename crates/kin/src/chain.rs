@@ -234,6 +234,22 @@ fn half_angles<S: Level>(simd: S, q: &[f64], s: &mut [f64], c: &mut [f64]) {
     }
 }
 
+/// A joint's Jacobian column for the tool point `p`, from its world axis
+/// `a` and origin `o`: its linear rows `a × (p − o)` and angular rows `a`
+/// for a revolute joint, `a` and zeros for a prismatic one.
+#[inline(always)]
+fn joint_column(
+    kind: JointKind,
+    a: &Vector3<f64>,
+    o: &Vector3<f64>,
+    p: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    match kind {
+        JointKind::Prismatic => (*a, Vector3::zeros()),
+        _ => (a.cross(&(p - o)), *a),
+    }
+}
+
 /// The motion of a joint by `q` as an isometry of its frame.
 fn motion(kind: JointKind, axis: &Unit<Vector3<f64>>, q: f64) -> Isometry3<f64> {
     match kind {
@@ -562,19 +578,13 @@ impl SerialChain {
             let p = tool.translation.vector;
             for (i, seg) in self.folded.iter().enumerate() {
                 let mut c = j.column_mut(i);
+                let o = Vector3::new(c[0], c[1], c[2]);
                 let a = Vector3::new(c[3], c[4], c[5]);
-                let v = match seg.kind {
-                    JointKind::Prismatic => {
-                        c[3] = 0.0;
-                        c[4] = 0.0;
-                        c[5] = 0.0;
-                        a
-                    }
-                    _ => a.cross(&(p - Vector3::new(c[0], c[1], c[2]))),
-                };
-                c[0] = v.x;
-                c[1] = v.y;
-                c[2] = v.z;
+                let (linear, angular) = joint_column(seg.kind, &a, &o, &p);
+                c.fixed_rows_mut::<3>(0).copy_from(&linear);
+                if seg.kind == JointKind::Prismatic {
+                    c.fixed_rows_mut::<3>(3).copy_from(&angular);
+                }
             }
             return tool;
         }
@@ -603,13 +613,10 @@ impl SerialChain {
             } else {
                 heap_axes[i]
             };
-            let col = match seg.kind {
-                JointKind::Prismatic => Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0),
-                _ => {
-                    let v = a.cross(&(p - o));
-                    Vector6::new(v.x, v.y, v.z, a.x, a.y, a.z)
-                }
-            };
+            let (linear, angular) = joint_column(seg.kind, &a, &o, &p);
+            let col = Vector6::new(
+                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+            );
             // d(pose)/d(q[source]) sums the columns of every joint it moves, by the chain rule.
             let mut c = j.column_mut(seg.source);
             c.axpy(seg.multiplier, &col, 1.0);
