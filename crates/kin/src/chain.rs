@@ -1,13 +1,13 @@
 //! Any serial arm: a chain of revolute, continuous, prismatic and fixed joints.
 
 use nalgebra::{
-    Isometry3, Matrix6xX, Quaternion, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
+    Isometry3, Matrix3, Matrix6xX, Rotation3, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
 };
 
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits};
 use crate::model::{JointPlacement, Kinematics};
-use crate::simd::Level;
+use crate::simd::{Lanes, Level};
 use crate::trig::sin_cos_n;
 use crate::visual::LinkVisual;
 
@@ -38,17 +38,21 @@ pub(crate) struct Mimic {
 /// A movable joint with the fixed transforms before it folded into its origin,
 /// prepared for the hot loop.
 ///
-/// For a revolute joint the joint's local rotation `R_o ⊗ R_axis(q)` equals
-/// `cos(q/2)·a + sin(q/2)·b` with `a = R_o` and `b = R_o ⊗ (0, axis)`, so
-/// FK needs one quaternion product per joint on its dependency chain.
+/// The walk carries the frame of each joint turned by a fixed rotation `B`
+/// that takes z onto the joint's axis, so that every joint turns (or slides)
+/// about z: link frame `T_i = T'_i · B_iᵀ`, and
+/// `T'_i = T'_(i−1) · (B_(i−1)ᵀ · O_i · B_i) · Rz(q_i)` with `O_i` the
+/// joint's origin. The turned origin's rotation `P_i = B_(i−1)ᵀ R_o B_i` and
+/// translation `B_(i−1)ᵀ t_o` are kept here; the joint's world axis is then
+/// the third column of the turned frame, with no product.
 #[derive(Debug, Clone, PartialEq)]
 struct Folded {
-    /// Origin translation in the parent frame.
-    offset: Vector3<f64>,
-    /// `R_o`, the origin's rotation.
-    a: Quaternion<f64>,
-    /// `R_o ⊗ (0, axis)`.
-    b: Quaternion<f64>,
+    /// The origin in the parent link's frame (fixed joints before it folded in).
+    origin: Isometry3<f64>,
+    /// Columns of `P_i`, each (x, y, z, 0).
+    turn: [[f64; 4]; 3],
+    /// `B_(i−1)ᵀ t_o`, (x, y, z, 0).
+    shift: [f64; 4],
     kind: JointKind,
     axis: Unit<Vector3<f64>>,
     /// The entry of the joint vector that moves this joint (its own, or its
@@ -60,11 +64,10 @@ struct Folded {
 
 impl Folded {
     fn new(origin: Isometry3<f64>, kind: JointKind, axis: Unit<Vector3<f64>>) -> Self {
-        let a = *origin.rotation.quaternion();
         Folded {
-            offset: origin.translation.vector,
-            a,
-            b: a * Quaternion::from_parts(0.0, axis.into_inner()),
+            origin,
+            turn: [[0.0; 4]; 3],
+            shift: [0.0; 4],
             kind,
             axis,
             source: 0,
@@ -72,6 +75,58 @@ impl Folded {
             bias: 0.0,
         }
     }
+}
+
+/// `col · v`: a rotation's columns times a vector's first three entries.
+#[inline(always)]
+fn times<L: Lanes>(col: [L; 3], v: &[f64; 4]) -> L {
+    col[0] * col[0].splat(v[0]) + col[1] * col[1].splat(v[1]) + col[2] * col[2].splat(v[2])
+}
+
+/// A rotation whose third column is the unit `axis`, so that it takes z
+/// onto the axis: the orthonormal basis of Duff et al. (2017, "Building an
+/// orthonormal basis, revisited"), with no square root or angle and so no
+/// loss of precision near any direction (z itself gives the identity).
+fn onto_z(axis: &Unit<Vector3<f64>>) -> Rotation3<f64> {
+    let n = axis.into_inner();
+    let sign = 1.0_f64.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    let x = Vector3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+    let y = Vector3::new(b, sign + n.y * n.y * a, -n.y);
+    Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, n]))
+}
+
+/// A rotation's columns and a translation, each (x, y, z, 0).
+fn columns(r: &Rotation3<f64>, t: &Vector3<f64>) -> ([[f64; 4]; 3], [f64; 4]) {
+    let m = r.matrix();
+    (
+        [0, 1, 2].map(|c| [m[(0, c)], m[(1, c)], m[(2, c)], 0.0]),
+        [t.x, t.y, t.z, 0.0],
+    )
+}
+
+/// `bᵀ · end` as columns and a translation (`b` the last joint's `B` for
+/// the walk's end, the identity for its start).
+fn end_columns(b: &Rotation3<f64>, end: &Isometry3<f64>) -> ([[f64; 4]; 3], [f64; 4]) {
+    columns(
+        &(b.inverse() * end.rotation.to_rotation_matrix()),
+        &(b.inverse() * end.translation.vector),
+    )
+}
+
+/// Fills each joint's `turn` and `shift` (see [`Folded`]) and returns the
+/// last joint's `B`.
+fn turn_frames(folded: &mut [Folded]) -> Rotation3<f64> {
+    let mut before = Rotation3::identity();
+    for f in folded {
+        let b = onto_z(&f.axis);
+        let r = before.inverse() * f.origin.rotation.to_rotation_matrix() * b;
+        let t = before.inverse() * f.origin.translation.vector;
+        (f.turn, f.shift) = columns(&r, &t);
+        before = b;
+    }
+    before
 }
 
 /// A mimic joint's coupling resolved to a joint-vector entry: `q_follower = multiplier · q[source] + bias`.
@@ -209,29 +264,18 @@ pub struct SerialChain {
     mimics: Vec<MimicJoint>,
     /// The fixed joints after the last movable one, folded into one transform.
     tip: Isometry3<f64>,
-    /// `tip * tool`: what the walk applies after the last movable joint (one
-    /// product a call instead of two).
-    end: Isometry3<f64>,
+    /// The last joint's `B` (see [`Folded`]).
+    last_turn: Rotation3<f64>,
+    /// `base` as columns and a translation: where the walk starts.
+    start: ([[f64; 4]; 3], [f64; 4]),
+    /// `B_nᵀ · tip · tool` as columns and a translation: what the walk
+    /// applies after the last movable joint, in its turned frame.
+    end: ([[f64; 4]; 3], [f64; 4]),
     /// Where the base link sits in the world (identity unless set).
     base: Isometry3<f64>,
     /// The tool frame in the tip link's frame (identity unless set).
     tool: Isometry3<f64>,
     warnings: Vec<String>,
-}
-
-/// Sines and cosines of half of each joint value, four at a time.
-#[inline(always)]
-fn half_angles<S: Level>(simd: S, q: &[f64], s: &mut [f64], c: &mut [f64]) {
-    for ((qc, sc), cc) in q.chunks(4).zip(s.chunks_mut(4)).zip(c.chunks_mut(4)) {
-        let mut h = [0.0; 4];
-        for (hi, qi) in h.iter_mut().zip(qc) {
-            *hi = 0.5 * qi;
-        }
-        let (hs, hc) = sin_cos_n(simd, h);
-        let n = qc.len();
-        sc.copy_from_slice(&hs[..n]);
-        cc.copy_from_slice(&hc[..n]);
-    }
 }
 
 /// A joint's Jacobian column for the tool point `p`, from its world axis
@@ -382,6 +426,7 @@ impl SerialChain {
             }
             leader.limits = l;
         }
+        let last_turn = turn_frames(&mut folded);
         Ok(SerialChain {
             name: name.to_owned(),
             joints,
@@ -391,7 +436,9 @@ impl SerialChain {
             coupled,
             mimics,
             tip: pending,
-            end: pending,
+            last_turn,
+            start: end_columns(&Rotation3::identity(), &Isometry3::identity()),
+            end: end_columns(&last_turn, &pending),
             base: Isometry3::identity(),
             tool: Isometry3::identity(),
             boxes: Vec::new(),
@@ -421,7 +468,8 @@ impl SerialChain {
     pub fn with_offsets(mut self, base: Isometry3<f64>, tool: Isometry3<f64>) -> Self {
         self.base = base;
         self.tool = tool;
-        self.end = self.tip * tool;
+        self.start = end_columns(&Rotation3::identity(), &base);
+        self.end = end_columns(&self.last_turn, &(self.tip * tool));
         self
     }
 
@@ -481,70 +529,78 @@ impl SerialChain {
 
 /// # Forward kinematics
 impl SerialChain {
-    /// Calls `f(i, rotation, origin)` for every movable joint, with a rotation
-    /// that maps the joint's axis into the world and the joint's origin in the
-    /// world, and returns the tool pose.
+    /// Calls `f(i, axis, origin)` for every movable joint, with the joint's
+    /// axis and origin in the world as lanes (x, y, z, 0), and returns the
+    /// tool pose.
+    ///
+    /// The frame is carried as the three columns of its rotation and its
+    /// origin, each in one group of lanes (see [`Folded`]); the joints go
+    /// four at a time, with one batch of sines and cosines for the four
+    /// values (a mimic joint's from its leader's).
     #[inline(always)]
     fn walk<S: Level>(
         &self,
         simd: S,
         q: &[f64],
-        mut f: impl FnMut(usize, &UnitQuaternion<f64>, &Vector3<f64>, &Folded),
+        mut f: impl FnMut(usize, S::F, S::F),
     ) -> Isometry3<f64> {
-        const STACK: usize = 16;
-        let n = self.folded.len();
-        let (mut s_stack, mut c_stack) = ([0.0; STACK], [0.0; STACK]);
-        let (mut s_heap, mut c_heap) = (Vec::new(), Vec::new());
-        let (hs, hc): (&mut [f64], &mut [f64]) = if n <= STACK {
-            (&mut s_stack[..n], &mut c_stack[..n])
-        } else {
-            s_heap.resize(n, 0.0);
-            c_heap.resize(n, 0.0);
-            (&mut s_heap, &mut c_heap)
-        };
-        // Each segment's own value: the joint vector itself unless mimic joints couple it.
-        let mut e_stack = [0.0; STACK];
-        let mut e_heap = Vec::new();
-        let values: &[f64] = if !self.coupled {
-            &q[..n]
-        } else {
-            let e: &mut [f64] = if n <= STACK {
-                &mut e_stack[..n]
-            } else {
-                e_heap.resize(n, 0.0);
-                &mut e_heap
-            };
-            for (v, seg) in e.iter_mut().zip(&self.folded) {
-                *v = seg.multiplier * q[seg.source] + seg.bias;
-            }
-            e
-        };
-        half_angles(simd, values, hs, hc);
-        let mut rot = self.base.rotation;
-        let mut pos = self.base.translation.vector;
-        for (i, (seg, &qi)) in self.folded.iter().zip(values).enumerate() {
-            pos += rot * seg.offset;
-            match seg.kind {
-                JointKind::Prismatic => {
-                    rot = UnitQuaternion::new_unchecked(rot.quaternion() * seg.a);
-                    f(i, &rot, &pos, seg);
-                    pos += rot * (seg.axis.into_inner() * qi);
+        let (b, base_t) = &self.start;
+        // No `array::map` on lanes here: its closure is compiled out of
+        // line, without the AVX2 features (every lane operation a call).
+        let mut col = [simd.lanes(b[0]), simd.lanes(b[1]), simd.lanes(b[2])];
+        let mut pos = simd.lanes(*base_t);
+        for (g, segs) in self.folded.chunks(4).enumerate() {
+            let at = 4 * g;
+            let value = |k: usize| -> f64 {
+                match segs.get(k) {
+                    Some(seg) if self.coupled => seg.multiplier * q[seg.source] + seg.bias,
+                    Some(_) => q[at + k],
+                    None => 0.0,
                 }
-                _ => {
-                    let local = seg.a * hc[i] + seg.b * hs[i];
-                    rot = UnitQuaternion::new_unchecked(rot.quaternion() * local);
-                    // The axis is unchanged by turning about it: `rot * axis` is the joint's world axis.
-                    f(i, &rot, &pos, seg);
+            };
+            let values = [value(0), value(1), value(2), value(3)];
+            let (sin, cos) = sin_cos_n(simd, values);
+            for (k, seg) in segs.iter().enumerate() {
+                pos = pos + times(col, &seg.shift);
+                let m = [
+                    times(col, &seg.turn[0]),
+                    times(col, &seg.turn[1]),
+                    times(col, &seg.turn[2]),
+                ];
+                col = m;
+                // Turning about z (or sliding along it) leaves the third
+                // column: the joint's world axis.
+                f(at + k, m[2], pos);
+                match seg.kind {
+                    JointKind::Prismatic => pos = pos + m[2] * pos.splat(values[k]),
+                    _ => {
+                        let (s, c) = (pos.splat(sin[k]), pos.splat(cos[k]));
+                        col = [m[0] * c + m[1] * s, m[1] * c - m[0] * s, m[2]];
+                    }
                 }
             }
         }
-        Isometry3::from_parts(Translation3::from(pos), rot) * self.end
+        let (end_cols, end_t) = &self.end;
+        pos = pos + times(col, end_t);
+        let r = [
+            times(col, &end_cols[0]).to_array(),
+            times(col, &end_cols[1]).to_array(),
+            times(col, &end_cols[2]).to_array(),
+        ];
+        let m = Matrix3::new(
+            r[0][0], r[1][0], r[2][0], r[0][1], r[1][1], r[2][1], r[0][2], r[1][2], r[2][2],
+        );
+        let p = pos.to_array();
+        Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m)),
+        )
     }
 
     /// The tool pose, compiled for `simd`.
     #[inline(always)]
     pub(crate) fn pose_in<S: Level>(&self, simd: S, q: &[f64]) -> Isometry3<f64> {
-        self.walk(simd, q, |_, _, _, _| {})
+        self.walk(simd, q, |_, _, _| {})
     }
 
     /// Jacobian into a preallocated 6 × dof matrix, returning the tool pose.
@@ -565,25 +621,21 @@ impl SerialChain {
             // and its world origin in rows 0..3; pass 2, with the tool point,
             // turns the origin into `axis × (p − origin)` for a revolute
             // joint (a prismatic joint's column is its axis and zeros).
-            let tool = self.walk(simd, q, |i, rot, pos, seg| {
-                let a = rot * seg.axis.into_inner();
-                let mut c = j.column_mut(i);
-                c[0] = pos.x;
-                c[1] = pos.y;
-                c[2] = pos.z;
-                c[3] = a.x;
-                c[4] = a.y;
-                c[5] = a.z;
+            let cols = j.as_mut_slice();
+            let tool = self.walk(simd, q, |i, a, o| {
+                let (a, o) = (a.to_array(), o.to_array());
+                if let Some(c) = cols.get_mut(6 * i..6 * i + 6) {
+                    c.copy_from_slice(&[o[0], o[1], o[2], a[0], a[1], a[2]]);
+                }
             });
             let p = tool.translation.vector;
-            for (i, seg) in self.folded.iter().enumerate() {
-                let mut c = j.column_mut(i);
+            for (c, seg) in j.as_mut_slice().chunks_exact_mut(6).zip(&self.folded) {
                 let o = Vector3::new(c[0], c[1], c[2]);
                 let a = Vector3::new(c[3], c[4], c[5]);
                 let (linear, angular) = joint_column(seg.kind, &a, &o, &p);
-                c.fixed_rows_mut::<3>(0).copy_from(&linear);
+                c[..3].copy_from_slice(linear.as_slice());
                 if seg.kind == JointKind::Prismatic {
-                    c.fixed_rows_mut::<3>(3).copy_from(&angular);
+                    c[3..].copy_from_slice(angular.as_slice());
                 }
             }
             return tool;
@@ -596,9 +648,10 @@ impl SerialChain {
         let mut origins = [Vector3::zeros(); 16];
         let mut heap_axes = Vec::new();
         let small = self.folded.len() <= 16;
-        let tool = self.walk(simd, q, |i, rot, pos, seg| {
-            let a = rot * seg.axis.into_inner();
-            let o = *pos;
+        let tool = self.walk(simd, q, |i, a, o| {
+            let (a, o) = (a.to_array(), o.to_array());
+            let a = Vector3::new(a[0], a[1], a[2]);
+            let o = Vector3::new(o[0], o[1], o[2]);
             if small {
                 axes[i] = a;
                 origins[i] = o;

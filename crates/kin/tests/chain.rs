@@ -6,6 +6,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use common::*;
 use proptest::prelude::*;
+use rprkin_kin::nalgebra::{Isometry3, Vector3};
 use rprkin_kin::{
     DhConvention, DhParams, JointKind, JointLimits, KinError, Kinematics, SerialChain,
 };
@@ -68,6 +69,82 @@ proptest! {
     fn chain_jacobian_matches_finite_differences(q in in_limits(&iiwa())) {
         let arm = iiwa();
         prop_assert!((arm.jacobian(&q).unwrap() - numeric_jacobian(&arm, &q)).amax() <= FINITE_DIFF);
+    }
+}
+
+/// A joint axis for the random chains: one of the directions the walk
+/// treats specially or finds hard (±x, ±y, ±z, z tilted by 1e-8 rad, −z
+/// tilted by 1e-9) or a random direction.
+fn awkward_axis() -> impl Strategy<Value = [f64; 3]> {
+    prop_oneof![
+        Just([0.0, 0.0, 1.0]),
+        Just([0.0, 0.0, -1.0]),
+        Just([1.0, 0.0, 0.0]),
+        Just([0.0, -1.0, 0.0]),
+        Just([1e-8, 0.0, 1.0]),
+        Just([0.0, 1e-9, -1.0]),
+        [-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64].prop_filter("a usable axis", |a| norm(a) > 0.1),
+    ]
+}
+
+/// Euclidean length.
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Numbers as a URDF attribute: separated by spaces.
+fn spaced(v: &[f64]) -> String {
+    v.iter().map(f64::to_string).collect::<Vec<_>>().join(" ")
+}
+
+/// A URDF of one joint a link: kind 0 revolute, 1 continuous, 2 prismatic,
+/// 3 fixed; each with its origin (xyz, rpy) and axis.
+fn random_chain_urdf(joints: &[(u8, [f64; 6], [f64; 3])]) -> String {
+    let mut s = String::from("<robot name=\"random\"><link name=\"l0\"/>");
+    for (i, (kind, o, a)) in joints.iter().enumerate() {
+        let kind = ["revolute", "continuous", "prismatic", "fixed"][usize::from(*kind)];
+        s += &format!(
+            "<link name=\"l{n}\"/><joint name=\"j{i}\" type=\"{kind}\"><parent link=\"l{i}\"/><child link=\"l{n}\"/>\
+             <origin xyz=\"{}\" rpy=\"{}\"/><axis xyz=\"{}\"/>\
+             <limit lower=\"-3\" upper=\"3\" effort=\"1\" velocity=\"1\"/></joint>",
+            spaced(&o[..3]),
+            spaced(&o[3..]),
+            spaced(a),
+            n = i + 1,
+        );
+    }
+    s + "</robot>"
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..config() })]
+
+    /// The walk (turned frames, rotation columns) against the link frames'
+    /// own product of each joint's origin and motion, and the Jacobian
+    /// against finite differences, on chains with every joint kind and
+    /// axes along, against and nearly along the frame's axes.
+    #[test]
+    fn random_chains_walk_like_their_link_frames(
+        joints in prop::collection::vec(
+            (0u8..4, [-0.5..0.5f64, -0.5..0.5f64, -0.5..0.5f64, -3.2..3.2f64, -3.2..3.2f64, -3.2..3.2f64], awkward_axis()),
+            1..10,
+        ),
+        q in prop::collection::vec(-3.0..3.0f64, 10),
+        base in [-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -3.2..3.2f64, -3.2..3.2f64, -3.2..3.2f64],
+    ) {
+        prop_assume!(joints.iter().any(|j| j.0 != 3));
+        let urdf = random_chain_urdf(&joints);
+        let chain = SerialChain::from_urdf_str(&urdf, None).unwrap();
+        let at = |v: &[f64; 6]| Isometry3::new(Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5]));
+        let chain = chain.with_offsets(at(&base), at(&[0.1, -0.2, 0.3, 0.4, 0.5, 0.6]));
+        let q = &q[..chain.dof()];
+        let frames = chain.fk_frames_unchecked(q);
+        let want = frames.last().unwrap() * chain.tool();
+        let got = chain.fk_pose_unchecked(q);
+        prop_assert!(pose_diff(&got, &want) <= CHAIN_AGREEMENT, "{got} vs {want}");
+        prop_assert!((got.rotation.coords.norm() - 1.0).abs() <= CHAIN_AGREEMENT);
+        let j = chain.jacobian(q).unwrap();
+        prop_assert!((j - numeric_jacobian(&chain, q)).amax() <= FINITE_DIFF);
     }
 }
 
