@@ -50,6 +50,7 @@ use crate::chain::SerialChain;
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, wrap_to_pi};
 use crate::model::Kinematics;
+use crate::simd::{Lanes as _, Level};
 
 /// How far a pose target may be from a rigid transform (entries of `RᵀR − I`,
 /// of the bottom row, and of `|q| − 1` for a quaternion).
@@ -362,18 +363,62 @@ fn damped_step(
     active: &[bool],
     dq: &mut [f64],
 ) -> bool {
-    if position_only {
-        damped_step_rows::<3>(j, &[e[0], e[1], e[2]], lambda, active, dq)
+    simd_dispatch!(|s| if position_only {
+        damped_step_rows::<_, 3>(s, j, &[e[0], e[1], e[2]], lambda, active, dq)
     } else {
-        damped_step_rows::<6>(j, &(*e).into(), lambda, active, dq)
+        damped_step_rows::<_, 6>(s, j, &(*e).into(), lambda, active, dq)
+    })
+}
+
+/// `J Jᵀ + λ I` over the first `R` ≤ 6 rows and the active columns of the
+/// column-major 6-row `j`: row k of the result is kept in two groups of
+/// lanes (entries 0..4 and 4..6) through the loop over the columns, each
+/// entry summing its products `v[r] · v[k]` in the order of the columns (the
+/// bits of the scalar sum).
+#[inline(always)]
+fn normal_matrix<S: Level, const R: usize>(
+    simd: S,
+    j: &[f64],
+    lambda: f64,
+    active: &[bool],
+) -> [[f64; R]; R] {
+    let zero = simd.lanes([0.0; 4]);
+    let (mut lo, mut hi) = ([zero; R], [zero; R]);
+    for k in 0..R {
+        let mut d = [0.0; 8];
+        d[k] = lambda;
+        lo[k] = simd.lanes([d[0], d[1], d[2], d[3]]);
+        hi[k] = simd.lanes([d[4], d[5], d[6], d[7]]);
     }
+    for (c, _) in j.chunks_exact(6).zip(active).filter(|(_, on)| **on) {
+        let (vlo, vhi) = (
+            simd.lanes([c[0], c[1], c[2], c[3]]),
+            simd.lanes([c[4], c[5], 0.0, 0.0]),
+        );
+        for k in 0..R {
+            let b = zero.splat(c[k]);
+            lo[k] = lo[k] + vlo * b;
+            if R > 4 {
+                hi[k] = hi[k] + vhi * b;
+            }
+        }
+    }
+    let mut a = [[0.0; R]; R];
+    for (row, (l, h)) in a.iter_mut().zip(lo.iter().zip(&hi)) {
+        let (l, h) = (l.to_array(), h.to_array());
+        for (r, x) in row.iter_mut().enumerate() {
+            *x = if r < 4 { l[r] } else { h[r - 4] };
+        }
+    }
+    a
 }
 
 /// [`damped_step`] on the first `R` rows of `j`, in fixed-size arrays: the
 /// solve is most of an iteration's arithmetic, and nalgebra's general
 /// Cholesky spent several times the flops' worth on it.
 #[inline(always)]
-fn damped_step_rows<const R: usize>(
+fn damped_step_rows<S: Level, const R: usize>(
+    simd: S,
     j: &Matrix6xX<f64>,
     e: &[f64; R],
     lambda: f64,
@@ -381,31 +426,13 @@ fn damped_step_rows<const R: usize>(
     dq: &mut [f64],
 ) -> bool {
     // Column-major: the columns are the chunks of 6; their first R rows.
-    let columns = || {
-        j.as_slice()
-            .chunks_exact(6)
-            .map(|c| -> [f64; R] { std::array::from_fn(|r| c[r]) })
-    };
-    // A = J Jᵀ + λ I over the active columns, whole: each entry sums its
-    // products `v[r] · v[k]` in the order of the columns, and the loop over
-    // a row of A is one that vectorises. The solve reads the lower triangle.
-    let mut a = [[0.0; R]; R];
-    for (r, row) in a.iter_mut().enumerate() {
-        row[r] = lambda;
-    }
-    for (v, _) in columns().zip(active).filter(|(_, on)| **on) {
-        for (k, row) in a.iter_mut().enumerate() {
-            for (x, vr) in row.iter_mut().zip(v) {
-                *x += vr * v[k];
-            }
-        }
-    }
+    let a = normal_matrix::<S, R>(simd, j.as_slice(), lambda, active);
     let Some(y) = ldlt_solve(&a, e) else {
         return false;
     };
-    for ((d, on), v) in dq.iter_mut().zip(active).zip(columns()) {
+    for ((d, on), c) in dq.iter_mut().zip(active).zip(j.as_slice().chunks_exact(6)) {
         *d = if *on {
-            (0..R).map(|r| v[r] * y[r]).sum()
+            (0..R).map(|r| c[r] * y[r]).sum()
         } else {
             0.0
         };
@@ -897,6 +924,46 @@ mod tests {
                     "case {k}: {got3:?} against {want3:?}"
                 );
             }
+        }
+    }
+
+    /// `J Jᵀ + λ I` in lanes, on the baseline lanes and through the
+    /// dispatch (AVX2 where the CPU has it), has the bits of the scalar sum
+    /// of `v[r] · v[k]` over the active columns in their order.
+    #[test]
+    fn the_normal_matrix_in_lanes_has_the_scalar_sums_bits() {
+        fn check<const R: usize>(j: &[f64], lambda: f64, active: &[bool]) {
+            let mut want = [[0.0; R]; R];
+            for (r, row) in want.iter_mut().enumerate() {
+                row[r] = lambda;
+            }
+            for (v, _) in j.chunks_exact(6).zip(active).filter(|(_, on)| **on) {
+                for (k, row) in want.iter_mut().enumerate() {
+                    for (x, vr) in row.iter_mut().zip(v) {
+                        *x += vr * v[k];
+                    }
+                }
+            }
+            let base = normal_matrix::<_, R>(crate::simd::Base, j, lambda, active);
+            let fast: [[f64; R]; R] =
+                simd_dispatch!(|s| normal_matrix::<_, R>(s, j, lambda, active));
+            let bits = |a: &[[f64; R]; R]| {
+                a.as_flattened()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&base), bits(&want), "baseline lanes");
+            assert_eq!(bits(&fast), bits(&want), "dispatched lanes");
+        }
+        let mut rng = SmallRng::seed_from_u64(17);
+        for k in 0..3000 {
+            let cols = 1 + k % 12;
+            let j: Vec<f64> = (0..6 * cols).map(|_| rng.random_range(-2.0..2.0)).collect();
+            let active: Vec<bool> = (0..cols).map(|_| rng.random_bool(0.8)).collect();
+            let lambda = [0.0, 1e-20, 1e-3, 0.5][k % 4];
+            check::<6>(&j, lambda, &active);
+            check::<3>(&j, lambda, &active);
         }
     }
 
