@@ -23,7 +23,7 @@
 //! compare the two paths bit for bit.
 //!
 //! Where it is used: the four-joint arm's tool point, Jacobian, IK and batch
-//! FK, the serial chains' pose and Jacobian (so the numeric IK's
+//! FK, the serial chains' pose and Jacobian and the numeric IK's `J Jᵀ` (so its
 //! iterations), and the RPR arm's batch FK. Not the RPR arm's one-call FK:
 //! two sine–cosine pairs, about 8.4 ns, where the check and the call cost
 //! more than AVX2 saves (9.1–9.3 ns with them).
