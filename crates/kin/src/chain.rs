@@ -47,14 +47,9 @@ pub(crate) struct Mimic {
 /// the third column of the turned frame, with no product.
 #[derive(Debug, Clone, PartialEq)]
 struct Folded {
-    /// The origin in the parent link's frame (fixed joints before it folded in).
-    origin: Isometry3<f64>,
-    /// Columns of `P_i`, each (x, y, z, 0).
-    turn: [[f64; 4]; 3],
-    /// `B_(i−1)ᵀ t_o`, (x, y, z, 0).
-    shift: [f64; 4],
+    /// `P_i` and the turned translation, as [`Columns`].
+    turned: Columns,
     kind: JointKind,
-    axis: Unit<Vector3<f64>>,
     /// The entry of the joint vector that moves this joint (its own, or its
     /// mimic leader's), and the coupling `multiplier · q[source] + bias`.
     source: usize,
@@ -63,19 +58,29 @@ struct Folded {
 }
 
 impl Folded {
-    fn new(origin: Isometry3<f64>, kind: JointKind, axis: Unit<Vector3<f64>>) -> Self {
-        Folded {
-            origin,
-            turn: [[0.0; 4]; 3],
-            shift: [0.0; 4],
+    /// The joint at `origin` in its parent link's frame (the fixed joints
+    /// before it folded in), moving along or about the unit `axis`, after a
+    /// joint turned by `before`; with its own turn `B`.
+    fn new(
+        origin: &Isometry3<f64>,
+        kind: JointKind,
+        axis: &Unit<Vector3<f64>>,
+        before: &Rotation3<f64>,
+    ) -> (Self, Rotation3<f64>) {
+        let b = onto_z(axis);
+        let folded = Folded {
+            turned: turned(before, origin, &b),
             kind,
-            axis,
             source: 0,
             multiplier: 1.0,
             bias: 0.0,
-        }
+        };
+        (folded, b)
     }
 }
+
+/// A rotation's three columns and a translation, each as lanes (x, y, z, 0).
+type Columns = ([[f64; 4]; 3], [f64; 4]);
 
 /// `col · v`: a rotation's columns times a vector's first three entries.
 #[inline(always)]
@@ -97,36 +102,16 @@ fn onto_z(axis: &Unit<Vector3<f64>>) -> Rotation3<f64> {
     Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, n]))
 }
 
-/// A rotation's columns and a translation, each (x, y, z, 0).
-fn columns(r: &Rotation3<f64>, t: &Vector3<f64>) -> ([[f64; 4]; 3], [f64; 4]) {
+/// `t` seen between two turned frames, as [`Columns`]: rotation
+/// `beforeᵀ · R_t · after`, translation `beforeᵀ · t_t`.
+fn turned(before: &Rotation3<f64>, t: &Isometry3<f64>, after: &Rotation3<f64>) -> Columns {
+    let r = before.inverse() * t.rotation.to_rotation_matrix() * after;
+    let v = before.inverse() * t.translation.vector;
     let m = r.matrix();
     (
         [0, 1, 2].map(|c| [m[(0, c)], m[(1, c)], m[(2, c)], 0.0]),
-        [t.x, t.y, t.z, 0.0],
+        [v.x, v.y, v.z, 0.0],
     )
-}
-
-/// `bᵀ · end` as columns and a translation (`b` the last joint's `B` for
-/// the walk's end, the identity for its start).
-fn end_columns(b: &Rotation3<f64>, end: &Isometry3<f64>) -> ([[f64; 4]; 3], [f64; 4]) {
-    columns(
-        &(b.inverse() * end.rotation.to_rotation_matrix()),
-        &(b.inverse() * end.translation.vector),
-    )
-}
-
-/// Fills each joint's `turn` and `shift` (see [`Folded`]) and returns the
-/// last joint's `B`.
-fn turn_frames(folded: &mut [Folded]) -> Rotation3<f64> {
-    let mut before = Rotation3::identity();
-    for f in folded {
-        let b = onto_z(&f.axis);
-        let r = before.inverse() * f.origin.rotation.to_rotation_matrix() * b;
-        let t = before.inverse() * f.origin.translation.vector;
-        (f.turn, f.shift) = columns(&r, &t);
-        before = b;
-    }
-    before
 }
 
 /// A mimic joint's coupling resolved to a joint-vector entry: `q_follower = multiplier · q[source] + bias`.
@@ -266,11 +251,11 @@ pub struct SerialChain {
     tip: Isometry3<f64>,
     /// The last joint's `B` (see [`Folded`]).
     last_turn: Rotation3<f64>,
-    /// `base` as columns and a translation: where the walk starts.
-    start: ([[f64; 4]; 3], [f64; 4]),
-    /// `B_nᵀ · tip · tool` as columns and a translation: what the walk
-    /// applies after the last movable joint, in its turned frame.
-    end: ([[f64; 4]; 3], [f64; 4]),
+    /// `base`: where the walk starts.
+    start: Columns,
+    /// `B_nᵀ · tip · tool`: what the walk applies after the last movable
+    /// joint, in its turned frame.
+    end: Columns,
     /// Where the base link sits in the world (identity unless set).
     base: Isometry3<f64>,
     /// The tool frame in the tip link's frame (identity unless set).
@@ -356,6 +341,8 @@ impl SerialChain {
         let mut segs = Vec::with_capacity(segments.len());
         let mut folded = Vec::new();
         let mut pending = Isometry3::identity();
+        // The turn `B` of the last movable joint so far (see `Folded`).
+        let mut last_turn = Rotation3::identity();
         for (jname, mut seg, limits) in segments {
             let t = seg.origin.translation.vector;
             let r = seg.origin.rotation.coords;
@@ -382,7 +369,9 @@ impl SerialChain {
                     _ => JointLimits::new(&jname, limits.lower, limits.upper)?,
                 };
                 let c = coupling[folded.len()];
-                let mut f = Folded::new(pending * seg.origin, seg.kind, seg.axis);
+                let (mut f, turn) =
+                    Folded::new(&(pending * seg.origin), seg.kind, &seg.axis, &last_turn);
+                last_turn = turn;
                 f.source = c.source;
                 f.multiplier = c.multiplier;
                 f.bias = c.bias;
@@ -426,7 +415,7 @@ impl SerialChain {
             }
             leader.limits = l;
         }
-        let last_turn = turn_frames(&mut folded);
+        let identity = Rotation3::identity();
         Ok(SerialChain {
             name: name.to_owned(),
             joints,
@@ -437,8 +426,8 @@ impl SerialChain {
             mimics,
             tip: pending,
             last_turn,
-            start: end_columns(&Rotation3::identity(), &Isometry3::identity()),
-            end: end_columns(&last_turn, &pending),
+            start: turned(&identity, &Isometry3::identity(), &identity),
+            end: turned(&last_turn, &pending, &identity),
             base: Isometry3::identity(),
             tool: Isometry3::identity(),
             boxes: Vec::new(),
@@ -468,8 +457,9 @@ impl SerialChain {
     pub fn with_offsets(mut self, base: Isometry3<f64>, tool: Isometry3<f64>) -> Self {
         self.base = base;
         self.tool = tool;
-        self.start = end_columns(&Rotation3::identity(), &base);
-        self.end = end_columns(&self.last_turn, &(self.tip * tool));
+        let identity = Rotation3::identity();
+        self.start = turned(&identity, &base, &identity);
+        self.end = turned(&self.last_turn, &(self.tip * tool), &identity);
         self
     }
 
@@ -561,11 +551,12 @@ impl SerialChain {
             let values = [value(0), value(1), value(2), value(3)];
             let (sin, cos) = sin_cos_n(simd, values);
             for (k, seg) in segs.iter().enumerate() {
-                pos = pos + times(col, &seg.shift);
+                let (turn, shift) = &seg.turned;
+                pos = pos + times(col, shift);
                 let m = [
-                    times(col, &seg.turn[0]),
-                    times(col, &seg.turn[1]),
-                    times(col, &seg.turn[2]),
+                    times(col, &turn[0]),
+                    times(col, &turn[1]),
+                    times(col, &turn[2]),
                 ];
                 col = m;
                 // Turning about z (or sliding along it) leaves the third

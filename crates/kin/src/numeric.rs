@@ -425,11 +425,11 @@ fn damped_step_rows<S: Level, const R: usize>(
     active: &[bool],
     dq: &mut [f64],
 ) -> bool {
-    // Column-major: the columns are the chunks of 6; their first R rows.
     let a = normal_matrix::<S, R>(simd, j.as_slice(), lambda, active);
     let Some(y) = ldlt_solve(&a, e) else {
         return false;
     };
+    // Column-major: the columns are the chunks of 6; their first R rows.
     for ((d, on), c) in dq.iter_mut().zip(active).zip(j.as_slice().chunks_exact(6)) {
         *d = if *on {
             (0..R).map(|r| c[r] * y[r]).sum()
