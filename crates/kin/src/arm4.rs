@@ -25,8 +25,9 @@ use nalgebra::{
 };
 
 use crate::closed::{
-    ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
-    nearest_violation, on_target, positive_length, push_branch, retain_on_target, same_solution,
+    ClosedFormTolerances, DUPLICATE_EPS, IkSolution, IkSolutions, check_closed_form_limits,
+    check_target, nearest_violation, on_target, positive_length, push_branch, retain_on_target,
+    same_solution,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -371,12 +372,11 @@ impl Arm4 {
             bound = bound | rep.on_bound;
             *v = rep.value.to_array();
         }
-        let set = |m: S::F| m.to_array().map(|v| v.to_bits() != 0);
-        if set(keep & second).contains(&true) {
+        if mask_set(keep & second).contains(&true) {
             self.solutions_of(&branches[..n], target, &mut out.solutions);
             return;
         }
-        let (keep, bound) = (set(keep), set(bound));
+        let (keep, bound) = (mask_set(keep), mask_set(bound));
         let solutions = &mut out.solutions;
         let mut checked = [false; 4];
         for j in 0..4 {
@@ -528,13 +528,21 @@ impl Arm4 {
                 continue;
             }
             let lanes = self.raw_branches_x4(simd, p, pitch, current);
+            let nearest = nearest_x4(&lanes);
+            // A row with a second representation (rare: t1 on both bounds
+            // of a full turn) or a kept branch on a bound (whose tool point
+            // `retain_on_target` checks) takes the lone target's path.
+            let slow = mask_set(lanes.second | nearest.on_bound);
+            let in_lanes = mask_set(nearest.found);
+            let mut value = [[0.0; LANE_ROWS]; 4];
+            for (v, lanes) in value.iter_mut().zip(nearest.value) {
+                *v = lanes.to_array();
+            }
             for k in 0..LANE_ROWS {
-                // A row with a second representation (rare: t1 on both
-                // bounds of a full turn) takes the lone target's path.
-                let nearest = if lanes.second[k] {
+                let nearest = if slow[k] {
                     one(&mut solutions, &p[k], pitch[k])
                 } else {
-                    self.nearest_in_lanes(&lanes, k, &Point3::from(p[k]))
+                    in_lanes[k].then(|| [value[0][k], value[1][k], value[2][k], value[3][k]])
                 };
                 put(nearest, &mut q[k], &mut f[k]);
             }
@@ -575,45 +583,6 @@ impl Arm4 {
         }
     }
 
-    /// Row `k`'s solution nearest the current pose from what
-    /// [`raw_branches_x4`](Arm4::raw_branches_x4) worked out in its lanes
-    /// (for a row without `second`): the branches `push_branch` would add,
-    /// in its order and without its duplicates, kept as `retain_on_target`
-    /// keeps them, and the first of the nearest as
-    /// [`nearest`](IkSolutions::nearest) takes it.
-    #[inline(always)]
-    fn nearest_in_lanes(
-        &self,
-        lanes: &RawBranchesX4,
-        k: usize,
-        target: &Point3<f64>,
-    ) -> Option<[f64; 4]> {
-        let mut pushed = [[0.0; 4]; 4];
-        let mut n = 0;
-        let mut best: Option<(f64, [f64; 4])> = None;
-        for j in 0..4 {
-            if !lanes.keep[j][k] {
-                continue;
-            }
-            let q = lanes.value[j].map(|v| v[k]);
-            if pushed[..n].iter().any(|s| same_solution(s, &q)) {
-                continue;
-            }
-            pushed[n] = q;
-            n += 1;
-            if lanes.on_bound[j][k]
-                && !on_target(&self.tool_point_in(Base, &q), target, self.tol.reach)
-            {
-                continue;
-            }
-            let d = lanes.distance[j][k];
-            if best.is_none_or(|(b, _)| d < b) {
-                best = Some((d, q));
-            }
-        }
-        best.map(|(_, q)| q)
-    }
-
     /// [`raw_branches`](Arm4::raw_branches) of four rows, one SIMD lane a
     /// row: every lane does the operations of `raw_branches` in its order,
     /// so each row has the bits the one-target path gives it. Then, also in
@@ -631,7 +600,7 @@ impl Arm4 {
         p: &[[f64; 3]; LANE_ROWS],
         phi: &[f64; LANE_ROWS],
         current: &[f64; 4],
-    ) -> RawBranchesX4 {
+    ) -> RawBranchesX4<S::F> {
         let free_t1 = current[0];
         let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
         let column = |i: usize| simd.lanes([p[0][i], p[1][i], p[2][i], p[3][i]]);
@@ -666,17 +635,14 @@ impl Arm4 {
         let free = sp(self.tol.axis).simd_ge(r);
         let t1 = free.select(sp(free_t1), atan2_x4(py, px));
         let t1_back = t1.simd_gt(sp(0.0)).select(t1 - sp(PI), t1 + sp(PI));
-        let lanes = |v: S::F| v.to_array();
-        let set = |m: S::F| m.to_array().map(|v| v.to_bits() != 0);
         let none = sp(0.0);
         let mut out = RawBranchesX4 {
-            value: [[[0.0; LANE_ROWS]; 4]; 4],
-            keep: [[false; LANE_ROWS]; 4],
-            on_bound: [[false; LANE_ROWS]; 4],
-            distance: [[0.0; LANE_ROWS]; 4],
-            second: [false; LANE_ROWS],
+            value: [[none; 4]; 4],
+            keep: [none; 4],
+            on_bound: [none; 4],
+            distance: [none; 4],
+            second: none,
         };
-        let mut second = none;
         for (b, t1b) in [t1, t1_back].into_iter().enumerate() {
             let (down, up) = (gamma[b] - beta[b], gamma[b] + beta[b]);
             let rows = [
@@ -696,15 +662,14 @@ impl Arm4 {
                     // `dist2`'s sum, in its order.
                     let d = v - sp(current[i]);
                     distance = if i == 0 { d * d } else { distance + d * d };
-                    out.value[j][i] = lanes(v);
+                    out.value[j][i] = v;
                 }
-                second = second | (all & two);
-                out.keep[j] = set(all);
-                out.on_bound[j] = set(bound);
-                out.distance[j] = lanes(distance);
+                out.second = out.second | (all & two);
+                out.keep[j] = all;
+                out.on_bound[j] = bound;
+                out.distance[j] = distance;
             }
         }
-        out.second = set(second);
         out
     }
 
@@ -901,20 +866,79 @@ const LANE_ROWS: usize = 4;
 const LANE_COORD_LIMIT: f64 = 1e100;
 
 /// What [`raw_branches_x4`](Arm4::raw_branches_x4) works out for four rows,
-/// branch `j` (t1 elbow down, t1 elbow up, t1 + π elbow down, t1 + π elbow
-/// up), joint `i` and row `k`: `value[j][i][k]`, the joint's first in-limit
-/// representation (clamped onto the limits); `keep[j][k]`, whether the
-/// branch reaches and every joint has one; `on_bound[j][k]`, whether a value
-/// lies on a bound; `distance[j][k]`, the squared distance of the values
-/// from the current pose; `second[k]`, whether a kept branch of the row has
-/// a second representation of a joint (then the row goes the one-target
-/// way).
-struct RawBranchesX4 {
-    value: [[[f64; LANE_ROWS]; 4]; 4],
-    keep: [[bool; LANE_ROWS]; 4],
-    on_bound: [[bool; LANE_ROWS]; 4],
-    distance: [[f64; LANE_ROWS]; 4],
-    second: [bool; LANE_ROWS],
+/// lane `k` row `k`, for branch `j` (t1 elbow down, t1 elbow up, t1 + π
+/// elbow down, t1 + π elbow up) and joint `i`: `value[j][i]`, the joint's
+/// first in-limit representation (clamped onto the limits); `keep[j]`, the
+/// mask of the rows where the branch reaches and every joint has one;
+/// `on_bound[j]`, where a value lies on a bound; `distance[j]`, the squared
+/// distance of the values from the current pose; `second`, where a kept
+/// branch has a second representation of a joint (then the row goes the
+/// one-target way).
+struct RawBranchesX4<F> {
+    value: [[F; 4]; 4],
+    keep: [F; 4],
+    on_bound: [F; 4],
+    distance: [F; 4],
+    second: F,
+}
+
+/// Each row's branch nearest the current pose, chosen in the lanes (lane `k`
+/// row `k`) as [`nearest`](IkSolutions::nearest) chooses among the
+/// solutions `push_branch` would add: the branches in order, one that is
+/// the [`same_solution`] as a branch already taken left out, and the first
+/// of the smallest distance kept. `value` has the joints of that branch (NaN
+/// where `found` is clear), and `on_bound` marks the rows where a branch
+/// taken has a value on a bound, whose tool point `retain_on_target` would
+/// check: those rows' `value` and `found` are not theirs.
+struct NearestX4<F> {
+    value: [F; 4],
+    found: F,
+    on_bound: F,
+}
+
+/// [`NearestX4`] of four rows' branches, with no jump on the data. The row
+/// by row choice it replaced (a loop over a row's branches, a jump for each
+/// test) cost, in `cachegrind`'s simulated branch predictor on 100,000
+/// random targets, 4.0 mispredicted jumps a row against 0.5 now, and 748
+/// instructions a row against 568.
+#[inline(always)]
+fn nearest_x4<F: Lanes>(b: &RawBranchesX4<F>) -> NearestX4<F> {
+    let none = b.second.splat(0.0);
+    let eps = none.splat(DUPLICATE_EPS);
+    let mut taken = [none; 4];
+    let mut best = none.splat(f64::INFINITY);
+    let mut out = NearestX4 {
+        value: [none.splat(f64::NAN); 4],
+        found: none,
+        on_bound: none,
+    };
+    for j in 0..4 {
+        // `same_solution` with each branch taken before.
+        let mut copy = none;
+        for (&earlier, values) in taken[..j].iter().zip(&b.value[..j]) {
+            let mut same = earlier;
+            for (&x, &y) in values.iter().zip(&b.value[j]) {
+                same = same & eps.simd_ge((x - y).abs());
+            }
+            copy = copy | same;
+        }
+        let take = b.keep[j] ^ (b.keep[j] & copy);
+        taken[j] = take;
+        out.on_bound = out.on_bound | (take & b.on_bound[j]);
+        out.found = out.found | take;
+        let nearer = take & b.distance[j].simd_lt(best);
+        best = nearer.select(b.distance[j], best);
+        for x in 0..4 {
+            out.value[x] = nearer.select(b.value[j][x], out.value[x]);
+        }
+    }
+    out
+}
+
+/// The lanes of mask `m` that are set.
+#[inline(always)]
+fn mask_set<F: Lanes>(m: F) -> [bool; 4] {
+    m.to_array().map(|v| v.to_bits() != 0)
 }
 
 /// Rows of a batch worked on together by `fk_points_into`. Criterion, 10,000
@@ -1106,10 +1130,12 @@ mod tests {
                 let l = arm.joints[i].limits;
                 rng.random_range(l.lower..=l.upper)
             });
-            // A straight elbow, and one just beyond STRAIGHT_ELBOW.
+            // A straight elbow, one just beyond STRAIGHT_ELBOW, and a
+            // folded one (in the limits of `folded` below).
             let mut q = match k % 17 {
                 0 => [q[0], q[1], 0.0, q[3]],
                 1 => [q[0], q[1], 1e-5, q[3]],
+                2 => [q[0], q[1], -PI, q[3]],
                 _ => q,
             };
             // A pitch joint on a bound, or up to 2 mrad beyond it (inside
@@ -1187,7 +1213,18 @@ mod tests {
                 ..ClosedFormTolerances::default()
             })
             .expect("tolerances");
-        for arm in [Arm4::default(), narrow, loose] {
+        // Wide pitch joints, no full turn: with the elbow folded (t3 = −π,
+        // β = π as l2 < l3) the two elbow branches are the same posture,
+        // their values for joints 2 and 4 worked out 2π apart and shifted
+        // onto one another, so they can differ in their last bits.
+        let wide = JointLimits {
+            lower: -3.2,
+            upper: 3.0,
+        };
+        let folded = Arm4::default()
+            .with_limits([deg(-180.0, 180.0), wide, wide, wide])
+            .expect("limits");
+        for arm in [Arm4::default(), narrow, loose, folded] {
             let (points, pitches) = rows(&arm, &mut rng);
             let n = points.len();
             for current in [arm.mid(), [0.3, 0.4, -0.5, 0.2]] {
