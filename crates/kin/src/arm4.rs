@@ -500,8 +500,8 @@ impl Arm4 {
         let mut solutions = IkSolutions::default();
         let mut count = 0;
         // The path of a lone target, for a group the lanes do not take, a
-        // row with a second representation, and the rows after the last
-        // whole group.
+        // row with a second representation or a taken branch on a bound,
+        // and the rows after the last whole group.
         let one = |solutions: &mut IkSolutions<4>, p: &[f64; 3], pitch: f64| {
             self.ik_all_into(&Point3::from(*p), pitch, current[0], solutions)
                 .ok()
