@@ -18,16 +18,17 @@
 //! `atan2(ny, nx) ∓ atan2(l3 s3, l2 + l3 c3)`, the same angle up to 2π, so
 //! that both elbows share their two `atan2` calls.
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::PI;
 
 use nalgebra::{
     Isometry3, Matrix6xX, Point3, Quaternion, SMatrix, Translation3, Unit, UnitQuaternion, Vector3,
 };
 
 use crate::closed::{
-    ClosedFormTolerances, DUPLICATE_EPS, IkSolution, IkSolutions, check_closed_form_limits,
-    check_target, nearest_violation, on_target, positive_length, push_branch, retain_on_target,
-    same_solution,
+    BranchesX4, ClosedFormTolerances, IkSolution, IkSolutions, LANE_COORD_LIMIT, LANE_ROWS,
+    Representation, check_closed_form_limits, check_target, mask_set, nearest_violation,
+    nearest_x4, on_target, positive_length, push_branch, put_rows, representation,
+    retain_on_target, same_solution,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -366,7 +367,11 @@ impl Arm4 {
         let (mut second, mut bound) = (keep.splat(0.0), keep.splat(0.0));
         let mut value = [[0.0; 4]; 4];
         for (i, v) in value.iter_mut().enumerate() {
-            let rep = self.representation(i, simd.lanes(branches.map(|b| b[i])));
+            let rep = representation(
+                &self.joints[i].limits,
+                self.tol.limit,
+                simd.lanes(branches.map(|b| b[i])),
+            );
             keep = keep & rep.inside;
             second = second | rep.second;
             bound = bound | rep.on_bound;
@@ -507,10 +512,10 @@ impl Arm4 {
                 .ok()
                 .and_then(|()| solutions.nearest(current))
         };
-        let mut put = |nearest: Option<[f64; 4]>, q: &mut [f64; 4], f: &mut bool| {
+        let put = |nearest: Option<[f64; 4]>, q: &mut [f64; 4], f: &mut bool| {
             *q = nearest.unwrap_or([f64::NAN; 4]);
             *f = nearest.is_some();
-            count += usize::from(*f);
+            usize::from(*f)
         };
         let mut groups = points.chunks_exact(LANE_ROWS);
         let mut rest = pitches.chunks_exact(LANE_ROWS);
@@ -523,7 +528,7 @@ impl Arm4 {
                 && pitch.iter().all(|v| reduced_in_lanes(*v));
             if !in_lanes {
                 for k in 0..LANE_ROWS {
-                    put(one(&mut solutions, &p[k], pitch[k]), &mut q[k], &mut f[k]);
+                    count += put(one(&mut solutions, &p[k], pitch[k]), &mut q[k], &mut f[k]);
                 }
                 continue;
             }
@@ -533,19 +538,13 @@ impl Arm4 {
             // of a full turn) or a kept branch on a bound (whose tool point
             // `retain_on_target` checks) takes the lone target's path.
             let slow = mask_set(lanes.second | nearest.on_bound);
-            let in_lanes = mask_set(nearest.found);
-            let mut value = [[0.0; LANE_ROWS]; 4];
-            for (v, lanes) in value.iter_mut().zip(nearest.value) {
-                *v = lanes.to_array();
-            }
-            for k in 0..LANE_ROWS {
-                let nearest = if slow[k] {
-                    one(&mut solutions, &p[k], pitch[k])
-                } else {
-                    in_lanes[k].then(|| [value[0][k], value[1][k], value[2][k], value[3][k]])
-                };
-                put(nearest, &mut q[k], &mut f[k]);
-            }
+            count += put_rows(
+                &nearest,
+                slow,
+                |k| one(&mut solutions, &p[k], pitch[k]),
+                q,
+                f,
+            );
         }
         for (((p, pitch), q), f) in groups
             .remainder()
@@ -554,33 +553,9 @@ impl Arm4 {
             .zip(qs.into_remainder())
             .zip(fs.into_remainder())
         {
-            put(one(&mut solutions, p, *pitch), q, f);
+            count += put(one(&mut solutions, p, *pitch), q, f);
         }
         count
-    }
-
-    /// Joint `i`'s first in-limit representation of each lane's `angle`,
-    /// by `angle_representations`' operations: the smallest angle + 2πk ≥
-    /// lo (a value in [lo, lo + 2π) kept as it is), in the limits when ≤ hi,
-    /// clamped onto them; a second when 2π more is ≤ hi too (a lane with
-    /// one goes through `push_branch`). All four joints are revolute, the
-    /// kind `push_branch` takes this path for.
-    #[inline(always)]
-    fn representation<L: Lanes>(&self, i: usize, angle: L) -> Representation<L> {
-        let sp = |v: f64| angle.splat(v);
-        let JointLimits { lower, upper } = self.joints[i].limits;
-        let (lo, hi) = (lower - self.tol.limit, upper + self.tol.limit);
-        let shifted = angle + sp(TAU) * ((sp(lo) - angle) / sp(TAU)).ceil();
-        let shifted = shifted.simd_lt(sp(lo)).select(shifted + sp(TAU), shifted);
-        let in_window = angle.simd_ge(sp(lo)) & angle.simd_lt(sp(lo + TAU));
-        let a = in_window.select(angle, shifted);
-        let value = a.fast_max(sp(lower)).fast_min(sp(upper));
-        Representation {
-            value,
-            inside: sp(hi).simd_ge(a),
-            second: sp(hi).simd_ge(a + sp(TAU)),
-            on_bound: value.simd_eq(sp(lower)) | value.simd_eq(sp(upper)),
-        }
     }
 
     /// [`raw_branches`](Arm4::raw_branches) of four rows, one SIMD lane a
@@ -600,7 +575,7 @@ impl Arm4 {
         p: &[[f64; 3]; LANE_ROWS],
         phi: &[f64; LANE_ROWS],
         current: &[f64; 4],
-    ) -> RawBranchesX4<S::F> {
+    ) -> BranchesX4<S::F, 4> {
         let free_t1 = current[0];
         let Arm4Dimensions { d1, l1, l2, l3, l4 } = self.dims;
         let column = |i: usize| simd.lanes([p[0][i], p[1][i], p[2][i], p[3][i]]);
@@ -636,7 +611,7 @@ impl Arm4 {
         let t1 = free.select(sp(free_t1), atan2_x4(py, px));
         let t1_back = t1.simd_gt(sp(0.0)).select(t1 - sp(PI), t1 + sp(PI));
         let none = sp(0.0);
-        let mut out = RawBranchesX4 {
+        let mut out = BranchesX4 {
             value: [[none; 4]; 4],
             keep: [none; 4],
             on_bound: [none; 4],
@@ -650,24 +625,16 @@ impl Arm4 {
                 [t1b, up, minus(t3[b]), phi - up + t3[b]],
             ];
             for (e, row) in rows.into_iter().enumerate() {
-                let j = 2 * b + e;
-                let mut all = reached[b];
-                let (mut two, mut bound, mut distance) = (none, none, none);
-                for (i, angle) in row.into_iter().enumerate() {
-                    let rep = self.representation(i, angle);
-                    let v = rep.value;
-                    all = all & rep.inside;
-                    two = two | rep.second;
-                    bound = bound | rep.on_bound;
-                    // `dist2`'s sum, in its order.
-                    let d = v - sp(current[i]);
-                    distance = if i == 0 { d * d } else { distance + d * d };
-                    out.value[j][i] = v;
+                let mut reps = [0, 1, 2, 3].map(|_| Representation {
+                    value: none,
+                    inside: none,
+                    second: none,
+                    on_bound: none,
+                });
+                for (i, (rep, angle)) in reps.iter_mut().zip(row).enumerate() {
+                    *rep = representation(&self.joints[i].limits, self.tol.limit, angle);
                 }
-                out.second = out.second | (all & two);
-                out.keep[j] = all;
-                out.on_bound[j] = bound;
-                out.distance[j] = distance;
+                out.set(2 * b + e, reached[b], &reps, current);
             }
         }
         out
@@ -842,103 +809,6 @@ impl Arm4 {
             o.copy_from_slice(&[p.x, p.y, p.z]);
         }
     }
-}
-
-/// [`Arm4::representation`] of a joint's angles, lane by lane (masks but
-/// for `value`).
-struct Representation<L> {
-    /// The first representation ≥ lo, clamped onto the limits.
-    value: L,
-    /// Whether it is ≤ hi: an in-limit value exists.
-    inside: L,
-    /// Whether 2π more is ≤ hi too: a second one exists.
-    second: L,
-    /// Whether `value` lies on a bound.
-    on_bound: L,
-}
-
-/// Rows of an IK batch in one group of SIMD lanes, one lane a row.
-const LANE_ROWS: usize = 4;
-
-/// |coordinate| (metres) under which a batch row takes the SIMD lanes: its
-/// squares cannot overflow (the one-target path hands the `atan2` of a row
-/// with an infinite intermediate, beyond about 1e154 m, to `f64::atan2`).
-const LANE_COORD_LIMIT: f64 = 1e100;
-
-/// What [`raw_branches_x4`](Arm4::raw_branches_x4) works out for four rows,
-/// lane `k` row `k`, for branch `j` (t1 elbow down, t1 elbow up, t1 + π
-/// elbow down, t1 + π elbow up) and joint `i`: `value[j][i]`, the joint's
-/// first in-limit representation (clamped onto the limits); `keep[j]`, the
-/// mask of the rows where the branch reaches and every joint has one;
-/// `on_bound[j]`, where a value lies on a bound; `distance[j]`, the squared
-/// distance of the values from the current pose; `second`, where a kept
-/// branch has a second representation of a joint (then the row goes the
-/// one-target way).
-struct RawBranchesX4<F> {
-    value: [[F; 4]; 4],
-    keep: [F; 4],
-    on_bound: [F; 4],
-    distance: [F; 4],
-    second: F,
-}
-
-/// Each row's branch nearest the current pose, chosen in the lanes (lane `k`
-/// row `k`) as [`nearest`](IkSolutions::nearest) chooses among the
-/// solutions `push_branch` would add: the branches in order, one that is
-/// the [`same_solution`] as a branch already taken left out, and the first
-/// of the smallest distance kept. `value` has the joints of that branch (NaN
-/// where `found` is clear), and `on_bound` marks the rows where a branch
-/// taken has a value on a bound, whose tool point `retain_on_target` would
-/// check: those rows' `value` and `found` are not theirs.
-struct NearestX4<F> {
-    value: [F; 4],
-    found: F,
-    on_bound: F,
-}
-
-/// [`NearestX4`] of four rows' branches, with no jump on the data. The row
-/// by row choice it replaced (a loop over a row's branches, a jump for each
-/// test) cost, in `cachegrind`'s simulated branch predictor on 100,000
-/// random targets, 4.0 mispredicted jumps a row against 0.5 now, and 748
-/// instructions a row against 568.
-#[inline(always)]
-fn nearest_x4<F: Lanes>(b: &RawBranchesX4<F>) -> NearestX4<F> {
-    let none = b.second.splat(0.0);
-    let eps = none.splat(DUPLICATE_EPS);
-    let mut taken = [none; 4];
-    let mut best = none.splat(f64::INFINITY);
-    let mut out = NearestX4 {
-        value: [none.splat(f64::NAN); 4],
-        found: none,
-        on_bound: none,
-    };
-    for j in 0..4 {
-        // `same_solution` with each branch taken before.
-        let mut copy = none;
-        for (&earlier, values) in taken[..j].iter().zip(&b.value[..j]) {
-            let mut same = earlier;
-            for (&x, &y) in values.iter().zip(&b.value[j]) {
-                same = same & eps.simd_ge((x - y).abs());
-            }
-            copy = copy | same;
-        }
-        let take = b.keep[j] ^ (b.keep[j] & copy);
-        taken[j] = take;
-        out.on_bound = out.on_bound | (take & b.on_bound[j]);
-        out.found = out.found | take;
-        let nearer = take & b.distance[j].simd_lt(best);
-        best = nearer.select(b.distance[j], best);
-        for x in 0..4 {
-            out.value[x] = nearer.select(b.value[j][x], out.value[x]);
-        }
-    }
-    out
-}
-
-/// The lanes of mask `m` that are set.
-#[inline(always)]
-fn mask_set<F: Lanes>(m: F) -> [bool; 4] {
-    m.to_array().map(|v| v.to_bits() != 0)
 }
 
 /// Rows of a batch worked on together by `fk_points_into`. Criterion, 10,000

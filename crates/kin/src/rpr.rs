@@ -23,14 +23,15 @@ use nalgebra::{
 };
 
 use crate::closed::{
-    ClosedFormTolerances, IkSolution, IkSolutions, check_closed_form_limits, check_target,
-    nearest_violation, positive_length, push_branch, retain_on_target,
+    BranchesX4, ClosedFormTolerances, IkSolution, IkSolutions, LANE_COORD_LIMIT, LANE_ROWS,
+    check_closed_form_limits, check_target, mask_set, nearest_violation, nearest_x4,
+    positive_length, push_branch, put_rows, representation, retain_on_target, within_tolerance_x4,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
 use crate::model::{IkSolutionSet, JointPlacement, Kinematics, Parameter, WorkspaceEnvelope};
 use crate::numeric::IkTarget;
-use crate::simd::{Base, Level};
+use crate::simd::{Base, Lanes as _, Level};
 use crate::trig::{reduced_in_lanes, sin_cos_n};
 use crate::urdf_out::{UrdfJoint, UrdfWriter};
 use crate::visual::{LinkVisual, PALETTE};
@@ -427,6 +428,183 @@ impl Rpr {
         }
     }
 
+    /// IK of a batch of targets, each answered with its in-limit solution
+    /// nearest `current` (a free θA takes `current[0]`).
+    ///
+    /// Where row `k` (`points[k]`, metres) has a solution, `found[k]` is true
+    /// and `out[k]` has the bits of `ik_all_with_free(points[k], current[0])`
+    /// followed by [`nearest(current)`](IkSolutions::nearest); elsewhere
+    /// (unreachable, outside the limits, or a NaN or infinite value in the
+    /// row) `found[k]` is false and `out[k]` is NaN. Returns the number of
+    /// rows found.
+    ///
+    /// Four rows at a time share their SIMD lanes (one lane a row): the
+    /// branches' values, their in-limit representations and the choice of
+    /// the nearest are worked out for the four at once, with no jump on
+    /// the data. A row with a value beyond 1e100 m, one where a branch has
+    /// a second representation (θA on both bounds of its full turn) or a
+    /// value on a bound (its tool point is then checked) goes the path a
+    /// lone target takes.
+    ///
+    /// ```
+    /// use rprkin_kin::Rpr;
+    /// let arm = Rpr::default();
+    /// let q = [0.4, 1.2, -0.3];
+    /// let p = arm.tool_point(&q);
+    /// let points = [[p.x, p.y, p.z], [0.0, 0.0, 9.0]]; // the second out of reach
+    /// let (mut out, mut found) = ([[0.0; 3]; 2], [false; 2]);
+    /// let n = arm.ik_nearest_rows(&points, &q, &mut out, &mut found)?;
+    /// assert_eq!((n, found), (1, [true, false]));
+    /// assert!(out[0].iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9));
+    /// assert!(out[1].iter().all(|v| v.is_nan()));
+    /// # Ok::<(), rprkin_kin::KinError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// The errors of [`Kinematics::validate`] for `current`;
+    /// [`KinError::InvalidParameter`] when `out` or `found` does not have
+    /// one entry a point.
+    pub fn ik_nearest_rows(
+        &self,
+        points: &[[f64; 3]],
+        current: &[f64; 3],
+        out: &mut [[f64; 3]],
+        found: &mut [bool],
+    ) -> Result<usize> {
+        validate_joints(&self.joints, current)?;
+        for (name, len) in [("out", out.len()), ("found", found.len())] {
+            if len != points.len() {
+                return Err(KinError::parameter(
+                    format!("{name}.len()"),
+                    len as f64,
+                    format!("one entry a point: {} points", points.len()),
+                ));
+            }
+        }
+        Ok(simd_dispatch!(
+            |s| self.ik_nearest_rows_in(s, points, current, out, found)
+        ))
+    }
+
+    /// The work of [`ik_nearest_rows`](Rpr::ik_nearest_rows) on checked
+    /// lengths, compiled for `simd`.
+    #[inline(always)]
+    fn ik_nearest_rows_in<S: Level>(
+        &self,
+        simd: S,
+        points: &[[f64; 3]],
+        current: &[f64; 3],
+        out: &mut [[f64; 3]],
+        found: &mut [bool],
+    ) -> usize {
+        let mut solutions = IkSolutions::default();
+        // The path of a lone target: a group the lanes do not take, a row
+        // with a second representation or a taken branch on a bound, and
+        // the rows after the last whole group.
+        let mut one = |p: &[f64; 3]| {
+            self.ik_all_into(&Point3::from(*p), current[0], &mut solutions)
+                .ok()
+                .and_then(|()| solutions.nearest(current))
+        };
+        let put = |nearest: Option<[f64; 3]>, q: &mut [f64; 3], f: &mut bool| {
+            *q = nearest.unwrap_or([f64::NAN; 3]);
+            *f = nearest.is_some();
+            usize::from(*f)
+        };
+        let mut count = 0;
+        let mut groups = points.chunks_exact(LANE_ROWS);
+        let mut qs = out.chunks_exact_mut(LANE_ROWS);
+        let mut fs = found.chunks_exact_mut(LANE_ROWS);
+        for ((p, q), f) in (&mut groups).zip(&mut qs).zip(&mut fs) {
+            let p: &[[f64; 3]; LANE_ROWS] = p.try_into().expect("chunks of LANE_ROWS");
+            if !p.as_flattened().iter().all(|v| v.abs() < LANE_COORD_LIMIT) {
+                for k in 0..LANE_ROWS {
+                    count += put(one(&p[k]), &mut q[k], &mut f[k]);
+                }
+                continue;
+            }
+            let lanes = self.raw_branches_x4(simd, p, current);
+            let nearest = nearest_x4(&lanes);
+            let slow = mask_set(lanes.second | nearest.on_bound);
+            count += put_rows(&nearest, slow, |k| one(&p[k]), q, f);
+        }
+        for ((p, q), f) in groups
+            .remainder()
+            .iter()
+            .zip(qs.into_remainder())
+            .zip(fs.into_remainder())
+        {
+            count += put(one(p), q, f);
+        }
+        count
+    }
+
+    /// [`raw_branches`](Rpr::raw_branches) of four rows, one SIMD lane a
+    /// row, with every lane doing its operations in its order (the arcsine
+    /// and the `atan2` by `f64`'s own, lane by lane), so each row has the
+    /// bits the one-target path gives it; then each branch's in-limit
+    /// values as `push_branch` finds them (`angle_representations` for the
+    /// angles, `within_tolerance` for the slider) and their distance from
+    /// `current`. The coordinates must be finite and under
+    /// [`LANE_COORD_LIMIT`] m.
+    #[inline(always)]
+    fn raw_branches_x4<S: Level>(
+        &self,
+        simd: S,
+        p: &[[f64; 3]; LANE_ROWS],
+        current: &[f64; 3],
+    ) -> BranchesX4<S::F, 3> {
+        let RprDimensions { l1, l2, .. } = self.dims;
+        let column = |i: usize| simd.lanes([p[0][i], p[1][i], p[2][i], p[3][i]]);
+        let (x, y) = (column(0), column(1));
+        let sp = |v: f64| x.splat(v);
+        let minus = |v: S::F| v ^ sp(-0.0);
+        let dz = sp(l1) - column(2);
+        let reached = sp(l2 + self.tol.reach).simd_ge(dz.abs());
+        let sb = (dz / sp(l2)).fast_max(sp(-1.0)).fast_min(sp(1.0));
+        let b1 = simd.lanes(sb.to_array().map(f64::asin));
+        let b2 = sp(PI) - b1;
+        let cb1 = (sp(1.0) - sb * sb).sqrt();
+        let r = (x * x + y * y).sqrt();
+        let (ya, xa) = (y.to_array(), x.to_array());
+        let atan = simd.lanes([0, 1, 2, 3].map(|k| ya[k].atan2(xa[k])));
+        let theta = sp(self.tol.axis).simd_ge(r).select(sp(current[0]), atan);
+        let back = theta
+            .simd_gt(sp(0.0))
+            .select(theta - sp(PI), theta + sp(PI));
+        let l2cb1 = sp(l2) * cb1;
+        let rows = [
+            [theta, r - l2cb1, b1],
+            [back, minus(r) - l2cb1, b1],
+            [theta, r + l2cb1, b2],
+            [back, minus(r) + l2cb1, b2],
+        ];
+        let none = sp(0.0);
+        let mut out = BranchesX4 {
+            value: [[none; 3]; 4],
+            keep: [none; 4],
+            on_bound: [none; 4],
+            distance: [none; 4],
+            second: none,
+        };
+        // Each joint as `push_branch` takes it, by its kind (θA and θB
+        // revolute, the slider prismatic). Written out, not mapped: a
+        // closure over lanes may be compiled out of line, without AVX2.
+        let value = |i: usize, v: S::F| {
+            let limits = &self.joints[i].limits;
+            if self.joints[i].kind.is_rotational() {
+                representation(limits, self.tol.limit, v)
+            } else {
+                within_tolerance_x4(limits, self.tol.limit, v)
+            }
+        };
+        for (j, [a, s, b]) in rows.into_iter().enumerate() {
+            let rep = [value(0, a), value(1, s), value(2, b)];
+            out.set(j, reached, &rep, current);
+        }
+        out
+    }
+
     /// The closed-form envelope of C: z ∈ [l1 − l2, l1 + l2], radius ≤ s_max + l2.
     pub fn envelope(&self) -> WorkspaceEnvelope {
         let RprDimensions { l1, l2, s_max } = self.dims;
@@ -628,5 +806,197 @@ impl Kinematics for Rpr {
 
     fn workspace_envelope(&self) -> Option<WorkspaceEnvelope> {
         Some(self.envelope())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::rngs::SmallRng;
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+
+    /// Rows of every kind: exact targets of in-limit poses (some with θB on
+    /// ±π/2, where the two θB branches are one, or the slider on or up to
+    /// 2 mm beyond a bound), random points (many out of reach), targets on
+    /// and beside the z axis (θA free), in the plane y = 0 (θA on a bound
+    /// of its full turn), at heights just beyond l1 ± l2, and rows the
+    /// lanes do not take (NaN, infinity, 1e120 m); 4,003 in all so that
+    /// the last rows are no whole group.
+    fn rows(arm: &Rpr, rng: &mut SmallRng) -> Vec<[f64; 3]> {
+        let RprDimensions { l1, l2, .. } = arm.dims;
+        (0..4003)
+            .map(|k| {
+                let mut q: [f64; 3] = std::array::from_fn(|i| {
+                    let l = arm.joints[i].limits;
+                    rng.random_range(l.lower..=l.upper)
+                });
+                let l = arm.joints[k % 3].limits;
+                match k % 23 {
+                    1 => q[2] = FRAC_PI_2,
+                    2 => q[2] = -FRAC_PI_2,
+                    3 => q[k % 3] = l.lower,
+                    4 => q[k % 3] = l.upper,
+                    5 => q[1] = l.lower - rng.random_range(0.0..2e-3),
+                    6 => q[1] = l.upper + rng.random_range(0.0..2e-3),
+                    _ => {}
+                }
+                let p = arm.tool_point(&q);
+                let mut p = [p.x, p.y, p.z];
+                match k % 13 {
+                    1 => {
+                        p = [
+                            rng.random_range(-3.5..3.5),
+                            rng.random_range(-3.5..3.5),
+                            rng.random_range(0.5..2.5),
+                        ]
+                    }
+                    2 => (p[0], p[1]) = (0.0, 0.0),
+                    3 => (p[0], p[1]) = (4e-13, -3e-13),
+                    4 => p[1] = 0.0,
+                    5 => p[2] = l1 + l2 + 5e-10,
+                    6 => p[2] = l1 - l2 - 5e-10,
+                    7 => p[2] = l1 + l2 + 2e-9,
+                    // θA = −π + 5e-10: inside the tolerance of the bound,
+                    // so it has a second representation, π + 5e-10.
+                    8 => {
+                        let rho = p[0].hypot(p[1]);
+                        (p[0], p[1]) = (-rho, -5e-10 * rho);
+                    }
+                    _ => {}
+                }
+                match k % 401 {
+                    5 => p[0] = f64::NAN,
+                    6 => p[1] = f64::INFINITY,
+                    7 => p[2] = 1e120,
+                    8 => p[0] = -1e300,
+                    _ => {}
+                }
+                p
+            })
+            .collect()
+    }
+
+    #[test]
+    fn batch_has_the_bits_of_one_target_at_a_time() {
+        let mut rng = SmallRng::seed_from_u64(6);
+        let narrow = Rpr::default()
+            .with_limits([
+                JointLimits {
+                    lower: -2.0,
+                    upper: 2.5,
+                },
+                JointLimits {
+                    lower: 0.2,
+                    upper: 2.0,
+                },
+                JointLimits {
+                    lower: -1.0,
+                    upper: 1.2,
+                },
+            ])
+            .expect("limits");
+        let loose = Rpr::default()
+            .with_tolerances(ClosedFormTolerances {
+                limit: 1e-3,
+                ..ClosedFormTolerances::default()
+            })
+            .expect("tolerances");
+        // θB beyond ±π/2: the second θB branch (π − θB) has solutions, on
+        // the z axis too, and a height out of reach (its arcsine clamped
+        // to ±π/2) lies inside the limits, not on a bound.
+        let wide = Rpr::default()
+            .with_limits([
+                JointLimits {
+                    lower: -PI,
+                    upper: PI,
+                },
+                JointLimits {
+                    lower: 0.0,
+                    upper: 2.5,
+                },
+                JointLimits {
+                    lower: -2.0,
+                    upper: 2.5,
+                },
+            ])
+            .expect("limits");
+        for arm in [Rpr::default(), narrow, loose, wide] {
+            let points = rows(&arm, &mut rng);
+            let n = points.len();
+            let mid: [f64; 3] = std::array::from_fn(|i| {
+                0.5 * (arm.joints[i].limits.lower + arm.joints[i].limits.upper)
+            });
+            for current in [mid, [0.3, 1.0, 0.2]] {
+                let expected: Vec<Option<[f64; 3]>> = points
+                    .iter()
+                    .map(|p| {
+                        arm.ik_all_with_free(&Point3::from(*p), current[0])
+                            .ok()
+                            .and_then(|all| all.nearest(&current))
+                    })
+                    .collect();
+                let solved = expected.iter().filter(|e| e.is_some()).count();
+                assert!(solved > n / 4 && solved < n, "{solved} of {n} solved");
+                let (mut out, mut found) = (vec![[0.0; 3]; n], vec![false; n]);
+                let count = arm
+                    .ik_nearest_rows(&points, &current, &mut out, &mut found)
+                    .expect("valid input");
+                assert_eq!(count, solved);
+                let (mut base, mut base_found) = (vec![[0.0; 3]; n], vec![false; n]);
+                let base_count =
+                    arm.ik_nearest_rows_in(Base, &points, &current, &mut base, &mut base_found);
+                assert_eq!(base_count, solved);
+                for k in 0..n {
+                    for (what, q, f) in [
+                        ("dispatched", out[k], found[k]),
+                        ("baseline", base[k], base_found[k]),
+                    ] {
+                        match expected[k] {
+                            Some(e) => {
+                                assert!(f, "{what} row {k}: not found");
+                                assert_eq!(
+                                    q.map(f64::to_bits),
+                                    e.map(f64::to_bits),
+                                    "{what} row {k} {:?}",
+                                    points[k]
+                                );
+                            }
+                            None => {
+                                assert!(
+                                    !f && q.iter().all(|v| v.is_nan()),
+                                    "{what} row {k}: {q:?}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn batch_errors_name_the_input() {
+        let arm = Rpr::default();
+        let points = [[1.0, 0.5, 1.5]; 3];
+        let (mut out, mut found) = ([[0.0; 3]; 3], [false; 3]);
+        let err = arm
+            .ik_nearest_rows(&points, &[0.0, 1.0, 0.0], &mut out[..2], &mut found)
+            .expect_err("two output rows for three points");
+        assert_eq!(
+            err.to_string(),
+            "parameter \"out.len()\" = 2 is invalid: one entry a point: 3 points"
+        );
+        let err = arm
+            .ik_nearest_rows(&points, &[0.0, 1.0, 0.0], &mut out, &mut found[..1])
+            .expect_err("one found flag for three points");
+        assert!(err.to_string().contains("\"found.len()\" = 1"), "{err}");
+        let err = arm
+            .ik_nearest_rows(&points, &[0.0, -1.0, 0.0], &mut out, &mut found)
+            .expect_err("current outside the limits");
+        assert!(
+            matches!(err, KinError::JointLimit { index: 1, .. }),
+            "{err}"
+        );
     }
 }

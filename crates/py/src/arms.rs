@@ -8,8 +8,8 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use rprkin_app::{PackagePaths, Robot};
 use rprkin_kin::nalgebra::{Isometry3, Matrix4, Point3};
 use rprkin_kin::{
-    Arm4, Arm4Dimensions, DhConvention, DhParams, IkSolutions, IkTarget, Joint, JointKind,
-    JointLimits, Kinematics, NumericIkOptions, Rpr, RprDimensions, SerialChain,
+    Arm4, Arm4Dimensions, DhConvention, DhParams, IkTarget, Joint, JointKind, JointLimits,
+    Kinematics, NumericIkOptions, Rpr, RprDimensions, SerialChain,
 };
 
 use crate::convert::{
@@ -441,16 +441,18 @@ impl PyRpr {
         self.arm.validate(&c)?;
         let c = [c[0], c[1], c[2]];
         let arm = &self.arm;
-        let result = py.detach(|| {
-            ik_rows(rows, 3, |s: &mut IkSolutions<3>, k, out| {
-                let p = Point3::new(flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]);
-                let found = arm
-                    .ik_all_into(&p, c[0], s)
-                    .ok()
-                    .and_then(|()| s.nearest(&c));
-                found.map(|q| out.copy_from_slice(&q)).is_some()
+        // `Rpr::ik_nearest_rows` a chunk at a time: four rows to a group of
+        // SIMD lanes.
+        let result = py
+            .detach(|| {
+                ik_chunks(rows, 3, |first, qc, okc| {
+                    let end = first + okc.len();
+                    let (points, _) = flat[3 * first..3 * end].as_chunks::<3>();
+                    let (out, _) = qc.as_chunks_mut::<3>();
+                    arm.ik_nearest_rows(points, &c, out, okc).map(drop)
+                })
             })
-        });
+            .map_err(Error::from)?;
         ik_batch_result(py, result, 3)
     }
 }
