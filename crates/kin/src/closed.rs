@@ -381,6 +381,18 @@ pub(crate) fn within_tolerance_x4<L: Lanes>(
     }
 }
 
+/// A joint's values in lanes as `push_branch` takes them by its kind:
+/// [`representation`] for a rotational joint, [`within_tolerance_x4`] for a
+/// prismatic one.
+#[inline(always)]
+pub(crate) fn joint_x4<L: Lanes>(joint: &Joint, tol: f64, value: L) -> Representation<L> {
+    if joint.kind.is_rotational() {
+        representation(&joint.limits, tol, value)
+    } else {
+        within_tolerance_x4(&joint.limits, tol, value)
+    }
+}
+
 /// What a closed-form batch works out in its lanes for four rows (lane `k`
 /// row `k`), for each of an arm's four limit-free branches `j` (in the
 /// order its one-target path pushes them) and joint `i`: `value[j][i]`, the

@@ -24,8 +24,8 @@ use nalgebra::{
 
 use crate::closed::{
     BranchesX4, ClosedFormTolerances, IkSolution, IkSolutions, LANE_COORD_LIMIT, LANE_ROWS,
-    check_closed_form_limits, check_target, mask_set, nearest_violation, nearest_x4,
-    positive_length, push_branch, put_rows, representation, retain_on_target, within_tolerance_x4,
+    check_closed_form_limits, check_target, joint_x4, mask_set, nearest_violation, nearest_x4,
+    positive_length, push_branch, put_rows, retain_on_target,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -588,19 +588,18 @@ impl Rpr {
             second: none,
         };
         // Each joint as `push_branch` takes it, by its kind (θA and θB
-        // revolute, the slider prismatic). Written out, not mapped: a
-        // closure over lanes may be compiled out of line, without AVX2.
-        let value = |i: usize, v: S::F| {
-            let limits = &self.joints[i].limits;
-            if self.joints[i].kind.is_rotational() {
-                representation(limits, self.tol.limit, v)
-            } else {
-                within_tolerance_x4(limits, self.tol.limit, v)
-            }
-        };
-        for (j, [a, s, b]) in rows.into_iter().enumerate() {
-            let rep = [value(0, a), value(1, s), value(2, b)];
-            out.set(j, reached, &rep, current);
+        // revolute, the slider prismatic). A function, not a closure: a
+        // closure over lanes was compiled out of line, without AVX2 (every
+        // lane operation a call, three times the instructions a row).
+        let tol = self.tol.limit;
+        let j = &self.joints;
+        for (b, [a, s, t]) in rows.into_iter().enumerate() {
+            let rep = [
+                joint_x4(&j[0], tol, a),
+                joint_x4(&j[1], tol, s),
+                joint_x4(&j[2], tol, t),
+            ];
+            out.set(b, reached, &rep, current);
         }
         out
     }
