@@ -26,6 +26,10 @@ echo "cores: $(nproc); $(grep -o -w -m1 -e avx512f -e avx2 /proc/cpuinfo | sort 
 rustc -V
 git log -1 --format='commit %h %s' 2>/dev/null || true
 
+# The clock now and at the end (crates/kin/benches/clock.rs): this machine's
+# cores boost and throttle, so figures from different clocks are not the code's.
+clock() { cargo bench --locked --quiet -p rprkin-kin --bench clock 2>/dev/null | grep '^clock'; }
+clock
 cargo build --release --locked --quiet --bin rprkin
 bin="$PWD/target/release/rprkin"
 tmp="$(mktemp -d)"
@@ -115,3 +119,7 @@ if want live; then
   step "live: rprkin serve on localhost (tests/python/bench_live.py)"
   "$py" tests/python/bench_live.py "$bin"
 fi
+
+step "machine, at the end"
+date -u '+%Y-%m-%d %H:%M UTC'
+clock

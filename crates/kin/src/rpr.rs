@@ -441,7 +441,8 @@ impl Rpr {
     /// Four rows at a time share their SIMD lanes (one lane a row): the
     /// branches' values, their in-limit representations and the choice of
     /// the nearest are worked out for the four at once, with no jump on
-    /// the data. A row with a value beyond 1e100 m, one where a branch has
+    /// the data (the arcsine and `atan2` are `f64`'s own, lane by lane, for
+    /// the one-target path's bits). A row with a value beyond 1e100 m, one where a branch has
     /// a second representation (θA on both bounds of its full turn) or a
     /// value on a bound (its tool point is then checked) goes the path a
     /// lone target takes.
