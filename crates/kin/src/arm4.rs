@@ -611,13 +611,7 @@ impl Arm4 {
         let t1 = free.select(sp(free_t1), atan2_x4(py, px));
         let t1_back = t1.simd_gt(sp(0.0)).select(t1 - sp(PI), t1 + sp(PI));
         let none = sp(0.0);
-        let mut out = BranchesX4 {
-            value: [[none; 4]; 4],
-            keep: [none; 4],
-            on_bound: [none; 4],
-            distance: [none; 4],
-            second: none,
-        };
+        let mut out = BranchesX4::new(none);
         for (b, t1b) in [t1, t1_back].into_iter().enumerate() {
             let (down, up) = (gamma[b] - beta[b], gamma[b] + beta[b]);
             let rows = [

@@ -411,6 +411,18 @@ pub(crate) struct BranchesX4<F, const N: usize> {
 }
 
 impl<F: Lanes, const N: usize> BranchesX4<F, N> {
+    /// Every lane and mask zero (`none`: lanes of 0.0), to be `set`.
+    #[inline(always)]
+    pub(crate) fn new(none: F) -> Self {
+        BranchesX4 {
+            value: [[none; N]; 4],
+            keep: [none; 4],
+            on_bound: [none; 4],
+            distance: [none; 4],
+            second: none,
+        }
+    }
+
     /// Branch `j`'s values from its joints' representations (`rep[i]` for
     /// joint `i`), where the branch `reached`, against `current`.
     #[inline(always)]

@@ -581,13 +581,7 @@ impl Rpr {
             [back, minus(r) + l2cb1, b2],
         ];
         let none = sp(0.0);
-        let mut out = BranchesX4 {
-            value: [[none; 3]; 4],
-            keep: [none; 4],
-            on_bound: [none; 4],
-            distance: [none; 4],
-            second: none,
-        };
+        let mut out = BranchesX4::new(none);
         // Each joint as `push_branch` takes it, by its kind (θA and θB
         // revolute, the slider prismatic). A function, not a closure: a
         // closure over lanes was compiled out of line, without AVX2 (every
