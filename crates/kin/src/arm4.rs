@@ -337,10 +337,15 @@ impl Arm4 {
     ) -> Result<()> {
         out.solutions.clear();
         out.free_joint = None;
-        check_target(target)?;
-        for (what, value) in [("pitch", pitch), ("free t1", free_t1)] {
-            if !value.is_finite() {
-                return Err(KinError::NonFiniteTarget { what, value });
+        // x · 0 is ±0 for a finite x and NaN otherwise: one test for the
+        // five, and each named only when one fails.
+        let all = [target.x, target.y, target.z, pitch, free_t1];
+        if all.iter().map(|v| v * 0.0).sum::<f64>() != 0.0 {
+            check_target(target)?;
+            for (what, value) in [("pitch", pitch), ("free t1", free_t1)] {
+                if !value.is_finite() {
+                    return Err(KinError::NonFiniteTarget { what, value });
+                }
             }
         }
         simd_dispatch!(|s| self.ik_all_in(s, target, pitch, free_t1, out));
@@ -382,24 +387,27 @@ impl Arm4 {
             return;
         }
         let (keep, bound) = (mask_set(keep), mask_set(bound));
-        let solutions = &mut out.solutions;
-        let mut checked = [false; 4];
+        // `push_branch`'s list without duplicates (`pushed`), and of it the
+        // solutions `retain_on_target` keeps (`kept`: those on a bound only
+        // when their tool point is on the target), written out once.
+        let (mut pushed, mut kept) = ([[0.0; 4]; 4], [[0.0; 4]; 4]);
+        let (mut n_pushed, mut n_kept) = (0, 0);
         for j in 0..4 {
             if !keep[j] {
                 continue;
             }
-            let q = value.map(|v| v[j]);
-            if !solutions.iter().any(|s| same_solution(s, &q)) {
-                checked[solutions.len()] = bound[j];
-                solutions.push(q);
+            let q = [value[0][j], value[1][j], value[2][j], value[3][j]];
+            if pushed[..n_pushed].iter().any(|s| same_solution(s, &q)) {
+                continue;
+            }
+            pushed[n_pushed] = q;
+            n_pushed += 1;
+            if !bound[j] || on_target(&self.tool_point_in(Base, &q), target, self.tol.reach) {
+                kept[n_kept] = q;
+                n_kept += 1;
             }
         }
-        // `retain_on_target`'s check, of those on a bound.
-        let mut at = 0;
-        solutions.retain(|q| {
-            at += 1;
-            !checked[at - 1] || on_target(&self.tool_point_in(Base, q), target, self.tol.reach)
-        });
+        out.solutions.extend_from_slice(&kept[..n_kept]);
     }
 
     /// Every in-limit representation of the limit-free `branches`, checked

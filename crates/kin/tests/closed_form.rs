@@ -344,6 +344,17 @@ fn nan_and_infinity_are_errors_everywhere() {
             arm4.ik_all(&Point3::new(0.1, 0.0, 0.2), bad),
             Err(KinError::NonFiniteTarget { what: "pitch", .. })
         ));
+        assert!(matches!(
+            arm4.ik_all(&Point3::new(0.1, 0.0, bad), 0.3),
+            Err(KinError::NonFiniteTarget { what: "z", .. })
+        ));
+        assert!(matches!(
+            arm4.ik_all_with_free(&Point3::new(0.1, 0.0, 0.2), 0.3, bad),
+            Err(KinError::NonFiniteTarget {
+                what: "free t1",
+                ..
+            })
+        ));
         assert!(
             rpr.ik(&Point3::new(1.0, 0.0, 1.5), &[bad, 0.0, 0.0])
                 .is_err()
