@@ -26,9 +26,9 @@ use nalgebra::{
 
 use crate::closed::{
     BranchesX4, ClosedFormTolerances, IkSolution, IkSolutions, LANE_COORD_LIMIT, LANE_ROWS,
-    Representation, check_closed_form_limits, check_target, mask_set, nearest_violation,
-    nearest_x4, on_target, positive_length, push_branch, put_rows, representation,
-    retain_on_target, same_solution,
+    Representation, check_closed_form_limits, check_target, mask_set, nearest_rows,
+    nearest_violation, on_target, positive_length, push_branch, representation, retain_on_target,
+    same_solution,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -511,59 +511,35 @@ impl Arm4 {
         found: &mut [bool],
     ) -> usize {
         let mut solutions = IkSolutions::default();
-        let mut count = 0;
-        // The path of a lone target, for a group the lanes do not take, a
-        // row with a second representation or a taken branch on a bound,
-        // and the rows after the last whole group.
-        let one = |solutions: &mut IkSolutions<4>, p: &[f64; 3], pitch: f64| {
-            self.ik_all_into(&Point3::from(*p), pitch, current[0], solutions)
+        let group = |k: usize| -> (&[[f64; 3]; LANE_ROWS], &[f64; LANE_ROWS]) {
+            let p = points[k..k + LANE_ROWS].try_into().expect("a whole group");
+            let pitch = pitches[k..k + LANE_ROWS].try_into().expect("a whole group");
+            (p, pitch)
+        };
+        nearest_rows(
+            out,
+            found,
+            |k| {
+                let (p, pitch) = group(k);
+                p.as_flattened().iter().all(|v| v.abs() < LANE_COORD_LIMIT)
+                    && pitch.iter().all(|v| reduced_in_lanes(*v))
+            },
+            #[inline(always)]
+            |k| {
+                let (p, pitch) = group(k);
+                self.raw_branches_x4(simd, p, pitch, current)
+            },
+            |k| {
+                self.ik_all_into(
+                    &Point3::from(points[k]),
+                    pitches[k],
+                    current[0],
+                    &mut solutions,
+                )
                 .ok()
                 .and_then(|()| solutions.nearest(current))
-        };
-        let put = |nearest: Option<[f64; 4]>, q: &mut [f64; 4], f: &mut bool| {
-            *q = nearest.unwrap_or([f64::NAN; 4]);
-            *f = nearest.is_some();
-            usize::from(*f)
-        };
-        let mut groups = points.chunks_exact(LANE_ROWS);
-        let mut rest = pitches.chunks_exact(LANE_ROWS);
-        let mut qs = out.chunks_exact_mut(LANE_ROWS);
-        let mut fs = found.chunks_exact_mut(LANE_ROWS);
-        for (((p, pitch), q), f) in (&mut groups).zip(&mut rest).zip(&mut qs).zip(&mut fs) {
-            let p: &[[f64; 3]; LANE_ROWS] = p.try_into().expect("chunks of LANE_ROWS");
-            let pitch: &[f64; LANE_ROWS] = pitch.try_into().expect("chunks of LANE_ROWS");
-            let in_lanes = p.as_flattened().iter().all(|v| v.abs() < LANE_COORD_LIMIT)
-                && pitch.iter().all(|v| reduced_in_lanes(*v));
-            if !in_lanes {
-                for k in 0..LANE_ROWS {
-                    count += put(one(&mut solutions, &p[k], pitch[k]), &mut q[k], &mut f[k]);
-                }
-                continue;
-            }
-            let lanes = self.raw_branches_x4(simd, p, pitch, current);
-            let nearest = nearest_x4(&lanes);
-            // A row with a second representation (rare: t1 on both bounds
-            // of a full turn) or a kept branch on a bound (whose tool point
-            // `retain_on_target` checks) takes the lone target's path.
-            let slow = mask_set(lanes.second | nearest.on_bound);
-            count += put_rows(
-                &nearest,
-                slow,
-                |k| one(&mut solutions, &p[k], pitch[k]),
-                q,
-                f,
-            );
-        }
-        for (((p, pitch), q), f) in groups
-            .remainder()
-            .iter()
-            .zip(rest.remainder())
-            .zip(qs.into_remainder())
-            .zip(fs.into_remainder())
-        {
-            count += put(one(&mut solutions, p, *pitch), q, f);
-        }
-        count
+            },
+        )
     }
 
     /// [`raw_branches`](Arm4::raw_branches) of four rows, one SIMD lane a

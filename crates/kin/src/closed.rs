@@ -510,6 +510,59 @@ pub(crate) fn mask_set<F: Lanes>(m: F) -> [bool; 4] {
     m.to_array().map(|v| v.to_bits() != 0)
 }
 
+/// A closed-form batch of `out.len()` rows, each answered with its nearest
+/// solution (`out` and `found` as the arms' `ik_nearest_rows` fill them):
+/// four rows at a time in the lanes (`lanes(k)`, the branches of rows
+/// `k..k + 4`) where `in_lanes(k)`, and otherwise (a group out of the lanes'
+/// range, a row with a second representation or a taken branch on a bound,
+/// the rows after the last whole group) one row at a time by `one(k)`, the
+/// one-target path. Returns the rows found.
+///
+/// `lanes` must be an `#[inline(always)]` closure. Left out of line, the
+/// compiler builds it without the caller's AVX2 and every lane operation
+/// in it becomes a call: the four-joint batch took 5,434 instructions a
+/// row so, against 523 (`cachegrind`).
+#[inline(always)]
+pub(crate) fn nearest_rows<F: Lanes, const N: usize>(
+    out: &mut [[f64; N]],
+    found: &mut [bool],
+    in_lanes: impl Fn(usize) -> bool,
+    mut lanes: impl FnMut(usize) -> BranchesX4<F, N>,
+    mut one: impl FnMut(usize) -> Option<[f64; N]>,
+) -> usize {
+    let put = |nearest: Option<[f64; N]>, q: &mut [f64; N], f: &mut bool| {
+        *q = nearest.unwrap_or([f64::NAN; N]);
+        *f = nearest.is_some();
+        usize::from(*f)
+    };
+    let mut count = 0;
+    let mut qs = out.chunks_exact_mut(LANE_ROWS);
+    let mut fs = found.chunks_exact_mut(LANE_ROWS);
+    let mut first = 0;
+    for (q, f) in (&mut qs).zip(&mut fs) {
+        if in_lanes(first) {
+            let branches = lanes(first);
+            let nearest = nearest_x4(&branches);
+            let slow = mask_set(branches.second | nearest.on_bound);
+            count += put_rows(&nearest, slow, |k| one(first + k), q, f);
+        } else {
+            for (k, (q, f)) in q.iter_mut().zip(f.iter_mut()).enumerate() {
+                count += put(one(first + k), q, f);
+            }
+        }
+        first += LANE_ROWS;
+    }
+    for (k, (q, f)) in qs
+        .into_remainder()
+        .iter_mut()
+        .zip(fs.into_remainder())
+        .enumerate()
+    {
+        count += put(one(first + k), q, f);
+    }
+    count
+}
+
 /// Writes four rows' answers from the lanes: row `k` takes `slow_row(k)`
 /// (the one-target path) where `slow[k]`, else the lanes' `nearest` (NaN and
 /// not found where it has none). Returns the rows found.

@@ -24,8 +24,8 @@ use nalgebra::{
 
 use crate::closed::{
     BranchesX4, ClosedFormTolerances, IkSolution, IkSolutions, LANE_COORD_LIMIT, LANE_ROWS,
-    check_closed_form_limits, check_target, joint_x4, mask_set, nearest_violation, nearest_x4,
-    positive_length, push_branch, put_rows, retain_on_target,
+    check_closed_form_limits, check_target, joint_x4, nearest_rows, nearest_violation,
+    positive_length, push_branch, retain_on_target,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -499,45 +499,26 @@ impl Rpr {
         found: &mut [bool],
     ) -> usize {
         let mut solutions = IkSolutions::default();
-        // The path of a lone target: a group the lanes do not take, a row
-        // with a second representation or a taken branch on a bound, and
-        // the rows after the last whole group.
-        let mut one = |p: &[f64; 3]| {
-            self.ik_all_into(&Point3::from(*p), current[0], &mut solutions)
-                .ok()
-                .and_then(|()| solutions.nearest(current))
+        let group = |k: usize| -> &[[f64; 3]; LANE_ROWS] {
+            points[k..k + LANE_ROWS].try_into().expect("a whole group")
         };
-        let put = |nearest: Option<[f64; 3]>, q: &mut [f64; 3], f: &mut bool| {
-            *q = nearest.unwrap_or([f64::NAN; 3]);
-            *f = nearest.is_some();
-            usize::from(*f)
-        };
-        let mut count = 0;
-        let mut groups = points.chunks_exact(LANE_ROWS);
-        let mut qs = out.chunks_exact_mut(LANE_ROWS);
-        let mut fs = found.chunks_exact_mut(LANE_ROWS);
-        for ((p, q), f) in (&mut groups).zip(&mut qs).zip(&mut fs) {
-            let p: &[[f64; 3]; LANE_ROWS] = p.try_into().expect("chunks of LANE_ROWS");
-            if !p.as_flattened().iter().all(|v| v.abs() < LANE_COORD_LIMIT) {
-                for k in 0..LANE_ROWS {
-                    count += put(one(&p[k]), &mut q[k], &mut f[k]);
-                }
-                continue;
-            }
-            let lanes = self.raw_branches_x4(simd, p, current);
-            let nearest = nearest_x4(&lanes);
-            let slow = mask_set(lanes.second | nearest.on_bound);
-            count += put_rows(&nearest, slow, |k| one(&p[k]), q, f);
-        }
-        for ((p, q), f) in groups
-            .remainder()
-            .iter()
-            .zip(qs.into_remainder())
-            .zip(fs.into_remainder())
-        {
-            count += put(one(p), q, f);
-        }
-        count
+        nearest_rows(
+            out,
+            found,
+            |k| {
+                group(k)
+                    .as_flattened()
+                    .iter()
+                    .all(|v| v.abs() < LANE_COORD_LIMIT)
+            },
+            #[inline(always)]
+            |k| self.raw_branches_x4(simd, group(k), current),
+            |k| {
+                self.ik_all_into(&Point3::from(points[k]), current[0], &mut solutions)
+                    .ok()
+                    .and_then(|()| solutions.nearest(current))
+            },
+        )
     }
 
     /// [`raw_branches`](Rpr::raw_branches) of four rows, one SIMD lane a
