@@ -469,7 +469,7 @@ pub(crate) struct NearestX4<F, const N: usize> {
 /// row's branches, a jump for each test) cost, in `cachegrind`'s simulated
 /// branch predictor on 100,000 random targets, 4.0 mispredicted jumps a
 /// row and 748 instructions; with this choice 0.5 and 568, and with the
-/// rows written out by [`put_rows`] 0.0 and 516.
+/// rows written out by [`put_rows`] 0.0 and 516 (523 through [`nearest_rows`]).
 #[inline(always)]
 pub(crate) fn nearest_x4<F: Lanes, const N: usize>(b: &BranchesX4<F, N>) -> NearestX4<F, N> {
     let none = b.second.splat(0.0);
