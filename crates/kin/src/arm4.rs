@@ -26,9 +26,9 @@ use nalgebra::{
 
 use crate::closed::{
     BranchesX4, ClosedFormTolerances, IkSolution, IkSolutions, LANE_COORD_LIMIT, LANE_ROWS,
-    Representation, check_closed_form_limits, check_target, mask_set, nearest_rows,
-    nearest_violation, on_target, positive_length, push_branch, representation, retain_on_target,
-    same_solution,
+    Representation, check_batch_lengths, check_closed_form_limits, check_target, mask_set,
+    nearest_rows, nearest_violation, on_target, positive_length, push_branch, representation,
+    retain_on_target, same_solution,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -480,19 +480,14 @@ impl Arm4 {
         found: &mut [bool],
     ) -> Result<usize> {
         validate_joints(&self.joints, current)?;
-        for (name, len) in [
-            ("pitches", pitches.len()),
-            ("out", out.len()),
-            ("found", found.len()),
-        ] {
-            if len != points.len() {
-                return Err(KinError::parameter(
-                    format!("{name}.len()"),
-                    len as f64,
-                    format!("one entry a point: {} points", points.len()),
-                ));
-            }
-        }
+        check_batch_lengths(
+            points.len(),
+            &[
+                ("pitches", pitches.len()),
+                ("out", out.len()),
+                ("found", found.len()),
+            ],
+        )?;
         Ok(simd_dispatch!(|s| self.ik_nearest_rows_in(
             s, points, pitches, current, out, found
         )))

@@ -312,6 +312,24 @@ pub(crate) fn positive_length(name: &str, value: f64) -> Result<f64> {
     }
 }
 
+/// Checks that each of a batch's slices (`(name, length)`) has one entry
+/// a point.
+///
+/// # Errors
+/// [`KinError::InvalidParameter`] naming the first that does not.
+pub(crate) fn check_batch_lengths(points: usize, slices: &[(&str, usize)]) -> Result<()> {
+    for &(name, len) in slices {
+        if len != points {
+            return Err(KinError::parameter(
+                format!("{name}.len()"),
+                len as f64,
+                format!("one entry a point: {points} points"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Rows of a closed-form IK batch in one group of SIMD lanes, one lane a row.
 pub(crate) const LANE_ROWS: usize = 4;
 

@@ -24,8 +24,8 @@ use nalgebra::{
 
 use crate::closed::{
     BranchesX4, ClosedFormTolerances, IkSolution, IkSolutions, LANE_COORD_LIMIT, LANE_ROWS,
-    check_closed_form_limits, check_target, joint_x4, nearest_rows, nearest_violation,
-    positive_length, push_branch, retain_on_target,
+    check_batch_lengths, check_closed_form_limits, check_target, joint_x4, nearest_rows,
+    nearest_violation, positive_length, push_branch, retain_on_target,
 };
 use crate::error::{KinError, Result};
 use crate::joint::{Joint, JointKind, JointLimits, validate_joints};
@@ -473,15 +473,7 @@ impl Rpr {
         found: &mut [bool],
     ) -> Result<usize> {
         validate_joints(&self.joints, current)?;
-        for (name, len) in [("out", out.len()), ("found", found.len())] {
-            if len != points.len() {
-                return Err(KinError::parameter(
-                    format!("{name}.len()"),
-                    len as f64,
-                    format!("one entry a point: {} points", points.len()),
-                ));
-            }
-        }
+        check_batch_lengths(points.len(), &[("out", out.len()), ("found", found.len())])?;
         Ok(simd_dispatch!(
             |s| self.ik_nearest_rows_in(s, points, current, out, found)
         ))
